@@ -17,6 +17,8 @@ add_library(ff_firmware STATIC
   control/tracking_law.cpp
   control/velocity_inner_loop.cpp
   executive/executive.cpp
+  fault/fault.cpp
+  fault/fault_monitor.cpp
   canopen/master.cpp
 )
 target_include_directories(ff_firmware PUBLIC

@@ -292,6 +292,7 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
         if (n.id != node) continue;
         if (state == co::NmtState::kBootUp) n.booted = true;
         n.nmt = state;
+        n.lost = false;
         n.last_heartbeat_ns = now_ns;
         n.heartbeat_seen = true;
       }
@@ -303,8 +304,12 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
       co::Emergency e;
       if (!co::decode_emcy(f, node, e)) return;
       ++counters_.emcy_received;
+      const bool error = e.error_code != co::emcy::kNoError;
+      if (error) last_emcy_code_ = e.error_code;
+      for (int i = 0; i < node_count_; ++i)
+        if (nodes_[static_cast<std::size_t>(i)].id == node) nodes_[static_cast<std::size_t>(i)].emcy_active = error;
       const int joint = node - co::kFirstJointNode;
-      if (joint >= 0 && joint < N) joints_[static_cast<std::size_t>(joint)].emcy_fault = e.error_code != co::emcy::kNoError;
+      if (joint >= 0 && joint < N) joints_[static_cast<std::size_t>(joint)].emcy_fault = error;
       return;
     }
     case co::Service::kTpdo: {
@@ -402,6 +407,7 @@ void CanopenMaster<N>::check_heartbeats(std::uint64_t now_ns) {
     if (n.heartbeat_seen && now_ns - n.last_heartbeat_ns > config_.heartbeat_consumer_ms * kMs) {
       ++counters_.heartbeat_lost;
       n.heartbeat_seen = false;  // counted once per loss
+      n.lost = true;
       n.nmt = co::NmtState::kStopped;
     }
   }
@@ -422,6 +428,7 @@ void CanopenMaster<N>::begin_cycle(std::uint64_t now_ns) {
   if (config_.navigation_node && sync_counter_ >= co::kNavFirstCounter && sync_counter_ < co::kNavFirstCounter + co::kNavFrames)
     due_ |= 1u << (2 * N);
   send(co::encode_sync(sync_counter_));
+  if (reenable_) reenable_step();
 }
 
 template <int N>
@@ -439,14 +446,77 @@ bool CanopenMaster<N>::cycle_complete() const {
 template <int N>
 bool CanopenMaster<N>::disable_drives() {
   bool ok = true;
-  for (int i = 0; i < N; ++i) {
-    hal::CanFrame f;
-    f.id = co::rpdo_id(2, joint_node(i));
-    f.len = co::kRpdoControlwordLength;
-    co::put_u16(&f.data[0], co::controlword::kShutdown);
-    ok = send(f) && ok;
-  }
+  for (int i = 0; i < N; ++i) ok = send_controlword(i, co::controlword::kShutdown) && ok;
   return ok;
+}
+
+template <int N>
+bool CanopenMaster<N>::send_controlword(int joint, std::uint16_t cw) {
+  hal::CanFrame f;
+  f.id = co::rpdo_id(2, joint_node(joint));
+  f.len = co::kRpdoControlwordLength;
+  co::put_u16(&f.data[0], cw);
+  return send(f);
+}
+
+template <int N>
+void CanopenMaster<N>::reenable_step() {
+  bool all_enabled = true;
+  for (int i = 0; i < N; ++i) {
+    std::uint16_t cw = 0xFFFF;
+    switch (co::decode_statusword(joints_[static_cast<std::size_t>(i)].statusword)) {
+      case co::DriveState::kOperationEnabled: continue;
+      case co::DriveState::kFault: cw = co::controlword::kFaultReset; break;
+      case co::DriveState::kSwitchOnDisabled: cw = co::controlword::kShutdown; break;
+      case co::DriveState::kReadyToSwitchOn: cw = co::controlword::kSwitchOn; break;
+      case co::DriveState::kSwitchedOn: cw = co::controlword::kEnableOperation; break;
+      case co::DriveState::kQuickStopActive: cw = co::controlword::kDisableVoltage; break;
+      default: break;  // transient: look again next cycle
+    }
+    all_enabled = false;
+    if (cw != 0xFFFF) send_controlword(i, cw);
+  }
+  reenable_ = !all_enabled;
+}
+
+template <int N>
+hal::Status CanopenMaster<N>::request(hal::DriveRequest r) {
+  if (phase_ != MasterPhase::kOperational) return hal::Status::kNotReady;
+  std::uint16_t cw = 0;
+  switch (r) {
+    case hal::DriveRequest::kQuickStop: cw = co::controlword::kQuickStop; break;
+    case hal::DriveRequest::kDisableOperation: cw = co::controlword::kSwitchOn; break;
+    case hal::DriveRequest::kFaultReset:
+      cw = co::controlword::kFaultReset;
+      for (NodeState& n : nodes_) n.emcy_active = false;
+      for (JointState& j : joints_) j.emcy_fault = false;
+      break;
+    case hal::DriveRequest::kEnableOperation: reenable_ = true; return hal::Status::kOk;
+  }
+  reenable_ = false;
+  bool ok = true;
+  for (int i = 0; i < N; ++i) ok = send_controlword(i, cw) && ok;
+  return ok ? hal::Status::kOk : hal::Status::kBusError;
+}
+
+template <int N>
+void CanopenMaster<N>::link_health(hal::LinkHealth& out) const {
+  const hal::CanCounters& c = port_.counters();
+  out.bus_state = port_.state();
+  out.tx_timeouts = c.tx_timeouts;
+  out.send_failures = counters_.send_failures;
+  out.rx_overflows = c.rx_overflows;
+  out.error_frames = c.error_frames;
+  out.heartbeat_lost = 0;
+  out.emcy_active = 0;
+  for (int i = 0; i < node_count_ && i < 32; ++i) {
+    const NodeState& n = nodes_[static_cast<std::size_t>(i)];
+    if (n.lost) out.heartbeat_lost |= 1u << static_cast<unsigned>(i);
+    if (n.emcy_active) out.emcy_active |= 1u << static_cast<unsigned>(i);
+  }
+  out.last_emcy_code = last_emcy_code_;
+  out.emcy_received = counters_.emcy_received;
+  out.command_saturated = counters_.command_saturated;
 }
 
 template <int N>

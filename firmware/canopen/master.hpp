@@ -24,7 +24,9 @@
 #include "ff/hal/can_port.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/canopen/protocol.hpp"
+#include "ff/hal/drive_control.hpp"
 #include "ff/hal/joint_io.hpp"
+#include "ff/hal/link_health.hpp"
 #include "ff/hal/navigation.hpp"
 
 namespace ff::canopen {
@@ -76,7 +78,10 @@ struct MasterCounters {
 };
 
 template <int N>
-class CanopenMaster final : public hal::JointIo, public hal::Navigation {
+class CanopenMaster final : public hal::JointIo,
+                            public hal::Navigation,
+                            public hal::DriveControl,
+                            public hal::LinkMonitor {
  public:
   static constexpr int kNodes = N + 1;  // the joints, then the navigation node
   static_assert(2 * N + 1 <= 32, "cycle bookkeeping uses one 32-bit mask");
@@ -115,6 +120,14 @@ class CanopenMaster final : public hal::JointIo, public hal::Navigation {
   hal::Status write(hal::CommandMode mode, std::span<const double> command) override;
   // hal::Navigation: the last complete navigation sample (stamp = when it was taken).
   hal::Status read(hal::BaseNavState& out) override;
+  // hal::DriveControl: controlwords over RPDO2 to every joint drive (operational only). Quick stop
+  // 0x0002, disable operation 0x0007, fault reset 0x0080 (also clears the EMCY flags); enable walks
+  // each drive from its statusword (TPDO1) one transition per cycle, at begin_cycle(), until all
+  // are in Operation enabled.
+  hal::Status request(hal::DriveRequest r) override;
+  // hal::LinkMonitor: the port's controller state and counters, heartbeat losses, active EMCYs.
+  void link_health(hal::LinkHealth& out) const override;
+  [[nodiscard]] bool enabling() const { return reenable_; }
 
  private:
   struct SdoStep {
@@ -134,6 +147,8 @@ class CanopenMaster final : public hal::JointIo, public hal::Navigation {
     std::uint64_t last_heartbeat_ns = 0;
     bool heartbeat_seen = false;
     hal::canopen::NmtState nmt = hal::canopen::NmtState::kBootUp;
+    bool lost = false;         // heartbeat consumer time exceeded, not seen since
+    bool emcy_active = false;  // an EMCY with an error code, not reset since
   };
   struct JointState {
     double velocity = 0.0, torque = 0.0;
@@ -164,6 +179,8 @@ class CanopenMaster final : public hal::JointIo, public hal::Navigation {
   void enable_next(std::uint64_t now_ns, std::uint32_t statusword);
   void fail(MasterError e, std::uint8_t node, std::uint16_t index = 0, std::uint8_t sub = 0, std::uint32_t code = 0);
   void check_heartbeats(std::uint64_t now_ns);
+  bool send_controlword(int joint, std::uint16_t cw);
+  void reenable_step();
 
   hal::CanPort& port_;
   MasterConfig config_;
@@ -192,6 +209,9 @@ class CanopenMaster final : public hal::JointIo, public hal::Navigation {
   std::uint64_t cycle_start_ns_ = 0;
   std::uint32_t due_ = 0;       // frames due this cycle: bit j TPDO1 of joint j, bit N+j TPDO2, bit 2N nav
   std::uint32_t received_ = 0;  // of those, received
+
+  bool reenable_ = false;
+  std::uint16_t last_emcy_code_ = 0;
 
   // Navigation frames being assembled, and the last complete sample.
   std::array<std::int32_t, 6> nav_pose_raw_{};

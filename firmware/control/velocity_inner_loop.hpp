@@ -16,6 +16,8 @@ class VelocityInnerLoop {
   // At each outer step. Returns false (and keeps the previous factor) if H* is not positive definite.
   bool set_outer_step(const model::JointMatrix<N>& h_star, const model::JointVector<N>& tau_d);
   [[nodiscard]] bool ready() const { return ready_; }
+  // Forgets the outer step: command() is not ready until the next set_outer_step().
+  void reset() { ready_ = false; }
   [[nodiscard]] const model::JointVector<N>& tau_d() const { return tau_d_; }
 
   // At each inner step, T1 = inner period in s.

@@ -16,6 +16,8 @@ const char* to_string(ExecutiveStatus s) {
     case ExecutiveStatus::kMeasurementMissing: return "measurement missing";
     case ExecutiveStatus::kSingularInertia: return "singular reduced inertia";
     case ExecutiveStatus::kWriteFailed: return "command write failed";
+    case ExecutiveStatus::kSafeHold: return "safe hold";
+    case ExecutiveStatus::kDisabled: return "drives disabled";
   }
   return "unknown";
 }
@@ -35,8 +37,15 @@ bool positive_definite(const Eigen::Matrix3d& m) {
 
 template <int N>
 Executive<N>::Executive(const model::Model<N>& model, const ExecutiveConfig& config, hal::JointIo& joints,
-                        hal::Navigation& navigation, const hal::Clock& clock)
-    : model_(model), config_(config), joints_(joints), navigation_(navigation), clock_(clock), law_(config.gains) {}
+                        hal::Navigation& navigation, const hal::Clock& clock, const fault::FaultConfig<N>& faults)
+    : model_(model),
+      config_(config),
+      joints_(joints),
+      navigation_(navigation),
+      clock_(clock),
+      law_(config.gains),
+      monitor_(faults),
+      safety_(faults.safety) {}
 
 template <int N>
 ExecutiveStatus Executive<N>::init() {
@@ -51,30 +60,30 @@ ExecutiveStatus Executive<N>::init() {
                        (config_.path.rotation_angle == 0.0 ||
                         std::abs(config_.path.rotation_axis.norm() - 1.0) < 1e-9);
   if (!gains_ok || !timing_ok || !path_ok) return ExecutiveStatus::kBadConfig;
+  const fault::FaultConfig<N>& f = monitor_.config();
+  const bool faults_ok = f.hold_damping > 0.0 && f.hold_damping <= 0.5 && f.rest_velocity_rad_s > 0.0 &&
+                         f.encoder_tolerance_rad > 0.0 && f.slip_run_limit >= 1 && f.safety.rest_frames >= 1 &&
+                         (f.command_max.array() > 0.0).all() && (f.position_min.array() < f.position_max.array()).all();
+  if (!faults_ok) return ExecutiveStatus::kBadConfig;
   frame_ = 0;
+  path_start_frame_ = 0;
   counters_ = {};
   initialised_ = true;
   return ExecutiveStatus::kOk;
 }
 
 template <int N>
-bool Executive<N>::read_measurements() {
-  if (joints_.read(std::span<hal::JointMeasurement>(joint_samples_)) != hal::Status::kOk) return false;
-  if (navigation_.read(nav_sample_) != hal::Status::kOk || nav_sample_.health != hal::NavHealth::kOk) return false;
-  for (int i = 0; i < N; ++i) {
-    const hal::JointMeasurement& m = joint_samples_[static_cast<std::size_t>(i)];
-    if (m.health != hal::JointHealth::kOk) return false;
-    q_(i) = m.position_rad;
-    dq_(i) = m.velocity_rad_s;
-  }
-  return true;
+void Executive<N>::read_measurements() {
+  joint_status_ = joints_.read(std::span<hal::JointMeasurement>(joint_samples_));
+  nav_status_ = navigation_.read(nav_sample_);
+  if (config_.link != nullptr) config_.link->link_health(link_health_);
 }
 
 template <int N>
 void Executive<N>::outer_step(const model::BaseState& base) {
   model_.update_generalized_jacobian(data_);
   const model::Vector6 twist = model_.end_effector_twist(data_, base.velocity, base.angular_velocity, dq_);
-  const double t = static_cast<double>(frame_) * config_.inner_period;
+  const double t = static_cast<double>(frame_ - path_start_frame_) * config_.inner_period;
   const control::TrajectorySample target = trajectory_.sample(t);
   control::TrackingTerms terms;
   tau_d_ = law_.compute(data_, twist, target, trajectory_.max_speed(), trajectory_.max_angular_speed(), terms);
@@ -113,6 +122,118 @@ void Executive<N>::estimate_momentum() {
 }
 
 template <int N>
+void Executive<N>::control_step(ExecutiveStatus& status, bool is_outer, bool velocity_mode, bool& send) {
+  model::BaseState base;
+  base.position = Eigen::Vector3d(nav_sample_.position_m[0], nav_sample_.position_m[1], nav_sample_.position_m[2]);
+  const Eigen::Quaterniond att(nav_sample_.attitude_wxyz[0], nav_sample_.attitude_wxyz[1], nav_sample_.attitude_wxyz[2],
+                               nav_sample_.attitude_wxyz[3]);
+  base.rotation = att.normalized().toRotationMatrix();
+  base.velocity = Eigen::Vector3d(nav_sample_.velocity_m_s[0], nav_sample_.velocity_m_s[1], nav_sample_.velocity_m_s[2]);
+  base.angular_velocity = Eigen::Vector3d(nav_sample_.angular_velocity_rad_s[0], nav_sample_.angular_velocity_rad_s[1],
+                                          nav_sample_.angular_velocity_rad_s[2]);
+  // A navigation sample can be older than this frame (over CAN it arrives at 100 Hz, spread over
+  // five frames): carry the pose forward to now along the sample's own twist. The base is the
+  // heaviest body, so its twist changes little within a sample period.
+  const std::uint64_t now = record_.time_ns;
+  const bool stale = nav_sample_.stamp_ns < now;
+  if (stale) {
+    const double age = static_cast<double>(now - nav_sample_.stamp_ns) * 1e-9;
+    base.position += age * base.velocity;
+    const double turn = base.angular_velocity.norm() * age;
+    if (turn > 0.0) base.rotation = Eigen::AngleAxisd(turn, base.angular_velocity.normalized()).toRotationMatrix() * base.rotation;
+  }
+  history_[history_next_] = JointHistory{now, q_, dq_};
+  history_next_ = (history_next_ + 1) % kHistory;
+  if (stale && (!have_momentum_ || momentum_stamp_ != nav_sample_.stamp_ns)) estimate_momentum();
+  model_.update_kinematics(data_, base, q_);
+  if (!trajectory_.started()) trajectory_.start(data_.ee_position, data_.ee_rotation, config_.path);
+  record_.ee_position = data_.ee_position;
+
+  if (is_outer || velocity_mode) {
+    model_.update_inertia(data_);
+    if (stale && have_momentum_) {
+      const model::Vector6 twist = model_.base_twist_from_momentum(data_, momentum_, dq_);
+      base.velocity = twist.head<3>();
+      base.angular_velocity = twist.tail<3>();
+    }
+  }
+  mark(Phase::kEstimate);
+  if (is_outer) {
+    outer_step(base);
+    mark(Phase::kOuterLaw);
+    if (velocity_mode) {
+      model_.update_reduced_inertia(data_);
+      if (!inner_loop_.set_outer_step(data_.h_star, tau_d_)) {
+        ++counters_.singular_inertia;
+        status = ExecutiveStatus::kSingularInertia;
+      }
+    } else {
+      command_ = tau_d_;
+      send = true;
+    }
+  }
+  if (velocity_mode && inner_loop_.ready()) {
+    model_.update_bias(data_, base.velocity, base.angular_velocity, dq_);
+    command_ = inner_loop_.command(dq_, data_.c_star, config_.inner_period);
+    send = true;
+  }
+  if (velocity_mode) mark(Phase::kInnerLoop);
+}
+
+// Safe hold: zero joint velocity (velocity input), or the damping torque τ = −(c/T1)·H*(q)·q̇,
+// which slows every joint-space mode alike (q̈ ≈ −(c/T1)·q̇, a time constant of T1/c). H* does not
+// depend on the base pose, so the hold needs no navigation; a joint without a usable sample
+// counts as at rest (its drive's own protection holds it).
+template <int N>
+void Executive<N>::hold_command(bool velocity_mode) {
+  if (velocity_mode) {
+    command_.setZero();
+    return;
+  }
+  model::JointVector<N> dq = dq_;
+  for (int i = 0; i < N; ++i)
+    if (!monitor_.joint_usable(i)) dq(i) = 0.0;
+  const model::BaseState at_origin;
+  model_.update_kinematics(data_, at_origin, q_);
+  model_.update_inertia(data_);
+  model_.update_reduced_inertia(data_);
+  command_ = -(monitor_.config().hold_damping / config_.inner_period) * (data_.h_star * dq);
+}
+
+// The drive requests the mode machine asked for, retried every frame until the port takes them
+// (a bus-off controller cannot send: the drives' own SYNC-loss protection stops them meanwhile).
+template <int N>
+void Executive<N>::drive_actions() {
+  const fault::SafetyManager::Action a = safety_.take_action();
+  if (a != fault::SafetyManager::Action::kNone) pending_action_ = a;
+  if (pending_action_ == fault::SafetyManager::Action::kNone || config_.drive_control == nullptr) return;
+  const hal::DriveRequest r = pending_action_ == fault::SafetyManager::Action::kQuickStop
+                                  ? hal::DriveRequest::kQuickStop
+                                  : hal::DriveRequest::kDisableOperation;
+  if (config_.drive_control->request(r) == hal::Status::kOk) {
+    ++counters_.drive_requests;
+    pending_action_ = fault::SafetyManager::Action::kNone;
+  } else {
+    ++counters_.drive_request_failures;
+  }
+}
+
+template <int N>
+bool Executive<N>::request_recovery() {
+  if (safety_.mode() != fault::SafetyMode::kDisabled || config_.drive_control == nullptr || recovery_stage_ != 0)
+    return false;
+  constexpr std::uint32_t kResettable = (1u << static_cast<unsigned>(fault::Fault::kEmcy)) |
+                                        (1u << static_cast<unsigned>(fault::Fault::kDriveFault)) |
+                                        (1u << static_cast<unsigned>(fault::Fault::kLeftOperation));
+  if ((monitor_.faults().mask & ~kResettable) != 0) return false;
+  if (config_.drive_control->request(hal::DriveRequest::kFaultReset) != hal::Status::kOk) return false;
+  ++counters_.drive_requests;
+  pending_action_ = fault::SafetyManager::Action::kNone;
+  recovery_stage_ = 1;
+  return true;
+}
+
+template <int N>
 ExecutiveStatus Executive<N>::step() {
   if (!initialised_) return ExecutiveStatus::kBadConfig;
   record_.sequence = frame_;
@@ -123,81 +244,83 @@ ExecutiveStatus Executive<N>::step() {
   const bool velocity_mode = config_.mode == InputMode::kVelocity;
   if (config_.phase_observer != nullptr) config_.phase_observer->frame_begin();
 
-  const bool measured = read_measurements();
+  read_measurements();
+  fault::MonitorInput in;
+  in.joint_status = joint_status_;
+  in.nav_status = nav_status_;
+  in.now_ns = record_.time_ns;
+  in.frame_period_s = config_.inner_period;
+  in.drives_should_be_enabled = safety_.mode() != fault::SafetyMode::kDisabled || recovery_stage_ == 2;
+  in.link = config_.link != nullptr ? &link_health_ : nullptr;
+  in.slip_run = slip_run_;
+  monitor_.evaluate(in, std::span<const hal::JointMeasurement>(joint_samples_), nav_sample_);
+  for (int i = 0; i < N; ++i) {
+    if (!monitor_.joint_usable(i)) continue;
+    const hal::JointMeasurement& m = joint_samples_[static_cast<std::size_t>(i)];
+    q_(i) = m.position_rad;
+    dq_(i) = m.velocity_rad_s;
+  }
   mark(Phase::kRead);
-  if (!measured) {
-    // Without a complete, healthy measurement no law can run: send nothing and let the drives hold
-    // (torque) or keep the last set-point (velocity). The fault manager builds on this status.
-    ++counters_.measurement_missing;
-    status = ExecutiveStatus::kMeasurementMissing;
-  } else {
-    model::BaseState base;
-    base.position = Eigen::Vector3d(nav_sample_.position_m[0], nav_sample_.position_m[1], nav_sample_.position_m[2]);
-    const Eigen::Quaterniond att(nav_sample_.attitude_wxyz[0], nav_sample_.attitude_wxyz[1],
-                                 nav_sample_.attitude_wxyz[2], nav_sample_.attitude_wxyz[3]);
-    base.rotation = att.normalized().toRotationMatrix();
-    base.velocity = Eigen::Vector3d(nav_sample_.velocity_m_s[0], nav_sample_.velocity_m_s[1], nav_sample_.velocity_m_s[2]);
-    base.angular_velocity = Eigen::Vector3d(nav_sample_.angular_velocity_rad_s[0], nav_sample_.angular_velocity_rad_s[1],
-                                            nav_sample_.angular_velocity_rad_s[2]);
-    // A navigation sample can be older than this frame (over CAN it arrives at 100 Hz, spread over
-    // five frames): carry the pose forward to now along the sample's own twist. The base is the
-    // heaviest body, so its twist changes little within a sample period.
-    const std::uint64_t now = record_.time_ns;
-    const bool stale = nav_sample_.stamp_ns < now;
-    if (stale) {
-      const double age = static_cast<double>(now - nav_sample_.stamp_ns) * 1e-9;
-      base.position += age * base.velocity;
-      const double turn = base.angular_velocity.norm() * age;
-      if (turn > 0.0) base.rotation = Eigen::AngleAxisd(turn, base.angular_velocity.normalized()).toRotationMatrix() * base.rotation;
-    }
-    history_[history_next_] = JointHistory{now, q_, dq_};
-    history_next_ = (history_next_ + 1) % kHistory;
-    if (stale && (!have_momentum_ || momentum_stamp_ != nav_sample_.stamp_ns)) estimate_momentum();
-    model_.update_kinematics(data_, base, q_);
-    if (!trajectory_.started()) trajectory_.start(data_.ee_position, data_.ee_rotation, config_.path);
-    record_.ee_position = data_.ee_position;
+  if (!monitor_.usable()) ++counters_.measurement_missing;
 
-    bool send = false;
-    if (is_outer || velocity_mode) {
-      model_.update_inertia(data_);
-      if (stale && have_momentum_) {
-        const model::Vector6 twist = model_.base_twist_from_momentum(data_, momentum_, dq_);
-        base.velocity = twist.head<3>();
-        base.angular_velocity = twist.tail<3>();
-      }
+  bool send = false;
+  const fault::SafetyMode before = safety_.mode();
+  if (before == fault::SafetyMode::kNominal || before == fault::SafetyMode::kDegraded) {
+    if (monitor_.usable()) {
+      control_step(status, is_outer, velocity_mode, send);
+    } else {
+      // Without a complete, valid measurement no law can run: send nothing this frame and let the
+      // drives hold (torque) or keep the last set-point (velocity); the fault monitor escalates if
+      // it persists.
+      status = ExecutiveStatus::kMeasurementMissing;
     }
-    mark(Phase::kEstimate);
-    if (is_outer) {
-      outer_step(base);
-      mark(Phase::kOuterLaw);
-      if (velocity_mode) {
-        model_.update_reduced_inertia(data_);
-        if (!inner_loop_.set_outer_step(data_.h_star, tau_d_)) {
-          ++counters_.singular_inertia;
-          status = ExecutiveStatus::kSingularInertia;
-        }
-      } else {
-        command_ = tau_d_;
-        send = true;
-      }
+    if (send && monitor_.check_command(command_)) ++counters_.commands_clamped;
+  }
+
+  const fault::SafetyMode mode = safety_.update(frame_, record_.time_ns, monitor_.faults(), monitor_.at_rest());
+  if (mode == fault::SafetyMode::kSafeHold) {
+    hold_command(velocity_mode);
+    if (monitor_.check_command(command_)) ++counters_.commands_clamped;
+    send = true;
+    status = ExecutiveStatus::kSafeHold;
+  } else if (mode == fault::SafetyMode::kDisabled) {
+    // Nothing is commanded, except zero targets while the drives are walked back to Operation
+    // enabled (so that a re-enabled drive starts from rest).
+    send = recovery_stage_ != 0;
+    if (send) command_.setZero();
+    status = ExecutiveStatus::kDisabled;
+  }
+  drive_actions();
+  if (recovery_stage_ == 1 && config_.drive_control != nullptr &&
+      config_.drive_control->request(hal::DriveRequest::kEnableOperation) == hal::Status::kOk) {
+    ++counters_.drive_requests;
+    recovery_stage_ = 2;
+  } else if (recovery_stage_ == 2 && monitor_.usable() && monitor_.faults().empty() && safety_.recover()) {
+    // Back to nominal: hold the pose the arm has now (a path of zero displacement from here).
+    recovery_stage_ = 0;
+    monitor_.reanchor();
+    control::PathSpec hold = config_.path;
+    hold.displacement.setZero();
+    hold.rotation_angle = 0.0;
+    config_.path = hold;
+    trajectory_ = control::StraightLineTrajectory{};
+    inner_loop_.reset();
+    have_momentum_ = false;
+    path_start_frame_ = frame_ + 1;
+  }
+
+  if (send) {
+    const hal::CommandMode cmode = velocity_mode ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
+    if (joints_.write(cmode, std::span<const double>(command_.data(), N)) != hal::Status::kOk) {
+      ++counters_.write_failures;
+      if (status == ExecutiveStatus::kOk) status = ExecutiveStatus::kWriteFailed;
     }
-    if (velocity_mode && inner_loop_.ready()) {
-      model_.update_bias(data_, base.velocity, base.angular_velocity, dq_);
-      command_ = inner_loop_.command(dq_, data_.c_star, config_.inner_period);
-      send = true;
-    }
-    if (velocity_mode) mark(Phase::kInnerLoop);
-    if (send) {
-      const hal::CommandMode mode = velocity_mode ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
-      if (joints_.write(mode, std::span<const double>(command_.data(), N)) != hal::Status::kOk) {
-        ++counters_.write_failures;
-        status = ExecutiveStatus::kWriteFailed;
-      }
-      mark(Phase::kWrite);
-    }
+    mark(Phase::kWrite);
   }
   record_.command = command_;
   record_.status = status;
+  record_.mode = safety_.mode();
+  record_.faults = monitor_.faults().mask;
   ++frame_;
   ++counters_.frames;
   return status;

@@ -13,8 +13,12 @@
 #include "control/trajectory.hpp"
 #include "control/velocity_inner_loop.hpp"
 #include "executive/phase_observer.hpp"
+#include "fault/fault.hpp"
+#include "fault/fault_monitor.hpp"
 #include "ff/hal/clock.hpp"
+#include "ff/hal/drive_control.hpp"
 #include "ff/hal/joint_io.hpp"
+#include "ff/hal/link_health.hpp"
 #include "ff/hal/navigation.hpp"
 #include "model/free_floating_model.hpp"
 
@@ -30,6 +34,10 @@ struct ExecutiveConfig {
   control::PathSpec path;
   // Optional per-phase timing hook (issue 4); not owned, must outlive the executive. Null: none.
   PhaseObserver* phase_observer = nullptr;
+  // Fault protection's reach into the world (issue 6); not owned. Null: the port has no drives to
+  // switch (the in-process lockstep port) or no link to report on.
+  hal::DriveControl* drive_control = nullptr;
+  const hal::LinkMonitor* link = nullptr;
 };
 
 enum class ExecutiveStatus : std::uint8_t {
@@ -39,6 +47,8 @@ enum class ExecutiveStatus : std::uint8_t {
   kMeasurementMissing,   // a HAL read failed or a sample is not healthy: no command this frame
   kSingularInertia,      // H* not positive definite (cannot happen for a physical model)
   kWriteFailed,          // the joint I/O port refused the command
+  kSafeHold,             // fault protection holds the arm (zero velocity, or damping torque)
+  kDisabled,             // fault protection has disabled the drives: nothing is commanded
 };
 
 [[nodiscard]] const char* to_string(ExecutiveStatus s);
@@ -58,6 +68,8 @@ struct CycleRecord {
   double position_error = 0.0;     // ‖e_PI‖ at the last outer step, m
   double orientation_error = 0.0;  // angle between Σ_E and Σ_T at the last outer step, rad
   double nu_l = 0.0, nu_a = 0.0;
+  fault::SafetyMode mode = fault::SafetyMode::kNominal;  // after this frame's faults
+  std::uint32_t faults = 0;                              // fault::FaultSet mask of this frame
 };
 
 struct ExecutiveCounters {
@@ -66,18 +78,37 @@ struct ExecutiveCounters {
   std::uint64_t measurement_missing = 0;
   std::uint64_t write_failures = 0;
   std::uint64_t singular_inertia = 0;
+  std::uint64_t commands_clamped = 0;      // frames whose command was saturated to the drive limit
+  std::uint64_t drive_requests = 0;        // requests sent to the drives (disable, quick stop, reset)
+  std::uint64_t drive_request_failures = 0;  // refused by the port (retried every frame)
 };
 
 template <int N>
 class Executive {
  public:
   Executive(const model::Model<N>& model, const ExecutiveConfig& config, hal::JointIo& joints,
-            hal::Navigation& navigation, const hal::Clock& clock);
+            hal::Navigation& navigation, const hal::Clock& clock,
+            const fault::FaultConfig<N>& faults = fault::FaultConfig<N>{});
 
   // Checks the configuration and the ports; call once before the first step().
   [[nodiscard]] ExecutiveStatus init();
-  // One minor frame: read, (outer law), (inner loop), write.
+  // One minor frame: read, fault detection, (outer law), (inner loop), write.
   ExecutiveStatus step();
+
+  // The runtime's count of consecutive cycle slips before this frame (0 after an on-time cycle).
+  void report_slips(int consecutive) { slip_run_ = consecutive; }
+  // Operator commands; never automatic. acknowledge(): degraded → nominal, if no fault is present.
+  bool acknowledge() { return safety_.acknowledge(); }
+  // From disabled: fault reset, then re-enable the drives; once every drive is back in Operation
+  // enabled with a usable measurement and no fault, the mode is nominal again and the arm holds
+  // the pose it has then (the path is not resumed). False if not disabled, if a fault other than
+  // a drive's own (EMCY, fault bit, not operational) is present, or without drive control.
+  bool request_recovery();
+  [[nodiscard]] bool recovering() const { return recovery_stage_ != 0; }
+
+  [[nodiscard]] fault::SafetyMode mode() const { return safety_.mode(); }
+  [[nodiscard]] const fault::FaultLog& fault_log() const { return safety_.log(); }
+  [[nodiscard]] const fault::FaultMonitor<N>& monitor() const { return monitor_; }
 
   [[nodiscard]] const CycleRecord<N>& last_record() const { return record_; }
   [[nodiscard]] const ExecutiveCounters& counters() const { return counters_; }
@@ -85,7 +116,10 @@ class Executive {
   [[nodiscard]] const model::Data<N>& data() const { return data_; }
 
  private:
-  bool read_measurements();
+  void read_measurements();
+  void control_step(ExecutiveStatus& status, bool is_outer, bool velocity_mode, bool& send);
+  void hold_command(bool velocity_mode);
+  void drive_actions();
   void outer_step(const model::BaseState& base);
   void estimate_momentum();
   void mark(Phase p) {
@@ -127,6 +161,16 @@ class Executive {
   model::MomentumState momentum_{};
   std::uint64_t momentum_stamp_ = 0;
   bool have_momentum_ = false;
+
+  fault::FaultMonitor<N> monitor_;
+  fault::SafetyManager safety_;
+  hal::LinkHealth link_health_{};
+  hal::Status joint_status_ = hal::Status::kNotReady;
+  hal::Status nav_status_ = hal::Status::kNotReady;
+  int slip_run_ = 0;
+  fault::SafetyManager::Action pending_action_ = fault::SafetyManager::Action::kNone;
+  int recovery_stage_ = 0;          // 0 none, 1 fault reset sent, 2 enable requested
+  std::uint64_t path_start_frame_ = 0;  // frame at which the trajectory's time is 0
 
   CycleRecord<N> record_{};
   ExecutiveCounters counters_{};

@@ -18,6 +18,10 @@ VirtualCanBus::Endpoint::Endpoint(VirtualCanBus& bus, std::size_t index, std::st
 Status VirtualCanBus::Endpoint::send(const CanFrame& frame) {
   const bool valid = !frame.is_error() && frame.len <= (frame.is_fd() ? 64 : 8);
   if (!valid || state_ == BusState::kBusOff) return Status::kBusError;
+  if (tx_timeout_) {
+    ++counters_.tx_timeouts;  // the controller gave up on the frame: it never reaches the wire
+    return Status::kBusError;
+  }
   if (tx_.size() >= bus_.config_.tx_queue_depth) {
     ++counters_.tx_would_block;
     return Status::kBusError;

@@ -1,6 +1,7 @@
 #pragma once
 // A robot as read from URDF, before it is handed to the firmware or to the simulator: the one
 // source of truth for both. Host code.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,8 @@ struct Joint {
   Inertial body;             // the moving body, fixed children merged in
   double effort_limit = 0.0; // URDF <limit effort>, N·m (0: not given)
   double velocity_limit = 0.0;
+  double position_lower = -std::numeric_limits<double>::infinity();  // URDF <limit lower/upper>, rad
+  double position_upper = std::numeric_limits<double>::infinity();   // (revolute joints only)
 };
 
 // A serial chain: base, then joints in order from the base to the tip.

@@ -313,6 +313,11 @@ class Loader {
       if (j->limits) {
         joint.effort_limit = j->limits->effort;
         joint.velocity_limit = j->limits->velocity;
+        // URDF gives lower = upper = 0 when the limits are absent; continuous joints have none.
+        if (j->type == urdf::Joint::REVOLUTE && j->limits->lower < j->limits->upper) {
+          joint.position_lower = j->limits->lower;
+          joint.position_upper = j->limits->upper;
+        }
       }
       out.joints.push_back(joint);
       const urdf::LinkConstSharedPtr child = model_->getLink(j->child_link_name);

@@ -14,6 +14,7 @@
 #include "ff/hal/sim/virtual_can_bus.hpp"
 #include "ff/joint_counts.hpp"
 #include "model/free_floating_model.hpp"
+#include "fault_telemetry.hpp"
 #include "progress.hpp"
 #include "run_log.hpp"
 #include "setup.hpp"
@@ -88,7 +89,11 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   const auto model = std::make_unique<model::Model<N>>(params);
   auto master = std::make_unique<canopen::CanopenMaster<N>>(fw_port, master_config);
   ManualClock clock;
-  auto exec = std::make_unique<executive::Executive<N>>(*model, executive_config(scenario, mode), *master, *master, clock);
+  executive::ExecutiveConfig exec_config = executive_config(scenario, mode);
+  exec_config.drive_control = master.get();
+  exec_config.link = master.get();
+  auto exec = std::make_unique<executive::Executive<N>>(*model, exec_config, *master, *master, clock,
+                                                        fault_config<N>(scenario, mode, drive));
   if (const executive::ExecutiveStatus st = exec->init(); st != executive::ExecutiveStatus::kOk) {
     result.error = scenario.source_file + ": the executive refused the configuration: " + executive::to_string(st);
     return result;
@@ -114,6 +119,8 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   BusObserver observer(candump.is_open() ? &candump : nullptr);
   bus.set_monitor(&observer);
   Progress progress(options.progress, log.result().summary, scenario.duration);
+  FaultTelemetry telemetry(scenario.rates.inner_period, -1.0);
+  if (!telemetry.open(options.out_dir, result.error)) return result;
 
   // Start-up: one master poll per millisecond; the emulators answer within the same millisecond.
   std::uint64_t t = 0;
@@ -172,6 +179,7 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
     if (running) {
       bus.advance_to(std::max(tpdos_in, t) + compute_ns);  // the firmware's modelled compute time
       exec->step();
+      telemetry.record<N>(exec->last_record(), exec->fault_log(), log.result().summary);
       bus.deliver_all();
       ++k;
       progress.update(static_cast<double>(k) * t1);
@@ -199,6 +207,7 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   s.tpdo_missing = master->counters().tpdo_missing;
   s.command_saturated = master->counters().command_saturated;
   candump.close();
+  telemetry.finish(exec->counters(), exec->mode(), s);
   log.finish(plant.plant(), progress.elapsed(), result);
   return result;
 }

@@ -89,7 +89,11 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
   mc.cycle_period_s = scenario.rates.inner_period;
   const auto model = std::make_unique<model::Model<N>>(params);
   auto master = std::make_unique<canopen::CanopenMaster<N>>(port, mc);
-  auto exec = std::make_unique<executive::Executive<N>>(*model, executive_config(scenario, o.mode), *master, *master, clock);
+  executive::ExecutiveConfig exec_config = executive_config(scenario, o.mode);
+  exec_config.drive_control = master.get();
+  exec_config.link = master.get();
+  auto exec = std::make_unique<executive::Executive<N>>(*model, exec_config, *master, *master, clock,
+                                                        fault_config<N>(scenario, o.mode, o.drive));
   if (exec->init() != executive::ExecutiveStatus::kOk) {
     std::fprintf(stderr, "freefloat-fw: error: %s: the executive refused the configuration\n", scenario.source_file.c_str());
     return 2;

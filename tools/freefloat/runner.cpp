@@ -14,6 +14,7 @@
 #include "ff/joint_counts.hpp"
 #include "model/free_floating_model.hpp"
 #include "bus_run.hpp"
+#include "fault_telemetry.hpp"
 #include "progress.hpp"
 #include "run_log.hpp"
 #include "setup.hpp"
@@ -35,7 +36,8 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
   // The firmware objects are built once, before the loop, and never allocate after.
   const auto model = std::make_unique<model::Model<N>>(params);
   hal::sim::LockstepPort port(N);
-  auto exec = std::make_unique<executive::Executive<N>>(*model, executive_config(scenario, mode), port, port, port);
+  auto exec = std::make_unique<executive::Executive<N>>(*model, executive_config(scenario, mode), port, port, port,
+                                                        fault_config<N>(scenario, mode, drive));
   if (const executive::ExecutiveStatus st = exec->init(); st != executive::ExecutiveStatus::kOk) {
     result.error = scenario.source_file + ": the executive refused the configuration: " + executive::to_string(st);
     return result;
@@ -44,14 +46,17 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
   RunLog log(scenario, options, mode, drive, "direct");
   if (!log.open(*plant, result.error)) return result;
   Progress progress(options.progress, log.result().summary, scenario.duration);
-
   const double t1 = scenario.rates.inner_period;
+  FaultTelemetry telemetry(t1, -1.0);
+  if (!telemetry.open(options.out_dir, result.error)) return result;
+
   const auto frames = static_cast<long>(std::lround(scenario.duration / t1));
   const auto t1_ns = static_cast<std::uint64_t>(std::llround(t1 * 1e9));
   Eigen::VectorXd command = Eigen::VectorXd::Zero(N);
   for (long k = 0; k < frames; ++k) {
     publish_to_port(port, *plant, static_cast<std::uint64_t>(k) * t1_ns);
     exec->step();
+    telemetry.record<N>(exec->last_record(), exec->fault_log(), log.result().summary);
     if (k == 0) log.record(0, *plant, command);
     const std::span<const double> cmd = port.command();
     for (int i = 0; i < N; ++i) command(i) = cmd[static_cast<std::size_t>(i)];
@@ -64,6 +69,7 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
   s.outer_steps = exec->counters().outer_steps;
   s.measurement_missing = exec->counters().measurement_missing;
   s.write_failures = exec->counters().write_failures;
+  telemetry.finish(exec->counters(), exec->mode(), s);
   log.finish(*plant, progress.elapsed(), result);
   return result;
 }
@@ -111,10 +117,25 @@ bool write_summary_json(const RunSummary& s, const std::string& path, std::strin
                 "  \"linear_momentum_drift_ns\": %.9g,\n  \"angular_momentum_drift_nms\": %.9g,\n"
                 "  \"wall_time_s\": %.6g,\n  \"real_time_factor\": %.6g,\n"
                 "  \"frames\": %llu,\n  \"outer_steps\": %llu,\n  \"measurement_missing\": %llu,\n"
-                "  \"write_failures\": %llu\n}\n",
+                "  \"write_failures\": %llu,\n",
                 s.linear_momentum_drift, s.angular_momentum_drift, s.wall_time, s.real_time_factor, s.frames,
                 s.outer_steps, s.measurement_missing, s.write_failures);
   f << buf;
+  std::snprintf(buf, sizeof buf,
+                "  \"fault_protection\": {\n    \"final_mode\": \"%s\",\n    \"telemetry_records\": %llu,\n"
+                "    \"telemetry_gaps\": %llu,\n    \"fault_events\": %llu,\n    \"fault_events_lost\": %llu,\n"
+                "    \"degraded_frame\": %lld,\n    \"safe_hold_frame\": %lld,\n    \"disabled_frame\": %lld,\n"
+                "    \"commands_clamped\": %llu,\n    \"drive_requests\": %llu,\n    \"detections\": [",
+                s.final_mode.c_str(), s.telemetry_records, s.telemetry_gaps, s.fault_events, s.fault_events_lost,
+                s.degraded_frame, s.safe_hold_frame, s.disabled_frame, s.commands_clamped, s.drive_requests);
+  f << buf;
+  for (std::size_t i = 0; i < s.detections.size(); ++i) {
+    const RunSummary::Detection& d = s.detections[i];
+    std::snprintf(buf, sizeof buf, "%s\n      {\"fault\": \"%s\", \"source\": %d, \"frame\": %lld, \"t_s\": %.6f, \"latency_ms\": %.3f}",
+                  i ? "," : "", d.fault.c_str(), d.source, d.frame, d.time, d.latency_ms);
+    f << buf;
+  }
+  f << (s.detections.empty() ? "]\n  }\n}\n" : "\n    ]\n  }\n}\n");
   if (!f) {
     error = path + ": write failed";
     return false;

@@ -49,6 +49,23 @@ struct RunSummary {
   double compute_budget_us = 0.0;     // modelled firmware time between the last TPDO and the RPDOs
   unsigned long long can_frames = 0, sdo_transfers = 0, tpdo_missing = 0, command_saturated = 0;
   std::string candump;                // path of the run's candump -L log, if written
+  // Fault protection (issue 6), from the executive's telemetry records and fault log.
+  std::string final_mode = "nominal";
+  unsigned long long telemetry_records = 0;  // one per frame
+  unsigned long long telemetry_gaps = 0;     // sequence numbers that did not follow the previous one
+  unsigned long long fault_events = 0;       // events in the fault log (faults and mode changes)
+  unsigned long long fault_events_lost = 0;  // events that left the ring before they were read
+  long long degraded_frame = -1, safe_hold_frame = -1, disabled_frame = -1;  // first frame of each mode
+  unsigned long long commands_clamped = 0, drive_requests = 0, drive_request_failures = 0;
+  struct Detection {
+    std::string fault;
+    int source = -1;          // joint 0..N-1, node N (navigation), -1: none
+    long long frame = -1;     // first frame it was present in
+    double time = 0.0;        // s after frame 0
+    double latency_ms = -1.0; // from the first injected fault's start, if the scenario has one
+  };
+  std::vector<Detection> detections;  // first occurrence of each fault, in order
+  std::string events;                 // path of events.csv, if written
 };
 
 struct RunResult {

@@ -7,6 +7,7 @@
 #include "description/converters.hpp"
 #include "drives/bus_plant.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
+#include "ff/joint_counts.hpp"
 
 namespace ff::tools {
 
@@ -36,6 +37,30 @@ executive::ExecutiveConfig executive_config(const Scenario& s, Mode mode) {
   }
   return c;
 }
+
+template <int N>
+fault::FaultConfig<N> fault_config(const Scenario& s, Mode mode, VelocityDrive drive) {
+  fault::FaultConfig<N> c;
+  for (int i = 0; i < N && i < static_cast<int>(s.robot.joints.size()); ++i) {
+    const description::Joint& j = s.robot.joints[static_cast<std::size_t>(i)];
+    c.position_min(i) = j.position_lower;
+    c.position_max(i) = j.position_upper;
+    if (j.velocity_limit > 0.0) c.velocity_max(i) = j.velocity_limit;
+    double torque = j.effort_limit > 0.0 ? j.effort_limit : fault::FaultConfig<N>::kNoLimit;
+    if (static_cast<std::size_t>(i) < s.drives.torque_limit.size()) torque = s.drives.torque_limit[static_cast<std::size_t>(i)];
+    if (mode == Mode::kTorque) {
+      c.command_max(i) = torque;
+    } else if (j.velocity_limit > 0.0) {
+      c.command_max(i) = j.velocity_limit;
+    }
+    if (mode == Mode::kTorque || drive == VelocityDrive::kPi) c.torque_max(i) = 1.1 * torque;
+  }
+  return c;
+}
+
+#define FF_INSTANTIATE(N) template fault::FaultConfig<N> fault_config<N>(const Scenario&, Mode, VelocityDrive);
+FF_FOR_EACH_JOINT_COUNT(FF_INSTANTIATE)
+#undef FF_INSTANTIATE
 
 sim::PlantConfig plant_config(const Scenario& s, Mode mode, VelocityDrive drive) {
   const auto n = static_cast<Eigen::Index>(s.robot.joints.size());

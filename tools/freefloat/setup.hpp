@@ -14,6 +14,14 @@ class LockstepPort;
 namespace ff::tools {
 
 executive::ExecutiveConfig executive_config(const description::Scenario& s, description::Mode mode);
+// The fault protection's limits from the robot and the scenario's drives: position limits from the
+// URDF, the velocity limit from the URDF (checked on the measurement; it is also the command limit
+// in velocity input), the torque limit of the scenario's drives (else the URDF effort) as the
+// command limit in torque input, and 1.1 times it on the torque the drive reports (not checked with
+// the ideal velocity drive, whose torque is whatever the velocity step takes).
+template <int N>
+fault::FaultConfig<N> fault_config(const description::Scenario& s, description::Mode mode,
+                                   description::VelocityDrive drive);
 sim::PlantConfig plant_config(const description::Scenario& s, description::Mode mode, description::VelocityDrive drive);
 // The plant at the scenario's initial state (zero momentum unless the base twist is given).
 std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, description::Mode mode,

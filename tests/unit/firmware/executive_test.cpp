@@ -21,16 +21,20 @@ ExecutiveConfig paper_config(InputMode mode) {
   return c;
 }
 
-void publish_rest_state(hal::sim::LockstepPort& port, const double* q, std::size_t n) {
+// The arm at rest, sampled now (t_ns), as the port's clock says.
+void publish_rest_state(hal::sim::LockstepPort& port, const double* q, std::size_t n, std::uint64_t t_ns = 0) {
   std::array<hal::JointMeasurement, 16> m{};
   for (std::size_t i = 0; i < n; ++i) {
     m[i].position_rad = q[i];
+    m[i].stamp_ns = t_ns;
     m[i].health = hal::JointHealth::kOk;
   }
   port.publish_joints(std::span<const hal::JointMeasurement>(m.data(), n));
   hal::BaseNavState nav;
+  nav.stamp_ns = t_ns;
   nav.health = hal::NavHealth::kOk;
   port.publish_navigation(nav);
+  port.set_time_ns(t_ns);
 }
 
 TEST(Executive, RejectsPortWithWrongJointCount) {
@@ -60,18 +64,30 @@ TEST(Executive, NoMeasurementMeansNoCommand) {
   hal::sim::LockstepPort port(3);
   Executive<3> exec(model, paper_config(InputMode::kVelocity), port, port, port);
   ASSERT_EQ(exec.init(), ExecutiveStatus::kOk);
-  EXPECT_EQ(exec.step(), ExecutiveStatus::kMeasurementMissing);
-  EXPECT_EQ(port.write_count(), 0u);
-  EXPECT_EQ(exec.counters().measurement_missing, 1u);
-  // A drive reporting a fault also withholds the command.
+  // A joint sample missing: no law runs, nothing is sent (degraded; it escalates if it persists).
   const double q[3] = {0.78, -1.57, 0.78};
   publish_rest_state(port, q, 3);
   std::array<hal::JointMeasurement, 3> m{};
   for (auto& s : m) s.health = hal::JointHealth::kOk;
-  m[1].health = hal::JointHealth::kDriveFault;
+  m[1].health = hal::JointHealth::kNoData;
   port.publish_joints(m);
   EXPECT_EQ(exec.step(), ExecutiveStatus::kMeasurementMissing);
   EXPECT_EQ(port.write_count(), 0u);
+  EXPECT_EQ(exec.counters().measurement_missing, 1u);
+  EXPECT_EQ(exec.mode(), fault::SafetyMode::kDegraded);
+  // A drive reporting a fault withholds the law's command too, and puts the arm in safe hold: the
+  // only command is the hold (zero joint velocity).
+  m[1].health = hal::JointHealth::kDriveFault;
+  port.publish_joints(m);
+  EXPECT_EQ(exec.step(), ExecutiveStatus::kSafeHold);
+  EXPECT_EQ(port.write_count(), 1u);
+  for (double c : port.command()) EXPECT_EQ(c, 0.0);
+  // With nothing from the port at all (a fresh executive), the same.
+  hal::sim::LockstepPort empty(3);
+  Executive<3> exec2(model, paper_config(InputMode::kVelocity), empty, empty, empty);
+  ASSERT_EQ(exec2.init(), ExecutiveStatus::kOk);
+  EXPECT_EQ(exec2.step(), ExecutiveStatus::kSafeHold);  // no navigation ever: stale
+  EXPECT_EQ(exec2.counters().measurement_missing, 1u);
 }
 
 TEST(Executive, TorqueModeSendsOncePerOuterPeriodVelocityModeEveryFrame) {
@@ -83,7 +99,7 @@ TEST(Executive, TorqueModeSendsOncePerOuterPeriodVelocityModeEveryFrame) {
     Executive<3> exec(model, paper_config(mode), port, port, port);
     ASSERT_EQ(exec.init(), ExecutiveStatus::kOk);
     for (int k = 0; k < 100; ++k) {
-      port.set_time_ns(static_cast<std::uint64_t>(k) * 1'000'000u);
+      publish_rest_state(port, q, 3, static_cast<std::uint64_t>(k) * 1'000'000u);
       ASSERT_EQ(exec.step(), ExecutiveStatus::kOk);
       EXPECT_EQ(exec.last_record().sequence, static_cast<std::uint64_t>(k));
       EXPECT_EQ(exec.last_record().outer_step, k % 10 == 0);

@@ -45,7 +45,10 @@ long allocations_in_cycles(const model::ModelParams<N>& params, InputMode mode, 
   g_allocations = 0;
   g_counting = true;
   for (int k = 0; k < cycles; ++k) {
-    port.set_time_ns(static_cast<std::uint64_t>(k) * 1'000'000u);
+    const std::uint64_t t = static_cast<std::uint64_t>(k) * 1'000'000u;
+    port.set_time_ns(t);
+    for (auto& j : joints) j.stamp_ns = t;
+    nav.stamp_ns = t;
     port.publish_joints(joints);
     port.publish_navigation(nav);
     if (exec.step() != ExecutiveStatus::kOk) {

@@ -50,6 +50,8 @@ class FirmwareBody final : public CycleBody {
   bool cycle(const CycleTiming& t) override {
     const std::uint64_t a = monotonic_ns();
     port_.set_time_ns(t.index * 1'000'000u);
+    for (auto& j : joints_) j.stamp_ns = t.index * 1'000'000u;  // sampled now: fresh
+    nav_.stamp_ns = t.index * 1'000'000u;
     port_.publish_joints(joints_);
     port_.publish_navigation(nav_);
     stats_.add_phase(5, monotonic_ns() - a);

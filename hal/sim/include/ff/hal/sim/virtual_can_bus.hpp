@@ -79,6 +79,9 @@ class VirtualCanBus {
     void set_receive_own(bool on) { receive_own_ = on; }
     // Fault injection: a port in kBusOff refuses to send (kBusError); other states only report.
     void set_state(BusState s) { state_ = s; }
+    // Fault injection: while on, every send() times out (counted in counters().tx_timeouts, refused
+    // with kBusError, never on the wire), as a controller whose frames are never acknowledged.
+    void set_tx_timeout(bool on) { tx_timeout_ = on; }
     [[nodiscard]] std::size_t pending_tx() const { return tx_.size(); }
     [[nodiscard]] std::size_t rx_available() const { return rx_count_; }
     // True if the filters accept this identifier.
@@ -107,6 +110,7 @@ class VirtualCanBus {
     std::vector<CanFilter> filters_;
     bool receive_own_ = false;
     BusState state_ = BusState::kErrorActive;
+    bool tx_timeout_ = false;
     CanCounters counters_{};
   };
 

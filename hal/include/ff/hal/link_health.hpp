@@ -1,0 +1,31 @@
+#pragma once
+// The health of the link to the drives and the navigation node, as the transport sees it: the CAN
+// controller's fault-confinement state and error counters, and the node guarding (heartbeat
+// consumer) and EMCY consumer of the CANopen master. The firmware's fault monitor reads it once per
+// frame. A port without a bus (the in-process lockstep port) simply has nothing to report.
+#include <cstdint>
+
+#include "ff/hal/can_port.hpp"
+
+namespace ff::hal {
+
+struct LinkHealth {
+  BusState bus_state = BusState::kErrorActive;
+  std::uint64_t tx_timeouts = 0;     // the controller's count, since start
+  std::uint64_t send_failures = 0;   // frames the port refused (queue full, bus-off)
+  std::uint64_t rx_overflows = 0;    // frames the receive queue dropped
+  std::uint64_t error_frames = 0;    // error frames seen
+  std::uint32_t heartbeat_lost = 0;  // bit i: node i (joints 0..N-1, then navigation) is lost
+  std::uint32_t emcy_active = 0;     // bit i: node i sent an EMCY with an error code (until reset)
+  std::uint16_t last_emcy_code = 0;  // the error code of the last EMCY with an error
+  std::uint64_t emcy_received = 0;
+  std::uint64_t command_saturated = 0;  // targets that did not fit their integer object
+};
+
+class LinkMonitor {
+ public:
+  virtual ~LinkMonitor() = default;
+  virtual void link_health(LinkHealth& out) const = 0;
+};
+
+}  // namespace ff::hal
