@@ -8,6 +8,13 @@ target_include_directories(ff_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(ff_sim PUBLIC cxx_std_20)
 target_link_libraries(ff_sim PUBLIC Eigen3::Eigen PRIVATE ff_warnings)
 
+# The fault-injection spec (shared with the scenario loader, no dependencies).
+# Consumers include "faults/fault_spec.hpp".
+add_library(ff_sim_faults STATIC faults/fault_spec.cpp)
+target_include_directories(ff_sim_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_features(ff_sim_faults PUBLIC cxx_std_20)
+target_link_libraries(ff_sim_faults PRIVATE ff_warnings)
+
 # The CANopen node emulators: CiA 402 joint drives, the navigation sensor, and the bus-side plant
 # runner. Consumers include "drives/cia402_drive.hpp", "drives/bus_plant.hpp",
 # "sensors/navigation_sensor.hpp".
@@ -16,5 +23,6 @@ add_library(ff_emulators STATIC
   drives/cia402_drive.cpp
   drives/bus_plant.cpp
   sensors/navigation_sensor.cpp
+  faults/faulty_port.cpp
 )
-target_link_libraries(ff_emulators PUBLIC ff_sim ff_canopen_protocol ff_hal PRIVATE ff_warnings)
+target_link_libraries(ff_emulators PUBLIC ff_sim ff_sim_faults ff_canopen_protocol ff_hal PRIVATE ff_warnings)

@@ -1,6 +1,8 @@
 #include "drives/bus_plant.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -28,9 +30,44 @@ BusPlant::BusPlant(Plant plant, std::span<hal::CanPort* const> joint_ports, hal:
     if (j < 0 || j >= n) throw std::invalid_argument("BusPlant: silent joint " + std::to_string(j) + " out of range");
     silent_[static_cast<std::size_t>(j)] = true;
   }
+  // The faults: those on a node's frames go to its FaultyPort, the others stay here.
+  const auto nn = static_cast<std::size_t>(n);
+  std::vector<std::vector<FaultSpec>> port_faults(nn + 1);  // [n]: the navigation node
+  struct Slot {
+    bool on_port;
+    std::size_t node;
+    std::size_t index;
+  };
+  std::vector<Slot> slots;
+  for (std::size_t k = 0; k < config_.faults.size(); ++k) {
+    const FaultSpec& f = config_.faults[k];
+    if (is_controller_fault(f.type)) continue;
+    const std::string what = "BusPlant: faults[" + std::to_string(k) + "] (" + to_string(f.type) + ")";
+    std::string key, problem;
+    if (!validate_fault(f, key, problem)) throw std::invalid_argument(what + ": " + key + ": " + problem);
+    if (f.target == FaultTarget::kJoint && f.joint >= n)
+      throw std::invalid_argument(what + ": node: joint" + std::to_string(f.joint + 1) + " does not exist (" +
+                                  std::to_string(n) + " joints)");
+    const std::size_t node = f.target == FaultTarget::kJoint ? static_cast<std::size_t>(f.joint) : nn;
+    if (is_frame_fault(f.type) || f.type == FaultType::kNodeDeath || f.type == FaultType::kNavDropout) {
+      slots.push_back({true, node, port_faults[node].size()});
+      port_faults[node].push_back(f);
+    } else {
+      slots.push_back({false, node, plant_faults_.size()});
+      PlantFault pf;
+      pf.record.spec = f;
+      plant_faults_.push_back(pf);
+    }
+  }
+  joint_faulty_.resize(nn);
   for (int i = 0; i < n; ++i) {
     hal::CanPort* port = joint_ports[static_cast<std::size_t>(i)];
     if (port == nullptr) throw std::invalid_argument("BusPlant: null joint port");
+    if (!port_faults[static_cast<std::size_t>(i)].empty()) {
+      auto& fp = joint_faulty_[static_cast<std::size_t>(i)];
+      fp = std::make_unique<FaultyPort>(*port, port_faults[static_cast<std::size_t>(i)]);
+      port = fp.get();
+    }
     Cia402DriveConfig dc;
     if (config_.drives.empty()) {
       dc.node_id = static_cast<std::uint8_t>(co::kFirstJointNode + i);
@@ -38,9 +75,23 @@ BusPlant::BusPlant(Plant plant, std::span<hal::CanPort* const> joint_ports, hal:
     } else {
       dc = config_.drives[static_cast<std::size_t>(i)];
     }
+    if (!(dc.brake_damping_nms >= 0.0) || !std::isfinite(dc.brake_damping_nms))
+      throw std::invalid_argument("BusPlant: drives[" + std::to_string(i) + "].brake_damping_nms must be finite and >= 0");
     drives_.push_back(std::make_unique<Cia402Drive>(*port, dc));
   }
-  nav_ = std::make_unique<NavigationSensor>(nav_port, config_.nav);
+  hal::CanPort* nav = &nav_port;
+  if (!port_faults[nn].empty()) {
+    nav_faulty_ = std::make_unique<FaultyPort>(nav_port, port_faults[nn]);
+    nav = nav_faulty_.get();
+  }
+  nav_ = std::make_unique<NavigationSensor>(*nav, config_.nav);
+  for (const Slot& sl : slots) {
+    if (!sl.on_port) {
+      log_slots_.push_back({nullptr, sl.index});
+    } else {
+      log_slots_.push_back({sl.node == nn ? nav_faulty_.get() : joint_faulty_[sl.node].get(), sl.index});
+    }
+  }
   plant_.set_drive_kind(DriveKind::kTorque);  // torque off until every drive is enabled
   command_ = Eigen::VectorXd::Zero(n);
 }
@@ -73,28 +124,111 @@ void BusPlant::boot(std::uint64_t now_ns) {
 bool BusPlant::poll(std::uint64_t now_ns) {
   bool any = false;
   bool all = true;
-  for (auto& d : drives_) {
-    if (!d->booted()) continue;
-    const bool s = d->process_rx(now_ns);
+  for (std::size_t i = 0; i < drives_.size(); ++i) {
+    if (!drives_[i]->booted()) continue;
+    const bool s = drives_[i]->process_rx(now_ns);
+    if (s && joint_faulty_[i]) joint_faulty_[i]->begin_cycle(now_ns);
     any = any || s;
     all = all && s;
   }
   if (nav_->booted()) {
     const bool s = nav_->process_rx(now_ns);
+    if (s && nav_faulty_) nav_faulty_->begin_cycle(now_ns);
     any = any || s;
     all = all && s;
   }
   if (!any) {
     tick(now_ns);
+    end_cycles();
     return false;
   }
   if (!all) ++stats_.sync_mismatches;
   ++stats_.syncs;
   if (first_sync_done_) advance();
   first_sync_done_ = true;
+  apply_faults(now_ns);
   publish(now_ns);
   tick(now_ns);
+  end_cycles();
   return true;
+}
+
+void BusPlant::end_cycles() {
+  for (auto& p : joint_faulty_)
+    if (p) p->end_cycle();
+  if (nav_faulty_) nav_faulty_->end_cycle();
+}
+
+void BusPlant::start_faults(std::uint64_t t0_ns) {
+  if (faults_started_) return;
+  faults_started_ = true;
+  faults_t0_ns_ = t0_ns;
+  for (auto& p : joint_faulty_)
+    if (p) p->start(t0_ns);
+  if (nav_faulty_) nav_faulty_->start(t0_ns);
+}
+
+std::uint64_t BusPlant::plant_fault_frames(const PlantFault& pf) const {
+  if (pf.record.spec.type == FaultType::kStuckEncoder)
+    return drives_[static_cast<std::size_t>(pf.record.spec.joint)]->counters().tpdos - pf.frames_before;
+  if (pf.record.spec.type == FaultType::kNavNan) return nav_->frames_sent() - pf.frames_before;
+  return 0;
+}
+
+void BusPlant::apply_faults(std::uint64_t now_ns) {
+  // A dead node's brake holds.
+  for (std::size_t i = 0; i < drives_.size(); ++i)
+    drives_[i]->hold_brake(joint_faulty_[i] != nullptr && joint_faulty_[i]->node_death_active());
+  if (!faults_started_) return;
+  for (PlantFault& pf : plant_faults_) {
+    FaultRecord& r = pf.record;
+    const FaultSpec& f = r.spec;
+    Cia402Drive* drive = f.target == FaultTarget::kJoint ? drives_[static_cast<std::size_t>(f.joint)].get() : nullptr;
+    if (!r.started && now_ns >= faults_t0_ns_ + fault_start_ns(f)) {
+      r.started = true;
+      r.start_ns = now_ns;
+      pf.active = true;
+      switch (f.type) {
+        case FaultType::kStuckEncoder:
+          pf.frames_before = drive->counters().tpdos;
+          drive->set_stuck_encoder(true);
+          break;
+        case FaultType::kDriveFault: drive->inject_fault(f.emcy_code, f.duration_s > 0.0); break;
+        case FaultType::kLeaveOperation: drive->leave_operation(); break;
+        case FaultType::kNavNan: pf.frames_before = nav_->frames_sent(); break;
+        default: break;
+      }
+    }
+    const std::uint64_t end = fault_end_ns(f);
+    if (pf.active && end != 0 && now_ns >= faults_t0_ns_ + end) {
+      r.frames = plant_fault_frames(pf);
+      pf.active = false;
+      r.ended = true;
+      r.end_ns = now_ns;
+      if (f.type == FaultType::kStuckEncoder) drive->set_stuck_encoder(false);
+      if (f.type == FaultType::kDriveFault) drive->clear_fault_condition();
+    }
+  }
+}
+
+bool BusPlant::nav_nan_active() const {
+  for (const PlantFault& pf : plant_faults_)
+    if (pf.active && pf.record.spec.type == FaultType::kNavNan) return true;
+  return false;
+}
+
+std::vector<FaultRecord> BusPlant::fault_log() const {
+  std::vector<FaultRecord> out;
+  for (const LogSlot& sl : log_slots_) {
+    if (sl.port != nullptr) {
+      out.push_back(sl.port->records()[sl.index]);
+    } else {
+      const PlantFault& pf = plant_faults_[sl.index];
+      out.push_back(pf.record);
+      if (pf.active) out.back().frames = plant_fault_frames(pf);
+    }
+  }
+  return out;
 }
 
 void BusPlant::advance() {
@@ -129,7 +263,17 @@ void BusPlant::publish(std::uint64_t now_ns) {
     const auto k = static_cast<Eigen::Index>(i);
     drives_[i]->publish(JointSample{st.q(k), st.dq(k), tau.size() == st.q.size() ? tau(k) : 0.0}, now_ns);
   }
-  if (nav_->booted()) nav_->publish(nav_state(st, now_ns), now_ns);
+  if (nav_->booted()) {
+    hal::BaseNavState nav = nav_state(st, now_ns);
+    if (nav_nan_active()) {  // the nav_nan fault: the solution is NaN, the node encodes what it has
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      nav.position_m = {nan, nan, nan};
+      nav.velocity_m_s = {nan, nan, nan};
+      nav.angular_velocity_rad_s = {nan, nan, nan};
+      nav.attitude_wxyz = {nan, nan, nan, nan};
+    }
+    nav_->publish(nav, now_ns);
+  }
 }
 
 void BusPlant::tick(std::uint64_t now_ns) {

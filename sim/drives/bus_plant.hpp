@@ -20,7 +20,29 @@
 // of an enabled CST drive and 0 N·m for every other joint: a disabled drive is torque off (the
 // joint free-wheels), and so, while the drives disagree (some CSV and some not), is a CSV joint
 // (counted in stats().mixed_cycles). Before the master has enabled all drives the robot therefore
-// floats with zero joint torque.
+// floats with zero joint torque. A braked drive (Fault, or a dead node: see "Drive protection" in
+// cia402_drive.hpp) demands velocity 0 in CSV, so with the other joints in CSV the plant stays in
+// the velocity kind; in CST it demands the damping torque, a torque like the others.
+//
+// Fault injection (config.faults, the scenario's `faults:`; the controller faults are the runner's
+// and are skipped here). Nothing is active before start_faults(t0), t0 = the time of the run's
+// frame 0; times in the specs are relative to it. A node that a frame fault or node death /
+// nav dropout targets gets a FaultyPort around its port (faults/faulty_port.hpp); a node that no
+// fault targets keeps its port as given, so a run without faults is the run it always was. At each
+// SYNC, after the plant has advanced and before the nodes publish, BusPlant applies:
+//   stuck_encoder    set_stuck_encoder(): this SYNC's sample is the last true position; at the end
+//                    the encoder reads the joint again;
+//   drive_fault      inject_fault(emcy_code): EMCY, Fault reaction → Fault, the joint brakes; with a
+//                    duration the cause persists (a fault reset leaves the drive in Fault) until
+//                    at + duration; duration 0: a transient fault that a fault reset clears;
+//   leave_operation  the drive → Switch on disabled without fault bit or EMCY (torque off; the
+//                    duration is not used: the master has to re-enable it);
+//   node_death       (a joint) the FaultyPort swallows every frame and the drive's brake holds; at
+//                    the end the node resumes (sends again, brake released) in whatever state the
+//                    frames it kept receiving left it;
+//   nav_nan          the navigation node is given an all-NaN solution (see navigation_sensor.hpp
+//                    for what it sends: zero fields, flags invalid | saturated).
+// fault_log() says what was injected when.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -31,6 +53,8 @@
 
 #include "drives/cia402_drive.hpp"
 #include "dynamics/plant.hpp"
+#include "faults/fault_spec.hpp"
+#include "faults/faulty_port.hpp"
 #include "sensors/navigation_sensor.hpp"
 
 namespace ff::sim {
@@ -46,6 +70,9 @@ struct BusPlantConfig {
   // Nodes that never boot (stay silent), to test the master's start-up timeout.
   std::vector<int> silent_joints;
   bool silent_nav = false;
+  // The scenario's faults; the controller faults (is_controller_fault) are skipped. Each is checked
+  // (validate_fault, joint in range): a bad one throws std::invalid_argument.
+  std::vector<FaultSpec> faults;
 };
 
 struct BusPlantStats {
@@ -71,6 +98,15 @@ class BusPlant {
   // handles the other frames, sends due heartbeats and returns false. Call it until it returns
   // false: each true is one SYNC handled, so a backlog of SYNCs is worked off one cycle at a time.
   bool poll(std::uint64_t now_ns);
+  // The run's frame 0 is at t0_ns (the caller's clock, as given to poll()): the faults' times count
+  // from it. Before the first call no fault is active. Calling it again restarts nothing.
+  void start_faults(std::uint64_t t0_ns);
+  // One record per fault of config.faults that BusPlant handles (controller faults left out), in
+  // their order: started / ended, at which poll time, frames affected.
+  [[nodiscard]] std::vector<FaultRecord> fault_log() const;
+  // The FaultyPort around joint i's / the nav node's port, or nullptr if no fault targets it.
+  [[nodiscard]] const FaultyPort* faulty_port(int joint) const { return joint_faulty_[static_cast<std::size_t>(joint)].get(); }
+  [[nodiscard]] const FaultyPort* nav_faulty_port() const { return nav_faulty_.get(); }
 
   [[nodiscard]] Plant& plant() { return plant_; }
   [[nodiscard]] const Plant& plant() const { return plant_; }
@@ -89,6 +125,22 @@ class BusPlant {
   void advance();
   void publish(std::uint64_t now_ns);
   void tick(std::uint64_t now_ns);
+  void apply_faults(std::uint64_t now_ns);
+  void end_cycles();
+  [[nodiscard]] bool nav_nan_active() const;
+
+  // Where fault_log()'s entry i lives: in a FaultyPort (port != nullptr, its record `index`) or in
+  // plant_faults_[index].
+  struct LogSlot {
+    const FaultyPort* port = nullptr;
+    std::size_t index = 0;
+  };
+  struct PlantFault {
+    FaultRecord record;
+    bool active = false;
+    std::uint64_t frames_before = 0;  // the drive's TPDOs / nav frames when it started
+  };
+  [[nodiscard]] std::uint64_t plant_fault_frames(const PlantFault& pf) const;
 
   Plant plant_;
   BusPlantConfig config_;
@@ -96,6 +148,12 @@ class BusPlant {
   std::vector<std::unique_ptr<Cia402Drive>> drives_;
   std::unique_ptr<NavigationSensor> nav_;
   std::vector<bool> silent_;
+  std::vector<std::unique_ptr<FaultyPort>> joint_faulty_;  // per joint, null if no fault targets it
+  std::unique_ptr<FaultyPort> nav_faulty_;
+  std::vector<PlantFault> plant_faults_;
+  std::vector<LogSlot> log_slots_;
+  bool faults_started_ = false;
+  std::uint64_t faults_t0_ns_ = 0;
   Eigen::VectorXd command_;
   bool first_sync_done_ = false;
   BusPlantStats stats_;

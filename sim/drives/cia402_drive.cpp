@@ -106,6 +106,17 @@ std::uint16_t Cia402Drive::statusword() const {
 
 JointDemand Cia402Drive::demand() const {
   JointDemand d;
+  const bool faulted = state_ == DriveState::kFaultReactionActive || state_ == DriveState::kFault;
+  if (faulted || brake_hold_) {  // the brake (see "Drive protection" in the header)
+    if (mode() == co::OperationMode::kCsv) {
+      d.kind = JointDemandKind::kVelocity;
+      d.value = 0.0;
+    } else if (mode() == co::OperationMode::kCst) {
+      d.kind = JointDemandKind::kTorque;
+      d.value = -config_.brake_damping_nms * last_velocity_;
+    }
+    return d;
+  }
   const bool enabled = state_ == DriveState::kOperationEnabled;
   const bool quick_stop = state_ == DriveState::kQuickStopActive;
   if (!enabled && !quick_stop) return d;
@@ -124,7 +135,7 @@ void Cia402Drive::apply_controlword(std::uint16_t cw) {
   controlword_ = cw;
   const bool reset_edge = (cw & 0x80u) != 0 && (previous & 0x80u) == 0;
   if (state_ == DriveState::kFault) {
-    if (reset_edge) {  // transition 15
+    if (reset_edge && !fault_condition_) {  // transition 15 (not while the cause persists)
       state_ = DriveState::kSwitchOnDisabled;
       error_code_ = 0;
       set_error_register(0);
@@ -165,15 +176,37 @@ void Cia402Drive::apply_controlword(std::uint16_t cw) {
     default:
       break;
   }
+  if (state_ != DriveState::kOperationEnabled) sync_armed_ = false;  // the SYNC watch (see the header)
 }
 
-void Cia402Drive::inject_fault(std::uint16_t code) {
+void Cia402Drive::inject_fault(std::uint16_t code, bool persistent) {
   if (!booted()) return;
   error_code_ = code;
+  if (persistent) fault_condition_ = true;
   const auto reg = static_cast<std::uint8_t>(error_register() | error_register_for(code));
   set_error_register(reg);
-  if (state_ != DriveState::kFault) state_ = DriveState::kFaultReactionActive;  // torque off at once
+  if (state_ != DriveState::kFault) state_ = DriveState::kFaultReactionActive;  // brakes at once
+  sync_armed_ = false;
   send_emcy(code, reg);
+}
+
+void Cia402Drive::leave_operation() {
+  switch (state_) {
+    case DriveState::kReadyToSwitchOn:
+    case DriveState::kSwitchedOn:
+    case DriveState::kOperationEnabled:
+    case DriveState::kQuickStopActive:
+      state_ = DriveState::kSwitchOnDisabled;
+      sync_armed_ = false;
+      break;
+    default:
+      break;
+  }
+}
+
+void Cia402Drive::set_stuck_encoder(bool on) {
+  if (on && !stuck_) stuck_latch_ = true;  // latched from the next sample
+  stuck_ = on;
 }
 
 void Cia402Drive::complete_fault_reaction() {
@@ -483,6 +516,8 @@ void Cia402Drive::on_frame(const hal::CanFrame& f) {
 
 void Cia402Drive::on_sync(std::uint8_t counter) {
   complete_fault_reaction();
+  last_sync_ns_ = now_ns();
+  if (state_ == DriveState::kOperationEnabled) sync_armed_ = true;
   const bool op = operational();
   if (op) {
     for (Rpdo& r : rpdo_) {
@@ -513,7 +548,13 @@ void Cia402Drive::on_sync(std::uint8_t counter) {
 
 void Cia402Drive::publish(const JointSample& sample, std::uint64_t now_ns) {
   bool saturated = false;
-  position_counts_ = co::to_fixed<std::int32_t>(sample.position, co::kRadPerCount, saturated);
+  if (!stuck_ || stuck_latch_) position_counts_ = co::to_fixed<std::int32_t>(sample.position, co::kRadPerCount, saturated);
+  if (stuck_latch_) {
+    stuck_counts_ = position_counts_;
+    stuck_latch_ = false;
+  }
+  if (stuck_) position_counts_ = stuck_counts_;
+  last_velocity_ = sample.velocity;
   if (config_.velocity_feedback == VelocityFeedback::kEncoderDifference) {
     double v = 0.0;
     if (have_previous_sample_ && now_ns > previous_sample_ns_) {
@@ -538,8 +579,14 @@ void Cia402Drive::publish(const JointSample& sample, std::uint64_t now_ns) {
   service_event_tpdos();
 }
 
-void Cia402Drive::on_tick(std::uint64_t /*now_ns*/) {
+void Cia402Drive::on_tick(std::uint64_t now_ns) {
   complete_fault_reaction();
+  if (state_ != DriveState::kOperationEnabled) sync_armed_ = false;
+  if (sync_armed_ && config_.sync_timeout_ms > 0 && now_ns > last_sync_ns_ &&
+      now_ns - last_sync_ns_ > static_cast<std::uint64_t>(config_.sync_timeout_ms) * 1000000u) {
+    ++sync_timeouts_;
+    inject_fault(co::emcy::kCommunication);  // SYNC loss: the drive protects itself (→ Fault at the next tick)
+  }
   service_event_tpdos();
 }
 
@@ -583,6 +630,8 @@ void Cia402Drive::on_reset_application() {
   applied_torque_ = 0;
   rated_torque_mnm_ = config_.rated_torque_mnm;
   error_code_ = 0;
+  fault_condition_ = false;
+  sync_armed_ = false;
 }
 
 }  // namespace ff::sim

@@ -44,8 +44,34 @@
 // state per write); 0x07 in Operation enabled → Switched on; 0x00 → Switch on disabled; 0x02 from
 // Operation enabled → Quick stop active (quick stop option 6: hold zero velocity / zero torque and
 // stay; 0x0F → Operation enabled, 0x00 → Switch on disabled); a fault → Fault reaction active
-// (torque off at once) → Fault at the next SYNC or tick(); a rising edge of bit 7 in Fault →
-// Switch on disabled. NMT state changes do not act on the power state machine.
+// (the joint brakes at once, see "Drive protection") → Fault at the next SYNC or tick(); a rising
+// edge of bit 7 in Fault → Switch on disabled (unless the fault condition persists, see
+// inject_fault()). NMT state changes do not act on the power state machine.
+//
+// Drive protection, so that a joint comes to rest even when the master cannot reach its drive:
+//   * Brake. In Fault reaction active and Fault, and while hold_brake() is on (a node that died:
+//     its CAN side is gone but its servo and brake are not), the joint brakes instead of
+//     free-wheeling. In CSV the demand is velocity 0 (JointDemandKind::kVelocity, 0): the velocity
+//     loop stops the joint, and a braked CSV joint keeps the plant in the velocity kind when the
+//     other joints hold zero velocity. In CST it is a damping torque -b·q̇ (kTorque), with
+//     b = brake_damping_nms and q̇ the velocity of the drive's last sample (held over the cycle).
+//     Without a mode (neither CSV nor CST) it stays torque off. This stands for a real servo's
+//     fault reaction: a quick-stop ramp to zero velocity, then the holding brake. (Before issue 6
+//     a faulted drive was torque off: the joint kept its speed.)
+//   * SYNC loss. A drive in Operation enabled that has received a SYNC in Operation enabled and
+//     then sees none for more than sync_timeout_ms (checked at every tick()) faults itself with
+//     EMCY 0x8100 (communication) and brakes. The watch is armed by the first SYNC received in
+//     Operation enabled (a drive enabled before the master's first SYNC is not timed out) and
+//     disarmed when the drive leaves Operation enabled.
+//
+// The damping default, b = 5e4 N·m·s/rad: with the torque held over T = 1 ms and H* q̈ = -b q̇, the
+// joint velocities evolve per cycle as q̇(k+1) ≈ (I - T b H*⁻¹) q̇(k), whose eigenvalues are
+// 1 - T b / λ_i(H*). For the paper robot (H* diagonal 420..1441 kg·m², smallest eigenvalue
+// λ_min = 109 kg·m²) that is stable for b < 2 λ_min / T = 2.18e5 and free of sign flips for
+// b <= λ_min / T = 1.09e5; b = 5e4 keeps a factor 2 below the latter (configurations whose λ_min
+// drops to 50 kg·m² still decay monotonically) and stops the slowest mode with a time constant
+// λ_max / b of a few tens of ms. The torque is -b·q̇: 5 kN·m at 0.1 rad/s (the plant's torque
+// limit applies).
 // Statusword = statusword_for(state) | bit 9 remote (always) | bit 4 voltage enabled (Ready to
 // switch on, Switched on, Operation enabled, Quick stop active): 0x0240, 0x0231, 0x0233, 0x0237,
 // 0x0217, fault reaction 0x021F, fault 0x0208.
@@ -85,6 +111,10 @@ struct Cia402DriveConfig {
   std::uint32_t rated_torque_mnm = hal::canopen::kDefaultRatedTorqueMnm;  // default of 0x6076
   VelocityFeedback velocity_feedback = VelocityFeedback::kQuantized;
   NodeIdentity identity{0x00000F1F, 0x00000402, 0x00010000, 0};
+  // Brake in CST (see "Drive protection"): damping torque -b·q̇, N·m·s/rad, >= 0.
+  double brake_damping_nms = 5e4;
+  // SYNC loss: fault with EMCY 0x8100 after this long without SYNC in Operation enabled; 0: off.
+  std::uint32_t sync_timeout_ms = 5;
 };
 
 class Cia402Drive : public CanopenSlave {
@@ -100,7 +130,19 @@ class Cia402Drive : public CanopenSlave {
   void publish(const JointSample& sample, std::uint64_t now_ns);
   // A drive fault (e.g. 0x2300 over-current, 0x7305 encoder): EMCY [code, error register], error
   // register bit 0 (+ the class bit of the code), 0x603F = code, Fault reaction active → Fault.
-  void inject_fault(std::uint16_t code);
+  // With `persistent`, the fault condition stays until clear_fault_condition(): a fault reset
+  // meanwhile leaves the drive in Fault (CiA 402: the reset acts only once the cause is gone).
+  void inject_fault(std::uint16_t code, bool persistent = false);
+  void clear_fault_condition() { fault_condition_ = false; }
+  // The drive leaves Operation enabled (or any switched-on state) for Switch on disabled by
+  // itself, without a fault bit and without EMCY (e.g. a safe-torque-off input).
+  void leave_operation();
+  // The brake holds whatever the state (a node that died, see "Drive protection"); off: released.
+  void hold_brake(bool on) { brake_hold_ = on; }
+  // Stuck encoder: from the next publish() on, 0x6064 stays at that sample's position (the joint
+  // moves on);
+  // with kEncoderDifference feedback 0x606C then reads 0. Off: the encoder reads the joint again.
+  void set_stuck_encoder(bool on);
 
   // ---- to the physics ----
   [[nodiscard]] JointDemand demand() const;
@@ -119,6 +161,12 @@ class Cia402Drive : public CanopenSlave {
   [[nodiscard]] std::uint16_t error_code() const { return error_code_; }
   // The measurement saturated its integer object (position beyond ±2^31 counts, ...), since boot.
   [[nodiscard]] std::uint64_t saturations() const { return saturations_; }
+  [[nodiscard]] bool brake_held() const { return brake_hold_; }
+  [[nodiscard]] bool encoder_stuck() const { return stuck_; }
+  [[nodiscard]] bool fault_condition() const { return fault_condition_; }
+  // Faults the drive raised itself on SYNC loss, since construction.
+  [[nodiscard]] std::uint64_t sync_timeouts() const { return sync_timeouts_; }
+  [[nodiscard]] const Cia402DriveConfig& config() const { return config_; }
 
  protected:
   std::uint32_t od_read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value, std::uint8_t& size) override;
@@ -194,6 +242,16 @@ class Cia402Drive : public CanopenSlave {
   std::int32_t previous_counts_ = 0;
   std::uint64_t previous_sample_ns_ = 0;
   std::uint64_t saturations_ = 0;
+  // ---- protection and injected faults ----
+  double last_velocity_ = 0.0;  // rad/s, of the last sample (the brake's q̇)
+  bool brake_hold_ = false;
+  bool stuck_ = false;
+  bool stuck_latch_ = false;
+  std::int32_t stuck_counts_ = 0;
+  bool fault_condition_ = false;
+  bool sync_armed_ = false;
+  std::uint64_t last_sync_ns_ = 0;
+  std::uint64_t sync_timeouts_ = 0;
 };
 
 // The class bit of an EMCY error code in the error register 0x1001 (bit 0 generic always set).

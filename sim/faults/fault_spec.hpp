@@ -60,4 +60,42 @@ constexpr bool is_controller_fault(FaultType t) {
          t == FaultType::kTxTimeout;
 }
 
+// ---- added with the emulators' side (sim/faults/faulty_port.hpp, drives/bus_plant.hpp) ----
+
+// Every type's YAML spelling, comma-separated (for error messages).
+const char* fault_type_list();
+// "joint", "navigation", "firmware".
+const char* to_string(FaultTarget t);
+// Applied by FaultyPort to the frames a node sends.
+constexpr bool is_frame_fault(FaultType t) {
+  return t == FaultType::kDropFrames || t == FaultType::kDelayFrames || t == FaultType::kReorderFrames ||
+         t == FaultType::kCorruptPayload || t == FaultType::kBabblingNode;
+}
+// May this type act on this target? Frame faults and node death: a joint drive or the navigation
+// node; stuck encoder, drive fault, leave operation: a joint drive; nav dropout / NaN: the
+// navigation node; the controller faults: the firmware.
+constexpr bool fault_target_allowed(FaultType t, FaultTarget target) {
+  if (is_controller_fault(t)) return target == FaultTarget::kFirmware;
+  if (is_frame_fault(t) || t == FaultType::kNodeDeath) return target != FaultTarget::kFirmware;
+  if (t == FaultType::kNavDropout || t == FaultType::kNavNan) return target == FaultTarget::kNavigation;
+  return target == FaultTarget::kJoint;
+}
+// Faults that happen once at `at` (the drive's state machine moves; `duration` then only says how
+// long the condition persists, see drives/bus_plant.hpp), as opposed to a window [at, at+duration).
+constexpr bool is_event_fault(FaultType t) { return t == FaultType::kDriveFault || t == FaultType::kLeaveOperation; }
+
+// Checks the fields `f.type` uses (and the target): true if valid; else false with `key` the YAML
+// key that is wrong ("node", "at", "duration", "rate", "burst", "delay_cycles", "mask", "can_id",
+// "frames_per_cycle", "emcy_code") and `problem` what is wrong with it ("must be in [0, 1]").
+// The joint index's range is the caller's (it knows the robot); a negative index is refused here.
+bool validate_fault(const FaultSpec& f, std::string& key, std::string& problem);
+
+// The start and end of a fault in ns after frame 0 (end 0: to the end of the run).
+constexpr std::uint64_t fault_start_ns(const FaultSpec& f) {
+  return f.at_s <= 0.0 ? 0u : static_cast<std::uint64_t>(f.at_s * 1e9 + 0.5);
+}
+constexpr std::uint64_t fault_end_ns(const FaultSpec& f) {
+  return f.duration_s <= 0.0 ? 0u : fault_start_ns(f) + static_cast<std::uint64_t>(f.duration_s * 1e9 + 0.5);
+}
+
 }  // namespace ff::sim

@@ -93,6 +93,7 @@ void NavigationSensor::publish(const hal::BaseNavState& state, std::uint64_t now
   }
   if (next_frame_ >= 0 && k == next_frame_) {
     send(frames_.frame[static_cast<std::size_t>(k)]);
+    ++frames_sent_;
     next_frame_ = k + 1 < co::kNavFrames ? k + 1 : -1;
   }
 }

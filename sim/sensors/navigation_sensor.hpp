@@ -12,6 +12,10 @@
 // operational. Flags (frame 3): bit 0 a value saturated its integer (the velocities' ±0.327 range,
 // positions beyond ±2147 m), bit 1 invalid (health not kOk, or a non-finite value, or no
 // quaternion).
+// A non-finite solution (the nav_nan fault): a NaN field is sent as 0 and sets both flags (the
+// fixed-point conversion counts it as a saturation), ±inf saturates to the integer's limit (and
+// sets both). So an all-NaN solution is all-zero position/attitude/velocity fields with
+// flags = kNavFlagInvalid | kNavFlagSaturated (0x03): a receiver must reject it on the flag.
 #include <array>
 #include <cstdint>
 
@@ -56,6 +60,8 @@ class NavigationSensor : public CanopenSlave {
   [[nodiscard]] std::uint8_t sample_counter() const { return sample_counter_; }
   [[nodiscard]] std::uint64_t samples() const { return samples_; }
   [[nodiscard]] std::uint64_t flagged_samples() const { return flagged_samples_; }
+  // Nav frames handed to the port (the heartbeat and SDO replies not counted).
+  [[nodiscard]] std::uint64_t frames_sent() const { return frames_sent_; }
 
  protected:
   void on_sync(std::uint8_t counter) override;
@@ -71,6 +77,7 @@ class NavigationSensor : public CanopenSlave {
   std::uint8_t sample_counter_ = 0;
   std::uint64_t samples_ = 0;
   std::uint64_t flagged_samples_ = 0;
+  std::uint64_t frames_sent_ = 0;
 };
 
 }  // namespace ff::sim

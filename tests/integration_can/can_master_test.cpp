@@ -570,9 +570,13 @@ TEST(CanMaster, DriveFaultInTheRunIsReportedWithinOneCycle) {
   for (std::size_t b = 0; b < 8; ++b) EXPECT_EQ(emcy->frame.data[b], expected[b]) << b;
   ASSERT_NE(tpdo1, nullptr);
   EXPECT_EQ(co::get_u16(&tpdo1->frame.data[4]), 0x0208);
-  // The faulted drive is torque off, so the plant runs torque mode with zero torque for every joint.
-  EXPECT_EQ(rig.plant_->last_kind(), sim::DriveKind::kTorque);
-  EXPECT_EQ(rig.plant_->last_command(), Eigen::Vector3d::Zero());
+  // The faulted drive brakes (issue 6: no longer torque off): in CSV it demands velocity 0, so with
+  // the others still in CSV the plant stays in the velocity kind with joint 1 held at rest.
+  EXPECT_EQ(rig.plant_->last_kind(), sim::DriveKind::kVelocityIdeal);
+  EXPECT_EQ(rig.plant_->last_command()(1), 0.0);
+  EXPECT_NEAR(rig.plant_->last_command()(0), command[0], 1e-12);
+  EXPECT_NEAR(rig.plant_->last_command()(2), command[2], 1e-12);
+  EXPECT_EQ(rig.plant_->plant().state().dq(1), 0.0);
   // It stays reported while the fault lasts.
   for (int k = 0; k < 5; ++k) {
     rig.cycle(command, &m);
@@ -580,7 +584,8 @@ TEST(CanMaster, DriveFaultInTheRunIsReportedWithinOneCycle) {
     EXPECT_EQ(m[0].health, JointHealth::kOk);
   }
   EXPECT_EQ(rig.master_->counters().emcy_received, emcy_before + 1);
-  EXPECT_GE(rig.plant_->stats().mixed_cycles, 6u);
+  EXPECT_EQ(rig.plant_->stats().mixed_cycles, 0u);  // the braked joint is a velocity demand
+  EXPECT_EQ(rig.plant_->plant().state().dq(1), 0.0);
 }
 
 // ------------------------------------------------------------------------------------------------

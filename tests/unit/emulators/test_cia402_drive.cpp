@@ -282,7 +282,9 @@ TEST_F(DriveTest, FaultSendsEmcyAndFaultResetClearsIt) {
   EXPECT_EQ(bytes(out[0]), (Bytes{0x00, 0x23, 0x03, 0x00, 0x00, 0x00, 0x00, 0x00}));  // error register: generic + current
   EXPECT_EQ(drive_.drive_state(), co::DriveState::kFaultReactionActive);
   EXPECT_EQ(drive_.statusword(), 0x021F);
-  EXPECT_EQ(drive_.demand().kind, JointDemandKind::kOff);  // torque off at once
+  // The joint brakes at once (CSV: velocity 0), no longer torque off.
+  EXPECT_EQ(drive_.demand().kind, JointDemandKind::kVelocity);
+  EXPECT_EQ(drive_.demand().value, 0.0);
   drive_.tick(1000000);
   EXPECT_EQ(drive_.drive_state(), co::DriveState::kFault);
   EXPECT_EQ(sdo_.read(obj::kStatusword, 0), 0x0208u);
