@@ -159,6 +159,20 @@ hal::Status FaultyPort::send(const hal::CanFrame& frame) {
     ++records_[i].frames;
     return hal::Status::kOk;
   }
+  // After a delay fault has ended, frames queue behind the delayed ones (and leave with the last
+  // of them) so that the node's frames keep their order.
+  if (delay_count_ > 0) {
+    if (delay_count_ == delay_.size()) {
+      ++overflows_;
+      return hal::Status::kBusError;
+    }
+    const Delayed& tail = delay_[(delay_head_ + delay_count_ - 1) % delay_.size()];
+    Delayed& d = delay_[(delay_head_ + delay_count_) % delay_.size()];
+    d.release_cycle = tail.release_cycle;
+    d.frame = f;
+    ++delay_count_;
+    return hal::Status::kOk;
+  }
   return forward(f);
 }
 

@@ -16,7 +16,8 @@
 // Per frame, in this order: silence (node death / nav dropout: swallowed) → drop (burst: the first
 // `burst` frames, then the fault ends; else each frame with probability `rate`) → corrupt (with
 // probability `rate`, one payload byte, chosen at random, XORed with `mask`; empty frames pass) →
-// delay (held, sent at the SYNC `delay_cycles` cycles later, in order) → reorder (buffered, sent
+// delay (held, sent at the SYNC `delay_cycles` cycles later, in order; once the fault has ended,
+// frames queue behind the ones still held, so order is kept) → reorder (buffered, sent
 // in reverse order at end_cycle()). Babble: at each begin_cycle(), `frames_per_cycle` data frames
 // of `can_id` (8 bytes: a running count, little-endian) straight to the real port, ahead of the
 // node's own frames. Random draws come from a per-fault splitmix64 stream seeded with `seed`, so a
