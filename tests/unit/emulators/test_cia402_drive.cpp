@@ -475,6 +475,169 @@ TEST_F(DriveTest, DefaultEventDrivenTpdoSendsTheStatuswordOnChange) {
   EXPECT_EQ(bytes(out[0]), (Bytes{0x31, 0x02}));
 }
 
+// ---------------------------------------------------------------- drive protection (issue 6)
+
+std::int32_t counts(double rad) {
+  bool saturated = false;
+  return co::to_fixed<std::int32_t>(rad, co::kRadPerCount, saturated);
+}
+
+TEST_F(DriveTest, FaultInCstBrakesWithTheDampingTorqueOfTheLastSample) {
+  bring_up(false);
+  hal::CanFrame target;
+  target.id = co::rpdo_id(1, kNode);
+  target.len = co::kRpdoTorqueLength;
+  co::put_i16(target.data.data(), 300);  // 30 N·m
+  deliver(target);
+  cycle(1, JointSample{0.1, 0.02, 0.0});
+  EXPECT_DOUBLE_EQ(drive_.command(), 30.0);
+  drive_.inject_fault(co::emcy::kCurrent);
+  // Fault reaction: -b·q̇ with q̇ of the last sample (0.02 rad/s) and the default b = 5e4 N·m·s/rad.
+  EXPECT_EQ(drive_.demand().kind, JointDemandKind::kTorque);
+  EXPECT_DOUBLE_EQ(drive_.demand().value, -5e4 * 0.02);
+  cycle(2, JointSample{0.1, -0.004, 0.0});
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kFault);
+  EXPECT_DOUBLE_EQ(drive_.demand().value, 5e4 * 0.004);  // follows the joint's velocity
+  // Fault reset: Switch on disabled is torque off again (no brake outside the fault).
+  controlword(co::controlword::kFaultReset);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kSwitchOnDisabled);
+  EXPECT_EQ(drive_.demand().kind, JointDemandKind::kOff);
+}
+
+TEST_F(DriveTest, BrakeDampingIsConfigurable) {
+  Cia402DriveConfig c = make_config(VelocityFeedback::kQuantized);
+  c.brake_damping_nms = 123.0;
+  LoopbackPort port;
+  Cia402Drive drive(port, c);
+  SdoClient sdo(port, drive);
+  drive.boot(0);
+  ASSERT_EQ(configure_profile(sdo, kNode, kJoint, false), 0u);
+  port.rx.push_back(co::encode_sync(1));
+  drive.process_rx(0);
+  drive.publish(JointSample{0.0, 0.5, 0.0}, 0);
+  drive.inject_fault(co::emcy::kGeneric);
+  EXPECT_DOUBLE_EQ(drive.demand().value, -61.5);
+}
+
+TEST_F(DriveTest, HeldBrakeOverridesTheTargetUntilReleased) {
+  bring_up(true);
+  hal::CanFrame target;
+  target.id = co::rpdo_id(1, kNode);
+  target.len = co::kRpdoVelocityLength;
+  co::put_i32(target.data.data(), 1000000);  // 0.01 rad/s
+  deliver(target);
+  cycle(1, {});
+  EXPECT_DOUBLE_EQ(drive_.command(), 0.01);
+  drive_.hold_brake(true);
+  EXPECT_TRUE(drive_.brake_held());
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kOperationEnabled);  // the state machine is not touched
+  EXPECT_EQ(drive_.demand().kind, JointDemandKind::kVelocity);
+  EXPECT_EQ(drive_.demand().value, 0.0);
+  drive_.hold_brake(false);
+  EXPECT_DOUBLE_EQ(drive_.command(), 0.01);
+}
+
+TEST_F(DriveTest, SyncLossFaultsTheDriveWithEmcy8100) {
+  bring_up(true);
+  // Enabled but no SYNC yet: the watch is not armed, however long.
+  drive_.tick(50 * 1000000ull);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kOperationEnabled);
+  cycle(1, {}, 100 * 1000000ull);
+  cycle(2, {}, 101 * 1000000ull);
+  port_.tx.clear();
+  drive_.tick(106 * 1000000ull);  // exactly 5 ms: not yet
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kOperationEnabled);
+  EXPECT_TRUE(with_id(port_.take(), co::emcy_id(kNode)).empty());
+  drive_.tick(106 * 1000000ull + 1);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kFaultReactionActive);
+  EXPECT_EQ(drive_.sync_timeouts(), 1u);
+  const auto emcy = with_id(port_.take(), co::emcy_id(kNode));
+  ASSERT_EQ(emcy.size(), 1u);
+  EXPECT_EQ(bytes(emcy[0]), (Bytes{0x00, 0x81, 0x11, 0x00, 0x00, 0x00, 0x00, 0x00}));  // generic | communication
+  EXPECT_EQ(drive_.error_code(), 0x8100);
+  EXPECT_EQ(drive_.demand().kind, JointDemandKind::kVelocity);  // brakes
+  EXPECT_EQ(drive_.demand().value, 0.0);
+  drive_.tick(107 * 1000000ull);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kFault);
+  EXPECT_EQ(drive_.sync_timeouts(), 1u);  // once
+}
+
+TEST_F(DriveTest, SyncWatchIsDisarmedOutsideOperationEnabledAndCanBeOff) {
+  bring_up(true);
+  cycle(1, {}, 0);
+  controlword(co::controlword::kSwitchOn);  // Operation enabled → Switched on
+  drive_.tick(20 * 1000000ull);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kSwitchedOn);
+  controlword(co::controlword::kEnableOperation);
+  drive_.tick(40 * 1000000ull);  // re-enabled, no SYNC since: not armed
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kOperationEnabled);
+  cycle(2, {}, 41 * 1000000ull);
+  drive_.tick(45 * 1000000ull);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kOperationEnabled);
+  drive_.tick(47 * 1000000ull);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kFaultReactionActive);
+
+  Cia402DriveConfig c = make_config(VelocityFeedback::kQuantized);
+  c.sync_timeout_ms = 0;  // off
+  LoopbackPort port;
+  Cia402Drive drive(port, c);
+  SdoClient sdo(port, drive);
+  drive.boot(0);
+  ASSERT_EQ(configure_profile(sdo, kNode, kJoint, true), 0u);
+  port.rx.push_back(co::encode_nmt(co::NmtCommand::kStart, 0));
+  drive.process_rx(0);
+  for (const std::uint16_t cw : {co::controlword::kShutdown, co::controlword::kSwitchOn, co::controlword::kEnableOperation})
+    ASSERT_EQ(sdo.write(obj::kControlword, 0, cw, 2), 0u);
+  port.rx.push_back(co::encode_sync(1));
+  drive.process_rx(0);
+  drive.tick(1000 * 1000000ull);
+  EXPECT_EQ(drive.drive_state(), co::DriveState::kOperationEnabled);
+}
+
+TEST_F(DriveTest, PersistentFaultRefusesTheResetUntilTheCauseIsGone) {
+  bring_up(true);
+  drive_.inject_fault(co::emcy::kPositionEncoder, true);
+  EXPECT_TRUE(drive_.fault_condition());
+  drive_.tick(1000000);
+  controlword(co::controlword::kFaultReset);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kFault);  // the cause persists
+  controlword(0);
+  drive_.clear_fault_condition();
+  controlword(co::controlword::kFaultReset);
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kSwitchOnDisabled);
+}
+
+TEST_F(DriveTest, LeaveOperationWithoutFaultBitOrEmcy) {
+  bring_up(true);
+  drive_.leave_operation();
+  EXPECT_EQ(drive_.drive_state(), co::DriveState::kSwitchOnDisabled);
+  EXPECT_EQ(drive_.statusword(), 0x0240);  // no fault bit (0x0008)
+  EXPECT_EQ(drive_.error_code(), 0u);
+  EXPECT_TRUE(port_.take().empty());  // no EMCY
+  EXPECT_EQ(drive_.demand().kind, JointDemandKind::kOff);
+}
+
+TEST_F(DriveTest, StuckEncoderReportsTheLatchedPosition) {
+  bring_up(true);
+  cycle(7, JointSample{0.5, 0.1, 0.0});
+  drive_.set_stuck_encoder(true);
+  auto out = cycle(8, JointSample{0.6, 0.1, 0.0});  // this sample is the one that sticks
+  const std::int32_t stuck = counts(0.6);
+  EXPECT_EQ(drive_.position_actual(), stuck);
+  // At the next TPDO2 (every 10th SYNC, at counter 7) the joint has moved on, the position has not.
+  for (const std::uint8_t c : {9, 10, 1, 2, 3, 4, 5, 6, 7}) {
+    out = cycle(c, JointSample{0.6 + 0.01 * c, 0.1, 0.0});
+    EXPECT_EQ(drive_.position_actual(), stuck);
+  }
+  const auto tpdo2 = with_id(out, co::tpdo_id(2, kNode));
+  ASSERT_EQ(tpdo2.size(), 1u);
+  EXPECT_EQ(co::get_i32(&tpdo2[0].data[0]), stuck);
+  EXPECT_EQ(drive_.velocity_actual(), 10000000);  // the velocity sensor is not the encoder: 0.1 rad/s
+  drive_.set_stuck_encoder(false);
+  cycle(7, JointSample{0.8, 0.1, 0.0});
+  EXPECT_EQ(drive_.position_actual(), counts(0.8));
+}
+
 class EncoderDifferenceDriveTest : public DriveTest {
  protected:
   EncoderDifferenceDriveTest() : DriveTest(VelocityFeedback::kEncoderDifference) {}
@@ -487,6 +650,13 @@ TEST_F(EncoderDifferenceDriveTest, VelocityFromEncoderDifferences) {
   drive_.publish(JointSample{10.2 * co::kRadPerCount, 0.3, 0}, 2000000);
   // 10 counts in 1 ms = 10 · 5.99e-6 rad / 1e-3 s = 0.0599 rad/s (the true 0.3 rad/s is not used).
   EXPECT_EQ(drive_.velocity_actual(), static_cast<std::int32_t>(std::lround(10 * co::kRadPerCount / 1e-3 / co::kRadPerSecondPerUnit)));
+  // A stuck encoder: the position stops, and so the velocity from its differences reads 0.
+  drive_.set_stuck_encoder(true);
+  drive_.publish(JointSample{20.2 * co::kRadPerCount, 0.3, 0}, 3000000);
+  EXPECT_EQ(drive_.position_actual(), 20);
+  drive_.publish(JointSample{30.2 * co::kRadPerCount, 0.3, 0}, 4000000);
+  EXPECT_EQ(drive_.position_actual(), 20);
+  EXPECT_EQ(drive_.velocity_actual(), 0);
 }
 
 }  // namespace
