@@ -70,8 +70,11 @@
 // λ_min = 109 kg·m²) that is stable for b < 2 λ_min / T = 2.18e5 and free of sign flips for
 // b <= λ_min / T = 1.09e5; b = 5e4 keeps a factor 2 below the latter (configurations whose λ_min
 // drops to 50 kg·m² still decay monotonically) and stops the slowest mode with a time constant
-// λ_max / b of a few tens of ms. The torque is -b·q̇: 5 kN·m at 0.1 rad/s (the plant's torque
-// limit applies).
+// λ_max / b ≈ 52 ms. Measured on the paper robot (tests/unit/emulators/test_bus_plant.cpp): the
+// slowest mode decays by 0.981 per ms (λ_max ≈ 2640 kg·m²), ‖q̇‖ falls below 1e-3 of its value in
+// 169 ms and never grows; with b = 3e5 the fastest mode flips sign by -1.754 per cycle (predicted
+// 1 - T b / 109 = -1.752). The torque is -b·q̇: 5 kN·m at 0.1 rad/s (the plant's torque limit
+// applies; a real drive's peak torque would make the stop a ramp).
 // Statusword = statusword_for(state) | bit 9 remote (always) | bit 4 voltage enabled (Ready to
 // switch on, Switched on, Operation enabled, Quick stop active): 0x0240, 0x0231, 0x0233, 0x0237,
 // 0x0217, fault reaction 0x021F, fault 0x0208.
