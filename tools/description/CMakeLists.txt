@@ -16,6 +16,6 @@ target_include_directories(ff_description PUBLIC
 )
 # urdfdom's exported targets carry its include dirs, tinyxml and console_bridge.
 target_link_libraries(ff_description
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen ff_sim_faults
   PRIVATE urdfdom::urdfdom_model yaml-cpp ff_warnings
 )

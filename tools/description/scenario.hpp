@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "faults/fault_spec.hpp"
 #include "robot_description.hpp"
 
 namespace ff::description {
@@ -66,6 +67,8 @@ struct Scenario {
   Mode mode = Mode::kTorque;
   DriveSpec drives;
   double duration = 0.0;  // simulated time, s, > 0
+  // `faults:` (optional), in the file's order; see load_scenario() for the keys.
+  std::vector<sim::FaultSpec> faults;
 };
 
 // "torque" / "velocity" and "ideal" / "pi", as in the YAML (e.g. for a --mode option).
@@ -75,6 +78,25 @@ const char* to_string(Mode mode);
 const char* to_string(VelocityDrive drive);
 
 // Loads and validates a scenario; the robot path in it is relative to the YAML file.
+//
+// `faults:` is a list of mappings, each with the keys
+//   type              drop_frames | delay_frames | reorder_frames | corrupt_payload | babbling_node |
+//                     stuck_encoder | drive_fault | leave_operation | node_death | nav_dropout |
+//                     nav_nan | bus_error_warning | bus_error_passive | bus_off | tx_timeout (required)
+//   node              joint1..jointN | navigation | firmware (required; the controller faults
+//                     bus_* and tx_timeout must name firmware, and only they may)
+//   at, duration      s after frame 0 of the run (at >= 0, before the end of the run; duration
+//                     >= 0, 0 or absent: to the end of the run)
+//   rate              [0, 1]        drop_frames, corrupt_payload
+//   burst             integer >= 0  drop_frames
+//   seed              integer >= 0  drop_frames, corrupt_payload
+//   delay_cycles      1..1000       delay_frames
+//   mask              1..255        corrupt_payload
+//   can_id            0..0x7FF      babbling_node
+//   frames_per_cycle  1..32         babbling_node
+//   emcy_code         1..0xFFFF     drive_fault
+// Integers may be written in hex (0x...). A key a type does not use, an unknown key, or a bad value
+// is an error naming the file, the item and the key: "paper.yaml: faults[2].rate: must be in [0, 1]".
 // On any error returns false and sets `error` to a message naming the file and the field.
 bool load_scenario(const std::string& path, Scenario& out, std::string& error);
 

@@ -2,6 +2,8 @@
 // caught here and turned into "<file>: <field>: <problem>".
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -163,12 +165,154 @@ bool whole_multiple(double a, double b, long& ratio) {
   return n >= 1.0 && std::abs(r - n) <= 1e-9 * n;
 }
 
+// ---- faults: ----
+
+// The keys each type uses beyond type, node, at, duration.
+std::vector<std::string> fault_keys(sim::FaultType t) {
+  using T = sim::FaultType;
+  switch (t) {
+    case T::kDropFrames: return {"rate", "burst", "seed"};
+    case T::kCorruptPayload: return {"rate", "mask", "seed"};
+    case T::kDelayFrames: return {"delay_cycles"};
+    case T::kBabblingNode: return {"can_id", "frames_per_cycle"};
+    case T::kDriveFault: return {"emcy_code"};
+    default: return {};
+  }
+}
+
+const std::vector<std::string> kAllFaultKeys = {"type", "node", "at", "duration", "rate", "burst",
+                                                "delay_cycles", "mask", "can_id", "frames_per_cycle",
+                                                "emcy_code", "seed"};
+
+// A whole number (decimal, or hex with 0x), in [lo, hi].
+long long fault_integer(const Reader& rd, const YAML::Node& n, const std::string& field, long long lo,
+                        long long hi) {
+  if (!n.IsScalar()) rd.fail(field + ": must be a whole number" + Reader::line_of(n));
+  const std::string t = n.Scalar();
+  const char* b = t.data();
+  const char* e = t.data() + t.size();
+  bool negative = false;
+  if (b != e && (*b == '-' || *b == '+')) {
+    negative = *b == '-';
+    ++b;
+  }
+  int base = 10;
+  if (e - b > 2 && b[0] == '0' && (b[1] == 'x' || b[1] == 'X')) {
+    base = 16;
+    b += 2;
+  }
+  unsigned long long v = 0;
+  const auto [end, ec] = std::from_chars(b, e, v, base);
+  if (b == e || ec != std::errc() || end != e)
+    rd.fail(field + ": must be a whole number, got '" + t + "'" + Reader::line_of(n));
+  const long long value = negative ? -static_cast<long long>(v) : static_cast<long long>(v);
+  if ((!negative && v > static_cast<unsigned long long>(hi)) || value < lo || value > hi)
+    rd.fail(field + ": is " + t + ", must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]" +
+            Reader::line_of(n));
+  return value;
+}
+
+double fault_number(const Reader& rd, const YAML::Node& n, const std::string& field) {
+  double v = 0.0;
+  bool ok = n.IsScalar();
+  if (ok) {
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      ok = false;
+    }
+  }
+  if (!ok) rd.fail(field + ": must be a number" + (n.IsScalar() ? ", got '" + n.Scalar() + "'" : "") + Reader::line_of(n));
+  if (!std::isfinite(v)) rd.fail(field + ": must be finite" + Reader::line_of(n));
+  return v;
+}
+
+void parse_faults(const Reader& rd, const YAML::Node& list, Scenario& s) {
+  s.faults.clear();
+  if (!Reader::present(list)) return;
+  if (!list.IsSequence()) rd.fail("faults: must be a list of faults" + Reader::line_of(list));
+  const std::size_t nj = s.robot.joints.size();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string item = "faults[" + std::to_string(i) + "]";
+    const YAML::Node n = list[i];
+    if (!n.IsMap()) rd.fail(item + ": must be a mapping (type, node, at, ...)" + Reader::line_of(n));
+    // The type first: it says which keys belong.
+    const YAML::Node tn = Reader::child(n, "type");
+    if (!Reader::present(tn)) rd.fail(item + ".type: missing (one of: " + std::string(sim::fault_type_list()) + ")");
+    if (!tn.IsScalar()) rd.fail(item + ".type: must be a string" + Reader::line_of(tn));
+    sim::FaultSpec f;
+    if (!sim::parse_fault_type(tn.Scalar(), f.type))
+      rd.fail(item + ".type: unknown fault type '" + tn.Scalar() + "' (one of: " + sim::fault_type_list() + ")" +
+              Reader::line_of(tn));
+    const std::vector<std::string> own = fault_keys(f.type);
+    for (const auto& kv : n) {
+      const std::string key = kv.first.as<std::string>();
+      const bool known = std::find(kAllFaultKeys.begin(), kAllFaultKeys.end(), key) != kAllFaultKeys.end();
+      if (!known) {
+        std::string keys;
+        for (const std::string& k : kAllFaultKeys) keys += (keys.empty() ? "" : ", ") + k;
+        rd.fail(item + "." + key + ": unknown key" + Reader::line_of(kv.first) + " (expected one of: " + keys + ")");
+      }
+      const bool common = key == "type" || key == "node" || key == "at" || key == "duration";
+      if (!common && std::find(own.begin(), own.end(), key) == own.end())
+        rd.fail(item + "." + key + ": not used by " + sim::to_string(f.type) + Reader::line_of(kv.first));
+    }
+    // node
+    const YAML::Node nn = Reader::child(n, "node");
+    if (!Reader::present(nn))
+      rd.fail(item + ".node: missing (joint1..joint" + std::to_string(nj) + ", navigation or firmware)");
+    if (!nn.IsScalar()) rd.fail(item + ".node: must be a string" + Reader::line_of(nn));
+    const std::string node = nn.Scalar();
+    if (node == "navigation") {
+      f.target = sim::FaultTarget::kNavigation;
+    } else if (node == "firmware") {
+      f.target = sim::FaultTarget::kFirmware;
+    } else if (node.rfind("joint", 0) == 0 && node.size() > 5 &&
+               node.find_first_not_of("0123456789", 5) == std::string::npos && node[5] != '0') {
+      const unsigned long j = node.size() > 9 ? 0ul : std::stoul(node.substr(5));
+      if (j < 1 || j > nj)
+        rd.fail(item + ".node: '" + node + "' does not exist: robot '" + s.robot.name + "' has " + std::to_string(nj) +
+                " joints (joint1..joint" + std::to_string(nj) + ")" + Reader::line_of(nn));
+      f.target = sim::FaultTarget::kJoint;
+      f.joint = static_cast<int>(j) - 1;
+    } else {
+      rd.fail(item + ".node: is '" + node + "', must be joint1..joint" + std::to_string(nj) +
+              ", navigation or firmware" + Reader::line_of(nn));
+    }
+    // The other keys.
+    if (Reader::present(n["at"])) f.at_s = fault_number(rd, n["at"], item + ".at");
+    if (Reader::present(n["duration"])) f.duration_s = fault_number(rd, n["duration"], item + ".duration");
+    if (Reader::present(n["rate"])) f.rate = fault_number(rd, n["rate"], item + ".rate");
+    if (Reader::present(n["burst"])) f.burst = static_cast<int>(fault_integer(rd, n["burst"], item + ".burst", 0, 1000000));
+    if (Reader::present(n["delay_cycles"]))
+      f.delay_cycles = static_cast<int>(fault_integer(rd, n["delay_cycles"], item + ".delay_cycles", 1, 1000));
+    if (Reader::present(n["mask"])) f.mask = static_cast<std::uint8_t>(fault_integer(rd, n["mask"], item + ".mask", 1, 0xFF));
+    if (Reader::present(n["can_id"]))
+      f.can_id = static_cast<std::uint32_t>(fault_integer(rd, n["can_id"], item + ".can_id", 0, 0x7FF));
+    if (Reader::present(n["frames_per_cycle"]))
+      f.frames_per_cycle = static_cast<int>(fault_integer(rd, n["frames_per_cycle"], item + ".frames_per_cycle", 1, 32));
+    if (Reader::present(n["emcy_code"]))
+      f.emcy_code = static_cast<std::uint16_t>(fault_integer(rd, n["emcy_code"], item + ".emcy_code", 1, 0xFFFF));
+    if (Reader::present(n["seed"]))
+      f.seed = static_cast<std::uint64_t>(fault_integer(rd, n["seed"], item + ".seed", 0, 0x7FFFFFFFFFFFFFFFll));
+    std::string key, problem;
+    if (!sim::validate_fault(f, key, problem)) {
+      const YAML::Node at = Reader::child(n, key);
+      rd.fail(item + "." + key + ": " + problem + (Reader::present(at) ? Reader::line_of(at) : std::string()));
+    }
+    if (f.at_s >= s.duration)
+      rd.fail(item + ".at: " + fmt(f.at_s) + " s is not before the end of the run (duration " + fmt(s.duration) +
+              " s)" + Reader::line_of(n["at"]));
+    s.faults.push_back(f);
+  }
+}
+
 void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path& yaml_path,
            Scenario& s) {
   if (!doc.IsMap()) rd.fail("is not a scenario: the top level must be a YAML mapping");
   rd.expect_map(doc, "",
                 {"name", "robot", "end_effector", "initial", "path", "gains", "rates", "mode",
-                 "drives", "duration"});
+                 "drives", "duration", "faults"});
 
   s.name = rd.text(rd.need(doc, "", "name"), "name");
 
@@ -389,6 +533,8 @@ void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path&
 
   s.duration = rd.number(rd.need(doc, "", "duration"), "duration");
   rd.positive(s.duration, "duration");
+
+  parse_faults(rd, doc["faults"], s);
 }
 
 }  // namespace

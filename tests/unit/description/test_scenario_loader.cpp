@@ -270,3 +270,136 @@ TEST(ScenarioNames, ModeAndDriveRoundTrip) {
   EXPECT_STREQ(fd::to_string(d), "pi");
   EXPECT_FALSE(fd::parse_velocity_drive("PI", d));
 }
+
+// ------------------------------------------------------------------------------------------------
+// faults: (issue 6)
+
+namespace {
+
+// paper.yaml with a `faults:` section (the YAML lines given) after `duration: 15`.
+std::string with_faults(const std::string& name, const std::string& lines) {
+  return paper_variant(name, "duration: 15 ", "duration: 15\nfaults:\n" + lines + "\n#");
+}
+
+}  // namespace
+
+TEST(ScenarioFaults, NoneByDefault) {
+  EXPECT_TRUE(load_ok(kScenarios + "/paper.yaml").faults.empty());
+  EXPECT_TRUE(load_ok(with_faults("faults_empty.yaml", "  []")).faults.empty());
+}
+
+TEST(ScenarioFaults, EveryTypeAndKeyLoads) {
+  const std::string yaml =
+      "  - {type: drop_frames, node: joint2, at: 1.5, duration: 0.5, rate: 0.25, seed: 7}\n"
+      "  - {type: drop_frames, node: navigation, at: 2, burst: 3}\n"
+      "  - {type: delay_frames, node: joint1, at: 1, delay_cycles: 2}\n"
+      "  - {type: reorder_frames, node: joint3, at: 1}\n"
+      "  - {type: corrupt_payload, node: joint1, at: 1, rate: 0.5, mask: 0x81}\n"
+      "  - {type: babbling_node, node: joint3, at: 3, can_id: 0x001, frames_per_cycle: 8}\n"
+      "  - {type: stuck_encoder, node: joint1, at: 4}\n"
+      "  - {type: drive_fault, node: joint2, at: 5, emcy_code: 0x2310}\n"
+      "  - {type: leave_operation, node: joint3, at: 6}\n"
+      "  - type: node_death\n"
+      "    node: joint1\n"
+      "    at: 7\n"
+      "    duration: 1\n"
+      "  - {type: nav_dropout, node: navigation, at: 8}\n"
+      "  - {type: nav_nan, node: navigation, at: 9}\n"
+      "  - {type: bus_off, node: firmware, at: 10, duration: 0.1}\n"
+      "  - {type: tx_timeout, node: firmware, at: 11}\n"
+      "  - {type: bus_error_warning, node: firmware, at: 12}\n"
+      "  - {type: bus_error_passive, node: firmware, at: 13}";
+  const auto s = load_ok(with_faults("faults_all.yaml", yaml));
+  ASSERT_EQ(s.faults.size(), 16u);
+  using ff::sim::FaultTarget;
+  using ff::sim::FaultType;
+  const auto& f = s.faults;
+  EXPECT_EQ(f[0].type, FaultType::kDropFrames);
+  EXPECT_EQ(f[0].target, FaultTarget::kJoint);
+  EXPECT_EQ(f[0].joint, 1);
+  EXPECT_DOUBLE_EQ(f[0].at_s, 1.5);
+  EXPECT_DOUBLE_EQ(f[0].duration_s, 0.5);
+  EXPECT_DOUBLE_EQ(f[0].rate, 0.25);
+  EXPECT_EQ(f[0].seed, 7u);
+  EXPECT_EQ(f[0].burst, 0);
+  EXPECT_EQ(f[1].target, FaultTarget::kNavigation);
+  EXPECT_EQ(f[1].burst, 3);
+  EXPECT_DOUBLE_EQ(f[1].rate, 1.0);  // the default
+  EXPECT_DOUBLE_EQ(f[1].duration_s, 0.0);
+  EXPECT_EQ(f[2].type, FaultType::kDelayFrames);
+  EXPECT_EQ(f[2].joint, 0);
+  EXPECT_EQ(f[2].delay_cycles, 2);
+  EXPECT_EQ(f[3].type, FaultType::kReorderFrames);
+  EXPECT_EQ(f[3].joint, 2);
+  EXPECT_EQ(f[4].mask, 0x81);
+  EXPECT_EQ(f[5].type, FaultType::kBabblingNode);
+  EXPECT_EQ(f[5].can_id, 0x001u);
+  EXPECT_EQ(f[5].frames_per_cycle, 8);
+  EXPECT_EQ(f[6].type, FaultType::kStuckEncoder);
+  EXPECT_EQ(f[7].emcy_code, 0x2310);
+  EXPECT_EQ(f[8].type, FaultType::kLeaveOperation);
+  EXPECT_EQ(f[9].type, FaultType::kNodeDeath);
+  EXPECT_DOUBLE_EQ(f[9].duration_s, 1.0);
+  EXPECT_EQ(f[10].type, FaultType::kNavDropout);
+  EXPECT_EQ(f[11].type, FaultType::kNavNan);
+  EXPECT_EQ(f[12].type, FaultType::kBusOff);
+  EXPECT_EQ(f[12].target, FaultTarget::kFirmware);
+  EXPECT_EQ(f[13].type, FaultType::kTxTimeout);
+  EXPECT_EQ(f[14].type, FaultType::kBusErrorWarning);
+  EXPECT_EQ(f[15].type, FaultType::kBusErrorPassive);
+  EXPECT_DOUBLE_EQ(f[15].at_s, 13.0);
+}
+
+TEST(ScenarioFaults, BadFaultsNameTheFileTheItemAndTheKey) {
+  struct Case {
+    const char* file;
+    std::string yaml;
+    const char* message;
+  };
+  const std::string ok = "  - {type: reorder_frames, node: joint1, at: 1}\n";
+  const Case cases[] = {
+      {"f_rate.yaml", "  - {type: drop_frames, node: joint1, at: 1, rate: 1.5}", "faults[0].rate: must be in [0, 1]"},
+      {"f_index.yaml", ok + ok + "  - {type: drop_frames, node: joint1, rate: -0.1}", "faults[2].rate: must be in [0, 1]"},
+      {"f_unknown.yaml", "  - {type: drop_frames, node: joint1, colour: red}", "faults[0].colour: unknown key"},
+      {"f_unused.yaml", "  - {type: drop_frames, node: joint1, delay_cycles: 2}",
+       "faults[0].delay_cycles: not used by drop_frames"},
+      {"f_ctl_joint.yaml", "  - {type: bus_off, node: joint1}",
+       "faults[0].node: a controller fault must name node 'firmware'"},
+      {"f_fw.yaml", "  - {type: node_death, node: firmware}",
+       "faults[0].node: must be a joint (joint1..jointN) or 'navigation'"},
+      {"f_nav.yaml", "  - {type: nav_nan, node: joint2}", "faults[0].node: must be 'navigation'"},
+      {"f_stuck_nav.yaml", "  - {type: stuck_encoder, node: navigation}", "faults[0].node: must be a joint"},
+      {"f_joint4.yaml", "  - {type: drive_fault, node: joint4}",
+       "faults[0].node: 'joint4' does not exist: robot 'paper_planar' has 3 joints (joint1..joint3)"},
+      {"f_joint0.yaml", "  - {type: drive_fault, node: joint0}", "faults[0].node: is 'joint0', must be joint1..joint3"},
+      {"f_node.yaml", "  - {type: drive_fault, node: elbow}", "faults[0].node: is 'elbow'"},
+      {"f_type.yaml", "  - {type: explode, node: joint1}", "faults[0].type: unknown fault type 'explode' (one of: drop_frames"},
+      {"f_notype.yaml", "  - {node: joint1, at: 1}", "faults[0].type: missing"},
+      {"f_nonode.yaml", "  - {type: drive_fault, at: 1}", "faults[0].node: missing"},
+      {"f_at.yaml", "  - {type: drive_fault, node: joint1, at: -1}", "faults[0].at: must be >= 0 s"},
+      {"f_at_text.yaml", "  - {type: drive_fault, node: joint1, at: soon}", "faults[0].at: must be a number, got 'soon'"},
+      {"f_late.yaml", "  - {type: drive_fault, node: joint1, at: 20}",
+       "faults[0].at: 20 s is not before the end of the run (duration 15 s)"},
+      {"f_dur.yaml", "  - {type: node_death, node: joint1, duration: -2}", "faults[0].duration: must be >= 0 s"},
+      {"f_delay.yaml", "  - {type: delay_frames, node: joint1, delay_cycles: 0}",
+       "faults[0].delay_cycles: is 0, must be in [1, 1000]"},
+      {"f_mask.yaml", "  - {type: corrupt_payload, node: joint1, mask: 0}", "faults[0].mask: is 0, must be in [1, 255]"},
+      {"f_mask_big.yaml", "  - {type: corrupt_payload, node: joint1, mask: 0x100}",
+       "faults[0].mask: is 0x100, must be in [1, 255]"},
+      {"f_burst.yaml", "  - {type: drop_frames, node: joint1, burst: 1.5}",
+       "faults[0].burst: must be a whole number, got '1.5'"},
+      {"f_can_id.yaml", "  - {type: babbling_node, node: joint1, can_id: 0x800}",
+       "faults[0].can_id: is 0x800, must be in [0, 2047]"},
+      {"f_fpc.yaml", "  - {type: babbling_node, node: joint1, frames_per_cycle: 33}",
+       "faults[0].frames_per_cycle: is 33, must be in [1, 32]"},
+      {"f_emcy.yaml", "  - {type: drive_fault, node: joint1, emcy_code: 0}", "faults[0].emcy_code: is 0, must be in [1, 65535]"},
+      {"f_seed.yaml", "  - {type: drop_frames, node: joint1, seed: -1}", "faults[0].seed: is -1, must be in [0, "},
+      {"f_list.yaml", "  type: drop_frames", "faults: must be a list of faults"},
+      {"f_item.yaml", "  - drop_frames", "faults[0]: must be a mapping"},
+  };
+  for (const Case& c : cases) {
+    const std::string e = load_error(with_faults(c.file, c.yaml));
+    EXPECT_CONTAINS(e, std::string(c.file) + ": faults");
+    EXPECT_CONTAINS(e, c.message);
+  }
+}
