@@ -7,3 +7,9 @@ ff_add_test(NAME emulator_tests LABELS unit
     ${CMAKE_SOURCE_DIR}/tests/unit/sim/test_robots.cpp
   LIBS ff_emulators)
 target_include_directories(emulator_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests/unit/sim)
+
+# FaultyPort's per-frame work does not allocate (its own binary: it replaces the allocator).
+ff_add_test(NAME faulty_port_no_heap_tests LABELS unit
+  SOURCES faulty_port_no_heap_test.cpp
+  LIBS ff_emulators)
+target_include_directories(faulty_port_no_heap_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)

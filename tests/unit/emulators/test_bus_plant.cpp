@@ -117,13 +117,6 @@ FaultSpec fault(FaultType t, FaultTarget target, int joint, double at_s, double 
   return f;
 }
 
-std::vector<std::uint32_t> ids_from(const std::vector<hal::CanFrame>& frames, std::uint32_t lo, std::uint32_t hi) {
-  std::vector<std::uint32_t> out;
-  for (const auto& f : frames)
-    if (f.can_id() >= lo && f.can_id() <= hi) out.push_back(f.can_id());
-  return out;
-}
-
 // Every frame of node n (TPDOs 0x180+n.., EMCY 0x80+n, heartbeat 0x700+n, SDO 0x580+n).
 std::vector<hal::CanFrame> of_node(const std::vector<hal::CanFrame>& frames, std::uint8_t n) {
   std::vector<hal::CanFrame> out;
@@ -380,9 +373,14 @@ TEST_F(BusPlantTest, NavNanIsSentFlaggedInvalidWithZeroFieldsAndNavDropoutSendsN
     bool all_zero = true;
     for (std::size_t b = 0; b < fields; ++b) all_zero = all_zero && nav[0].data[b] == 0;
     // A valid planar sample has non-zero p_x, p_y (frame 0) and ω_z (frame 3); the NaN one is all 0.
-    if (nan) EXPECT_TRUE(all_zero) << k;
-    if (!nan && (frame == 0 || frame == 3)) EXPECT_FALSE(all_zero) << k;
-    if (frame == 3) EXPECT_EQ(nav[0].data[7], nan ? (co::kNavFlagInvalid | co::kNavFlagSaturated) : 0) << k;
+    if (nan) {
+      EXPECT_TRUE(all_zero) << k;
+    } else if (frame == 0 || frame == 3) {
+      EXPECT_FALSE(all_zero) << k;
+    }
+    if (frame == 3) {
+      EXPECT_EQ(nav[0].data[7], nan ? (co::kNavFlagInvalid | co::kNavFlagSaturated) : 0) << k;
+    }
   }
   auto log = bus_->fault_log();
   ASSERT_EQ(log.size(), 1u);

@@ -625,8 +625,8 @@ TEST_F(DriveTest, StuckEncoderReportsTheLatchedPosition) {
   const std::int32_t stuck = counts(0.6);
   EXPECT_EQ(drive_.position_actual(), stuck);
   // At the next TPDO2 (every 10th SYNC, at counter 7) the joint has moved on, the position has not.
-  for (const std::uint8_t c : {9, 10, 1, 2, 3, 4, 5, 6, 7}) {
-    out = cycle(c, JointSample{0.6 + 0.01 * c, 0.1, 0.0});
+  for (const int c : {9, 10, 1, 2, 3, 4, 5, 6, 7}) {
+    out = cycle(static_cast<std::uint8_t>(c), JointSample{0.6 + 0.01 * c, 0.1, 0.0});
     EXPECT_EQ(drive_.position_actual(), stuck);
   }
   const auto tpdo2 = with_id(out, co::tpdo_id(2, kNode));
