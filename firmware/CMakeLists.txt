@@ -16,6 +16,7 @@ add_library(ff_firmware STATIC
   control/trajectory.cpp
   control/tracking_law.cpp
   control/velocity_inner_loop.cpp
+  control/rmrc.cpp
   executive/executive.cpp
   canopen/master.cpp
 )

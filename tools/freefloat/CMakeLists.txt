@@ -31,3 +31,12 @@ target_compile_definitions(freefloat-jitter PRIVATE
   FF_DEFAULT_SCENARIO="${PROJECT_SOURCE_DIR}/sim/scenarios/paper.yaml"
   FF_JITTER_PLOT="${CMAKE_CURRENT_SOURCE_DIR}/jitter_plot.py")
 target_link_libraries(freefloat-jitter PRIVATE ff_rt_direct CLI11::CLI11 ff_warnings)
+
+# ---- The singularity claim (issue 6) ----
+# The transpose law (through the executive) beside the RMRC baseline (control::RmrcLaw) in the same
+# plant: freefloat-singularity SCENARIO --out DIR.
+add_library(ff_singularity STATIC singularity.cpp)
+target_include_directories(ff_singularity PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ff_singularity PUBLIC ff_description PRIVATE ff_runner ff_firmware ff_sim ff_hal_sim ff_warnings)
+add_executable(freefloat-singularity singularity_main.cpp)
+target_link_libraries(freefloat-singularity PRIVATE ff_singularity CLI11::CLI11 ff_warnings)
