@@ -19,3 +19,11 @@ add_dependencies(cli_tests freefloat)
 ff_add_test(NAME bus_schedule_tests LABELS integration
   SOURCES bus_schedule_test.cpp
   LIBS ff_runner)
+
+# The singularity claim (issue 6): the three runs are shared by the suite's cases, one process.
+ff_add_test(NAME singularity_tests LABELS integration WHOLE
+  SOURCES singularity_test.cpp
+  LIBS ff_description ff_singularity)
+target_compile_definitions(singularity_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FF_SINGULARITY_EXE="$<TARGET_FILE:freefloat-singularity>")
+add_dependencies(singularity_tests freefloat-singularity)
