@@ -3,7 +3,8 @@
 # velocity input with the PI drive, on the in-process port without a bus (the paper's experiment);
 # then both inputs again through the CANopen master and the drive emulators on the in-process
 # virtual CAN bus, compared with the runs without a bus; then draws the paper's figures into
-# docs/figures. Runs go to out/paper/{torque,velocity,pi,can-torque,can-velocity}.
+# docs/figures. Runs go to out/paper/{torque,velocity,pi,can-torque,can-velocity}. Last, the
+# singularity comparison (transpose law vs. the RMRC baseline) into out/singularity.
 # Prints how long each stage took.
 source "$(dirname "$0")/ci/common.sh"
 ff_stage install
@@ -29,4 +30,10 @@ ff_stage figures
 /usr/bin/python3 "$FF_ROOT/tools/plot/results_table.py" "$out/torque" "$out/velocity" "$out/pi"
 /usr/bin/python3 "$FF_ROOT/tools/plot/paper_figures.py" --torque "$out/torque" --velocity "$out/velocity" \
   --pi "$out/pi" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}"
+# The singularity claim (issue 6): the transpose law beside the RMRC baseline on a path through the
+# stretched-out arm; writes out/singularity and docs/figures/singularity.png.
+ff_stage singularity
+sing_out=${FF_OUT_SINGULARITY:-$FF_ROOT/out/singularity}
+"$FF_BUILD/tools/freefloat/freefloat-singularity" "$FF_ROOT/sim/scenarios/singular.yaml" --out "$sing_out"
+/usr/bin/python3 "$FF_ROOT/tools/plot/singularity.py" "$sing_out" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}/singularity.png"
 ff_stage

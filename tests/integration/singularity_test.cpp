@@ -64,6 +64,7 @@ constexpr double kReachable = 6.5;
 TEST_F(Singularity, ThePlanarTaskAndTheDriveLimitComeFromTheRobot) {
   EXPECT_EQ(result_->task_rows, (std::vector<int>{0, 1, 5}));
   EXPECT_EQ(result_->velocity_limit, (std::vector<double>{2.0, 2.0, 2.0}));  // paper_planar.urdf
+  EXPECT_EQ(result_->rmrc_period, result_->inner_period);  // the baseline runs every 1 ms by default
 }
 
 TEST_F(Singularity, ThePathGoesThroughASingularConfigurationOfTheGjm) {
@@ -118,7 +119,7 @@ TEST_F(Singularity, TheBaselinesDemandExplodesAndIsClippedFromTheStretchOn) {
   EXPECT_GT(rmrc.first_clip_time, kReachable);
   EXPECT_LT(rmrc.first_clip_time, 8.0);
   // From the first clip on it is clipped at (nearly) every step: it chatters across the singularity.
-  const auto steps_after = static_cast<double>(std::lround((result_->duration - rmrc.first_clip_time) / result_->outer_period));
+  const auto steps_after = static_cast<double>(std::lround((result_->duration - rmrc.first_clip_time) / result_->rmrc_period));
   EXPECT_GT(static_cast<double>(rmrc.clipped_steps), 0.9 * steps_after);
   // The clip holds: no command beyond the drive's limit, and the drive then runs at it.
   EXPECT_EQ(rmrc.over_limit_frames, 0);

@@ -186,14 +186,14 @@ LawRun run_transpose(const Scenario& s, Mode mode, const model::Model<N>& model,
 
 template <int N, int M>
 LawRun run_rmrc(const Scenario& s, const model::Model<N>& model, const control::RmrcLaw<N, M>& law,
-                const std::vector<double>& limit) {
+                const std::vector<double>& limit, bool at_outer_rate) {
   const std::unique_ptr<sim::Plant> plant = make_plant(s, Mode::kVelocity, VelocityDrive::kIdeal);
   auto data = std::make_unique<model::Data<N>>();
   const control::PathSpec path = executive_config(s, Mode::kVelocity).path;
   control::StraightLineTrajectory trajectory;
   const double t1 = s.rates.inner_period;
   const auto frames = static_cast<long>(std::lround(s.duration / t1));
-  const long per_outer = std::lround(s.rates.outer_period / t1);
+  const long per_outer = at_outer_rate ? std::lround(s.rates.outer_period / t1) : 1;
   Recorder rec("rmrc", "velocity", N, static_cast<std::size_t>(frames));
   LawSummary& m = rec.summary();
   Eigen::VectorXd command = Eigen::VectorXd::Zero(N), demand = Eigen::VectorXd::Zero(N);
@@ -248,7 +248,7 @@ bool run_laws(const Scenario& s, const SingularityOptions& o, const model::Model
     if (!r.error.empty()) return false;
     r.runs.push_back(std::move(t));
   }
-  r.runs.push_back(run_rmrc<N, M>(s, model, law, r.velocity_limit));
+  r.runs.push_back(run_rmrc<N, M>(s, model, law, r.velocity_limit, o.rmrc_at_outer_rate));
   return true;
 }
 
@@ -297,6 +297,7 @@ SingularityResult run_singularity(const Scenario& scenario, const SingularityOpt
   r.scenario = scenario.name;
   r.joints = static_cast<int>(scenario.robot.joints.size());
   r.rmrc_gain = options.rmrc_gain;
+  r.rmrc_period = options.rmrc_at_outer_rate ? scenario.rates.outer_period : scenario.rates.inner_period;
   r.outer_period = scenario.rates.outer_period;
   r.inner_period = scenario.rates.inner_period;
   r.duration = scenario.duration;
@@ -387,7 +388,7 @@ bool write_singularity_outputs(const SingularityResult& r, const std::string& di
   f << "{\n  \"scenario\": \"" << r.scenario << "\",\n  \"joints\": " << r.joints << ",\n  \"task_rows\": [";
   for (std::size_t i = 0; i < r.task_rows.size(); ++i) f << (i ? ", " : "") << '"' << kRowNames[r.task_rows[i]] << '"';
   f << "],\n  \"velocity_limit_rad_s\": " << json_list(r.velocity_limit) << ",\n  \"rmrc_gain_per_s\": "
-    << json_number(r.rmrc_gain) << ",\n  \"outer_period_s\": " << json_number(r.outer_period)
+    << json_number(r.rmrc_gain) << ",\n  \"rmrc_period_s\": " << json_number(r.rmrc_period) << ",\n  \"outer_period_s\": " << json_number(r.outer_period)
     << ",\n  \"inner_period_s\": " << json_number(r.inner_period) << ",\n  \"duration_s\": " << json_number(r.duration)
     << ",\n  \"path_duration_s\": " << json_number(r.path_duration) << ",\n  \"wall_time_s\": " << json_number(r.wall_time)
     << ",\n  \"laws\": {\n";
@@ -429,7 +430,7 @@ std::string format_singularity_table(const SingularityResult& r) {
   for (int row : r.task_rows) o << ' ' << kRowNames[row];
   o << "; velocity limit";
   for (double l : r.velocity_limit) o << ' ' << fmt("%.3g", l);
-  o << " rad/s; RMRC gain K = " << fmt("%g", r.rmrc_gain) << " 1/s at T = " << fmt("%g", 1e3 * r.outer_period)
+  o << " rad/s; RMRC gain K = " << fmt("%g", r.rmrc_gain) << " 1/s every " << fmt("%g", 1e3 * r.rmrc_period)
     << " ms; wall " << fmt("%.2f", r.wall_time) << " s\n";
   o << "| quantity |";
   for (const LawRun& run : r.runs) o << ' ' << run.summary.name << " |";

@@ -4,7 +4,7 @@
 //   - with the project's transpose law (Eq. 2) through the firmware executive, velocity input
 //     (Eq. 5, ideal velocity drive) and, optionally, torque input, as `freefloat run --bus direct`;
 //   - with the resolved-motion-rate baseline (control::RmrcLaw: q̇_d = J*⁻¹(ẋ_d + K e), clipped at
-//     the drive's velocity limit) at the outer rate, wired to the same plant with the ideal
+//     the drive's velocity limit) at 1 kHz (or the outer rate), wired to the same plant with the ideal
 //     velocity drive.
 // Host code.
 #include <string>
@@ -18,6 +18,9 @@ struct SingularityOptions {
   double rmrc_gain = 10.0;        // K of the baseline, 1/s, on every task row
   double velocity_limit = 0.0;    // rad/s for every joint; 0: each joint's URDF velocity limit
   bool torque_run = true;         // also run the transpose law with torque input
+  // The baseline's rate: every minor frame (T1, the rate velocity commands go at; default), or
+  // every outer period T (the rate of Eq. 2), the command held in between.
+  bool rmrc_at_outer_rate = false;
 };
 
 // One row per 1 ms frame.
@@ -68,6 +71,7 @@ struct SingularityResult {
   std::vector<int> task_rows;      // rows of J* the baseline controls (and σ is taken over)
   std::vector<double> velocity_limit;  // rad/s per joint
   double rmrc_gain = 0.0;
+  double rmrc_period = 0.0;        // s
   double outer_period = 0.0, inner_period = 0.0, duration = 0.0, path_duration = 0.0;
   std::vector<LawRun> runs;        // transpose-velocity, [transpose-torque], rmrc
   double wall_time = 0.0;          // s, all runs

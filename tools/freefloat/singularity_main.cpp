@@ -1,4 +1,4 @@
-// freefloat-singularity <scenario.yaml> --out DIR [--rmrc-gain K] [--velocity-limit V] [--no-torque]
+// freefloat-singularity <scenario.yaml> --out DIR [--rmrc-gain K] [--velocity-limit V] [--rmrc-outer-rate] [--no-torque]
 // Runs the scenario with the transpose law (velocity and torque input, through the executive) and
 // with the resolved-motion-rate baseline in the same plant; prints the side-by-side table and writes
 // DIR/<law>.csv and DIR/summary.json (tools/plot/singularity.py draws them).
@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   app.add_option("--velocity-limit", options.velocity_limit,
                  "drive velocity limit for every joint, rad/s (default: each joint's URDF <limit velocity>)")
       ->check(CLI::PositiveNumber);
+  app.add_flag("--rmrc-outer-rate", options.rmrc_at_outer_rate,
+               "run the baseline every outer period T (the rate of Eq. 2) instead of every minor frame T1");
   app.add_flag("--no-torque", no_torque, "skip the transpose law's torque-input run");
   try {
     app.parse(argc, argv);
