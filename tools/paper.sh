@@ -31,9 +31,12 @@ ff_stage figures
 /usr/bin/python3 "$FF_ROOT/tools/plot/paper_figures.py" --torque "$out/torque" --velocity "$out/velocity" \
   --pi "$out/pi" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}"
 # The singularity claim (issue 6): the transpose law beside the RMRC baseline on a path through the
-# stretched-out arm; writes out/singularity and docs/figures/singularity.png.
+# stretched-out arm, planar and 7-joint; writes out/singularity{,-arm7} and
+# docs/figures/singularity{,_arm7}.png.
 ff_stage singularity
 sing_out=${FF_OUT_SINGULARITY:-$FF_ROOT/out/singularity}
 "$FF_BUILD/tools/freefloat/freefloat-singularity" "$FF_ROOT/sim/scenarios/singular.yaml" --out "$sing_out"
 /usr/bin/python3 "$FF_ROOT/tools/plot/singularity.py" "$sing_out" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}/singularity.png"
+"$FF_BUILD/tools/freefloat/freefloat-singularity" "$FF_ROOT/sim/scenarios/arm7_singular.yaml" --out "$sing_out-arm7"
+/usr/bin/python3 "$FF_ROOT/tools/plot/singularity.py" "$sing_out-arm7" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}/singularity_arm7.png"
 ff_stage

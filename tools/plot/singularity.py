@@ -108,7 +108,6 @@ def main():
     except DataError as exc:
         sys.exit(f"singularity: error: {exc}")
 
-    limit = max(summary["velocity_limit_rad_s"])
     fig, axes = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
     ax_s, ax_v, ax_e, ax_t = axes
     for stem, label, colour, style in LAWS:
@@ -128,8 +127,9 @@ def main():
         band(ax_t, t, r["tau_norm"], colour, style, label, floor=1e-3)
     for ax in (ax_s, ax_v, ax_t):
         ax.set_yscale("log")
-    ax_v.axhline(limit * math.sqrt(len(summary["velocity_limit_rad_s"])), color="grey", lw=0.8, ls="--",
-                 label="drive limit (every joint at %.3g rad/s)" % limit)
+    limits = summary["velocity_limit_rad_s"]
+    ax_v.axhline(math.sqrt(sum(x * x for x in limits)), color="grey", lw=0.8, ls="--",
+                 label="‖drive limits‖ (every joint at its limit: %.3g..%.3g rad/s)" % (min(limits), max(limits)))
     rm = summary["laws"]["rmrc"]
     if rm["first_clip_time_s"] is not None:
         for ax in axes:

@@ -1,0 +1,45 @@
+# The singularity scenario with the 7-joint arm (issue 6): from arm7_reach's q0 the tool frame
+# moves, holding its orientation, 0.45 m along the line from joint 2 to joint 6 at q0 (the
+# shoulder-to-wrist direction), which stretches the arm to the edge of its workspace, where the
+# 6x7 GJM loses rank, and on ~30 mm past it. Gains, rates and drives as arm7_reach.
+# `freefloat-singularity sim/scenarios/arm7_singular.yaml --out DIR`.
+name: arm7_singular
+robot: ../robots/arm7_satellite.urdf
+end_effector: tool
+
+initial:
+  base_position: [0, 0, 0]
+  base_attitude_wxyz: [1, 0, 0, 0]
+  q_deg: [10, 40, -15, -70, 20, 60, -30]   # as arm7_reach: sigma_min(J*) far from 0
+  dq: [0, 0, 0, 0, 0, 0, 0]
+
+path:
+  displacement: [0.156, 0.099, 0.41]  # m, Sigma_I: 0.45 m along joint 2 -> joint 6 at q0, past reach
+  duration: 5
+  orientation: hold
+
+gains:
+  kp: 2000
+  ko: 40
+  k_lv: [800, 800, 800]
+  k_av: [15, 15, 15]
+  alpha_l: 0.8
+  alpha_a: 0.8
+  beta_l: 0.3
+  beta_a: 0.3
+
+rates:
+  outer_period: 0.01
+  inner_period: 0.001
+  physics_dt: 1.0e-4
+
+mode: velocity                      # RMRC commands velocities
+
+drives:
+  velocity_drive: ideal
+  # torque_limit omitted: the URDF effort limits (320, 320, 176, 176, 110, 40, 40 N m)
+  # PI gains: rough guesses, kp ~ 200 rad/s x the joint's inertia, ki = 100 kp.
+  pi_kp: [8000, 8000, 1000, 3000, 200, 200, 20]
+  pi_ki: [8.0e5, 8.0e5, 1.0e5, 3.0e5, 2.0e4, 2.0e4, 2000]
+
+duration: 8
