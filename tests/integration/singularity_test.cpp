@@ -129,6 +129,33 @@ TEST_F(Singularity, TheBaselinesDemandExplodesAndIsClippedFromTheStretchOn) {
   EXPECT_GT(rmrc.peak_tau_norm, 1000.0 * run("transpose-torque").summary.peak_tau_norm);
 }
 
+// The 7-joint arm stretched to the edge of its workspace (6×7 J*, minimum-norm RMRC). Here the
+// claim holds relatively: the transpose law's self-motion near the singularity exceeds the drive's
+// velocity limit (issue 6's notes), but the baseline is far worse in demand and in error.
+TEST(SingularityArm7, TheBaselineFailsFarWorseThanTheTransposeLaw) {
+  description::Scenario s;
+  std::string error;
+  ASSERT_TRUE(description::load_scenario(std::string(FF_SOURCE_DIR) + "/sim/scenarios/arm7_singular.yaml", s, error)) << error;
+  SingularityOptions o;
+  o.torque_run = false;
+  const SingularityResult r = run_singularity(s, o);
+  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_EQ(r.runs.size(), 2u);
+  EXPECT_EQ(r.task_rows, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  const LawSummary& tr = r.runs[0].summary;
+  const LawSummary& rm = r.runs[1].summary;
+  ASSERT_EQ(tr.name, "transpose-velocity");
+  ASSERT_EQ(rm.name, "rmrc");
+  EXPECT_LT(tr.min_sigma, 1e-2 * r.runs[0].series.sigma_min.front());  // through the singularity
+  EXPECT_GT(rm.peak_demand_norm, 1000.0 * tr.peak_demand_norm);
+  EXPECT_GT(rm.clipped_steps, 0);
+  EXPECT_EQ(rm.over_limit_frames, 0);
+  EXPECT_LT(tr.e_p_at_end, 0.05);                 // m: the gap to the unreachable target
+  EXPECT_GT(rm.e_p_at_end, 5.0 * tr.e_p_at_end);  // the baseline is lost
+  EXPECT_LT(tr.peak_tau_norm, 100.0);             // N·m, against the baseline's 1e5
+  EXPECT_GT(rm.peak_tau_norm, 1000.0 * tr.peak_tau_norm);
+}
+
 TEST(SingularityInput, BadOptionsAndRobotsAreRefusedWithTheirName) {
   description::Scenario s;
   std::string error;
