@@ -153,6 +153,19 @@ bool BusPlant::poll(std::uint64_t now_ns) {
   return true;
 }
 
+void BusPlant::advance_unsynchronised(std::uint64_t now_ns) {
+  if (!first_sync_done_) return;
+  advance();
+  const PlantState& st = plant_.state();
+  const Eigen::VectorXd& tau = plant_.applied_torque();
+  for (std::size_t i = 0; i < drives_.size(); ++i) {
+    if (!drives_[i]->booted()) continue;
+    const auto k = static_cast<Eigen::Index>(i);
+    drives_[i]->publish(JointSample{st.q(k), st.dq(k), tau.size() == st.q.size() ? tau(k) : 0.0}, now_ns);
+  }
+  ++stats_.unsynchronised_cycles;
+}
+
 void BusPlant::end_cycles() {
   for (auto& p : joint_faulty_)
     if (p) p->end_cycle();

@@ -81,7 +81,8 @@ struct BusPlantStats {
   std::uint64_t velocity_cycles = 0;  // advanced with the velocity drive
   std::uint64_t torque_cycles = 0;    // advanced with the torque drive (CST and/or torque off)
   std::uint64_t mixed_cycles = 0;     // some drives demanded a velocity and others did not
-  std::uint64_t sync_mismatches = 0;  // booted nodes disagreed on whether a SYNC arrived
+  std::uint64_t sync_mismatches = 0;
+  std::uint64_t unsynchronised_cycles = 0;  // advance_unsynchronised() calls  // booted nodes disagreed on whether a SYNC arrived
 };
 
 class BusPlant {
@@ -101,6 +102,12 @@ class BusPlant {
   // The run's frame 0 is at t0_ns (the caller's clock, as given to poll()): the faults' times count
   // from it. Before the first call no fault is active. Calling it again restarts nothing.
   void start_faults(std::uint64_t t0_ns);
+  // A cycle in which no SYNC reached the nodes (the master's controller is bus-off, its frames time
+  // out, a babbling node starves the SYNC): the world does not stop. The plant advances one cycle
+  // with every drive's present demand (a drive that has faulted on SYNC loss brakes) and the drives
+  // measure their joints (a synchronous TPDO is never due without a SYNC, so nothing is sent).
+  // Nothing happens before the first SYNC.
+  void advance_unsynchronised(std::uint64_t now_ns);
   // One record per fault of config.faults that BusPlant handles (controller faults left out), in
   // their order: started / ended, at which poll time, frames affected.
   [[nodiscard]] std::vector<FaultRecord> fault_log() const;

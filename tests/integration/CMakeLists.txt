@@ -27,3 +27,9 @@ ff_add_test(NAME singularity_tests LABELS integration WHOLE
 target_compile_definitions(singularity_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FF_SINGULARITY_EXE="$<TARGET_FILE:freefloat-singularity>")
 add_dependencies(singularity_tests freefloat-singularity)
+
+# Every injectable fault in both input modes on the virtual CAN bus (issue 6), one ctest case each.
+ff_add_test(NAME fault_matrix_tests LABELS integration
+  SOURCES fault_matrix_test.cpp
+  LIBS ff_description ff_runner)
+target_compile_definitions(fault_matrix_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

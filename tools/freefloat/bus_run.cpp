@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
+#include <stdexcept>
 #include <vector>
 
 #include "canopen/master.hpp"
@@ -63,6 +65,29 @@ class BusObserver final : public hal::sim::BusMonitor {
   std::uint64_t sync_start_ = 0;
 };
 
+// The faults of the firmware's own CAN controller (the others are the emulators'), at `since_ns`
+// after frame 0: the controller's fault-confinement state, and TX timeouts.
+void apply_controller_faults(const std::vector<sim::FaultSpec>& faults, std::uint64_t since_ns,
+                             hal::sim::VirtualCanBus::Endpoint& port) {
+  hal::BusState state = hal::BusState::kErrorActive;
+  bool tx_timeout = false;
+  for (const sim::FaultSpec& f : faults) {
+    if (!sim::is_controller_fault(f.type)) continue;
+    const std::uint64_t start = sim::fault_start_ns(f);
+    const std::uint64_t end = sim::fault_end_ns(f);
+    if (since_ns < start || (end != 0 && since_ns >= end)) continue;
+    switch (f.type) {
+      case sim::FaultType::kBusErrorWarning: state = std::max(state, hal::BusState::kErrorWarning); break;
+      case sim::FaultType::kBusErrorPassive: state = std::max(state, hal::BusState::kErrorPassive); break;
+      case sim::FaultType::kBusOff: state = hal::BusState::kBusOff; break;
+      case sim::FaultType::kTxTimeout: tx_timeout = true; break;
+      default: break;
+    }
+  }
+  port.set_state(state);
+  port.set_tx_timeout(tx_timeout);
+}
+
 }  // namespace
 
 template <int N>
@@ -102,10 +127,18 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   // The simulator side.
   sim::BusPlantConfig plant_config;
   plant_config.cycle_s = scenario.rates.inner_period;
+  plant_config.faults = scenario.faults;  // the emulators' part; the controller faults are applied below
   plant_config.velocity_drive =
       drive == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
   std::unique_ptr<sim::Plant> initial = make_plant(scenario, mode, drive);
-  sim::BusPlant plant(std::move(*initial), joint_ports, nav_port, plant_config);
+  std::optional<sim::BusPlant> plant_holder;
+  try {
+    plant_holder.emplace(std::move(*initial), joint_ports, nav_port, plant_config);
+  } catch (const std::invalid_argument& e) {
+    result.error = scenario.source_file + ": " + e.what();
+    return result;
+  }
+  sim::BusPlant& plant = *plant_holder;
 
   if (!log.open(plant.plant(), result.error)) return result;
   if (!options.out_dir.empty()) {
@@ -119,7 +152,10 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   BusObserver observer(candump.is_open() ? &candump : nullptr);
   bus.set_monitor(&observer);
   Progress progress(options.progress, log.result().summary, scenario.duration);
-  FaultTelemetry telemetry(scenario.rates.inner_period, -1.0);
+  double first_fault_s = -1.0;
+  for (const sim::FaultSpec& f : scenario.faults)
+    if (first_fault_s < 0.0 || f.at_s < first_fault_s) first_fault_s = f.at_s;
+  FaultTelemetry telemetry(scenario.rates.inner_period, first_fault_s);
   if (!telemetry.open(options.out_dir, result.error)) return result;
 
   // Start-up: one master poll per millisecond; the emulators answer within the same millisecond.
@@ -162,14 +198,19 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   std::uint64_t busy_start = bus.busy_ns();
   bool running = false;
   long k = 0;
+  std::uint64_t t_frame0 = 0;
   for (long cycle = 0;; ++cycle) {
     t = t_start + static_cast<std::uint64_t>(cycle) * t1_ns;
     bus.advance_to(t);
+    if (running) apply_controller_faults(scenario.faults, t - t_frame0, fw_port);
     clock.set(t);
     master->begin_cycle(t);
     bus.deliver_all();
+    const std::uint64_t syncs_before = plant.stats().syncs;
     while (plant.poll(t)) {
     }
+    // No SYNC reached the nodes this cycle (bus-off, TX timeouts, a flood): the physics goes on.
+    if (running && plant.stats().syncs == syncs_before) plant.advance_unsynchronised(t);
     if (running) {
       log.record(k, plant.plant(), plant.last_command());
       if (k == frames) break;
@@ -185,6 +226,8 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
       progress.update(static_cast<double>(k) * t1);
     } else if (master->measurements_ready() && master->sync_counter() == hal::canopen::kSyncCounterOverflow) {
       running = true;
+      t_frame0 = t + t1_ns;  // the next cycle is frame 0 of the run
+      plant.start_faults(t_frame0);
       observer.start_cycles();
       busy_start = bus.busy_ns();
       s.warmup_cycles = static_cast<unsigned long long>(cycle + 1);

@@ -31,6 +31,11 @@ using description::VelocityDrive;
 template <int N>
 RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode mode, VelocityDrive drive) {
   RunResult result;
+  if (!scenario.faults.empty()) {
+    result.error = scenario.source_file + ": faults: injected faults need a bus (the emulators inject them): run with "
+                   "--bus virtual or a SocketCAN interface, not --bus direct";
+    return result;
+  }
   model::ModelParams<N> params;
   if (!description::to_model_params<N>(scenario.robot, params, result.error)) return result;
   // The firmware objects are built once, before the loop, and never allocate after.
