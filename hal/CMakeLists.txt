@@ -41,6 +41,7 @@ target_link_libraries(ff_candump PUBLIC ff_hal PRIVATE ff_warnings)
 # affinity, slip policy) and its allocation-free per-cycle instrumentation. Linux host code; the
 # firmware reaches it only through the executive's optional PhaseObserver.
 find_package(Threads REQUIRED)
-add_library(ff_hal_realtime STATIC linux/realtime.cpp linux/cycle_stats.cpp)
+# The plant link (a plant thread beside the loop, SPSC rings both ways) is part of it.
+add_library(ff_hal_realtime STATIC linux/realtime.cpp linux/cycle_stats.cpp linux/plant_link.cpp)
 target_include_directories(ff_hal_realtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
-target_link_libraries(ff_hal_realtime PUBLIC Threads::Threads PRIVATE ff_warnings)
+target_link_libraries(ff_hal_realtime PUBLIC ff_hal Threads::Threads PRIVATE ff_warnings)

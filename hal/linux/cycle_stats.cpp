@@ -74,6 +74,7 @@ CycleStats::CycleStats(std::vector<std::string> phase_names, const StatsConfig& 
     : names_(std::move(phase_names)),
       latency_(c.latency_bin_ns, c.latency_bins),
       compute_(c.time_bin_ns, c.time_bins),
+      own_compute_(c.time_bin_ns, c.time_bins),
       history_(c.history == 0 ? 1 : c.history),
       log_(c.log_capacity),
       log_enabled_(c.log_capacity > 0) {
@@ -88,12 +89,14 @@ void CycleStats::on_cycle(const CycleTiming& t) {
   s.deadline_ns = t.deadline_ns;
   s.latency_ns = t.latency_ns();
   s.compute_ns = t.end_ns >= t.wake_ns ? t.end_ns - t.wake_ns : 0;
+  s.own_compute_ns = t.own_compute_ns;
   s.slipped = t.slipped;
   s.overrun = t.overrun;
   s.missed = t.missed > 0xffffffffu ? 0xffffffffu : static_cast<std::uint32_t>(t.missed);
   if (s.latency_ns < 0) ++negative_;
   latency_.add(s.latency_ns < 0 ? 0 : static_cast<std::uint64_t>(s.latency_ns));
   compute_.add(s.compute_ns);
+  own_compute_.add(s.own_compute_ns);
   for (std::size_t i = 0; i < phases_.size(); ++i)
     if ((s.phases_ran >> i) & 1u) phases_[i].add(s.phase_ns[i]);
   if (cycles_ == 0 || s.latency_ns > worst_.latency_ns) worst_ = s;
@@ -116,6 +119,7 @@ std::vector<CycleSample> CycleStats::recent() const {
 void CycleStats::clear() {
   latency_.clear();
   compute_.clear();
+  own_compute_.clear();
   for (Histogram& h : phases_) h.clear();
   history_next_ = 0;
   current_ = worst_ = CycleSample{};
@@ -146,6 +150,7 @@ TimingSummary make_summary(const CycleStats& stats, const LoopCounters& counters
   s.setup = setup;
   s.metrics.push_back(summarize("wake_latency", stats.latency()));
   s.metrics.push_back(summarize("compute", stats.compute()));
+  s.metrics.push_back(summarize("own_compute", stats.own_compute()));
   for (std::size_t i = 0; i < stats.phase_count(); ++i) s.metrics.push_back(summarize(stats.phase_name(i), stats.phase(i)));
   return s;
 }
@@ -156,10 +161,20 @@ void print_summary(std::FILE* out, const TimingSummary& s) {
                s.setup.memory_locked ? "locked" : "NOT locked",
                s.setup.cpu >= 0 ? std::to_string(s.setup.cpu).c_str() : "any", static_cast<double>(s.period_ns) * 1e-6,
                to_string(s.status));
-  std::fprintf(out, "  cycles %llu, slips %llu, overruns %llu, missed deadlines %llu, max consecutive slips %u\n",
+  std::fprintf(out,
+               "  cycles %llu, slips %llu (own computation %llu, wake-up latency/preemption %llu), missed deadlines "
+               "%llu, max consecutive slips %u\n",
                static_cast<unsigned long long>(s.counters.cycles), static_cast<unsigned long long>(s.counters.slips),
                static_cast<unsigned long long>(s.counters.overruns),
+               static_cast<unsigned long long>(s.counters.latency_slips),
                static_cast<unsigned long long>(s.counters.missed_deadlines), s.counters.max_consecutive_slips);
+  if (!s.extra_counters.empty()) {
+    std::fprintf(out, " ");
+    for (std::size_t i = 0; i < s.extra_counters.size(); ++i)
+      std::fprintf(out, "%s %s %llu", i ? "," : "", s.extra_counters[i].first.c_str(),
+                   static_cast<unsigned long long>(s.extra_counters[i].second));
+    std::fprintf(out, "\n");
+  }
   std::fprintf(out, "  %-14s %9s %9s %9s %9s %9s %9s %9s   (us)\n", "", "count", "min", "mean", "p50", "p99", "p99.9",
                "max");
   for (const MetricSummary& m : s.metrics) {
@@ -208,12 +223,18 @@ bool write_summary_json(const std::string& path, const TimingSummary& s, std::st
   for (std::size_t i = 0; i < s.setup.warnings.size(); ++i)
     std::fprintf(f, "%s\"%s\"", i ? ", " : "", json_escape(s.setup.warnings[i]).c_str());
   std::fprintf(f,
-               "],\n  \"cycles\": %llu,\n  \"slips\": %llu,\n  \"overruns\": %llu,\n  \"missed_deadlines\": %llu,\n"
-               "  \"max_consecutive_slips\": %u,\n  \"log_dropped\": %llu,\n  \"notes\": \"%s\",\n  \"metrics_ns\": {\n",
+               "],\n  \"cycles\": %llu,\n  \"slips\": %llu,\n  \"slips_own_compute\": %llu,\n  \"slips_latency\": %llu,\n"
+               "  \"overruns\": %llu,\n  \"missed_deadlines\": %llu,\n"
+               "  \"max_consecutive_slips\": %u,\n  \"log_dropped\": %llu,\n  \"notes\": \"%s\",\n",
                static_cast<unsigned long long>(s.counters.cycles), static_cast<unsigned long long>(s.counters.slips),
+               static_cast<unsigned long long>(s.counters.overruns),
+               static_cast<unsigned long long>(s.counters.latency_slips),
                static_cast<unsigned long long>(s.counters.overruns),
                static_cast<unsigned long long>(s.counters.missed_deadlines), s.counters.max_consecutive_slips,
                static_cast<unsigned long long>(s.log_dropped), json_escape(s.notes).c_str());
+  for (const auto& [name, value] : s.extra_counters)
+    std::fprintf(f, "  \"%s\": %llu,\n", json_escape(name).c_str(), static_cast<unsigned long long>(value));
+  std::fprintf(f, "  \"metrics_ns\": {\n");
   for (std::size_t i = 0; i < s.metrics.size(); ++i) {
     const MetricSummary& m = s.metrics[i];
     std::fprintf(f,
@@ -245,9 +266,9 @@ bool CycleLogWriter::start(SpscRing<CycleSample>& ring, const std::vector<std::s
   }
   ring_ = &ring;
   phases_ = phase_names.size() < kMaxPhases ? phase_names.size() : kMaxPhases;
-  std::fprintf(file_, "cycle,deadline_ns,latency_ns,compute_ns");
+  std::fprintf(file_, "cycle,deadline_ns,latency_ns,compute_ns,own_compute_ns");
   for (std::size_t i = 0; i < phases_; ++i) std::fprintf(file_, ",%s_ns", phase_names[i].c_str());
-  std::fprintf(file_, ",slipped,overrun,missed\n");
+  std::fprintf(file_, ",slipped,slip_own_compute,missed\n");
   stop_ = false;
   written_ = 0;
   thread_ = std::thread([this] { run(); });
@@ -264,9 +285,9 @@ void CycleLogWriter::run() {
     bool any = false;
     while (ring_->try_pop(s)) {
       any = true;
-      std::fprintf(file_, "%llu,%llu,%lld,%llu", static_cast<unsigned long long>(s.index),
+      std::fprintf(file_, "%llu,%llu,%lld,%llu,%llu", static_cast<unsigned long long>(s.index),
                    static_cast<unsigned long long>(s.deadline_ns), static_cast<long long>(s.latency_ns),
-                   static_cast<unsigned long long>(s.compute_ns));
+                   static_cast<unsigned long long>(s.compute_ns), static_cast<unsigned long long>(s.own_compute_ns));
       for (std::size_t i = 0; i < phases_; ++i) {
         if ((s.phases_ran >> i) & 1u)
           std::fprintf(file_, ",%u", s.phase_ns[i]);

@@ -182,6 +182,8 @@ RunStatus PeriodicTask::run(CycleBody& body, std::uint64_t max_cycles, CycleMoni
     t.wake_ns = clock_.now_ns();
     const bool go_on = body.cycle(t);
     t.end_ns = clock_.now_ns();
+    const std::uint64_t own = body.own_compute_ns();
+    t.own_compute_ns = own != CycleBody::kNotMeasured ? own : (t.end_ns >= t.wake_ns ? t.end_ns - t.wake_ns : 0);
     ++counters_.cycles;
     std::uint64_t next = deadline + period_;
     if (t.end_ns > next) {
@@ -190,10 +192,13 @@ RunStatus PeriodicTask::run(CycleBody& body, std::uint64_t max_cycles, CycleMoni
       next = deadline + boundaries * period_;
       t.slipped = true;
       t.missed = boundaries - 1;
-      t.overrun = t.end_ns - t.wake_ns > period_;
+      t.overrun = t.own_compute_ns > period_;
       ++counters_.slips;
       counters_.missed_deadlines += t.missed;
-      if (t.overrun) ++counters_.overruns;
+      if (t.overrun)
+        ++counters_.overruns;
+      else
+        ++counters_.latency_slips;
       ++counters_.consecutive_slips;
       if (counters_.consecutive_slips > counters_.max_consecutive_slips)
         counters_.max_consecutive_slips = counters_.consecutive_slips;

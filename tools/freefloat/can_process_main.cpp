@@ -1,7 +1,8 @@
 // freefloat-fw and freefloat-sim: the two processes of a SocketCAN run. FF_PROCESS_SIM selects.
 //   freefloat-fw  <scenario.yaml> --mode torque|velocity --bus IFNAME [--candump FILE] [--realtime]
 //   freefloat-fw  <scenario.yaml> [--mode ...] [--drive ...] --bus direct --realtime [--priority P] [--cpu C]
-//                 [--duration S] [--slip-limit K] [--out DIR]   (the in-process simulator, no bus; rt_direct.hpp)
+//                 [--duration S] [--slip-limit K] [--plant thread|inline] [--plant-cpu C] [--plant-wait-us US]
+//                 [--out DIR]   (the in-process simulator, no bus; rt_direct.hpp)
 //   freefloat-sim <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --bus IFNAME --out DIR
 #include <CLI/CLI.hpp>
 
@@ -37,6 +38,22 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--slip-limit", d.rt.max_consecutive_slips, "--bus direct: fault after this many slips in a row (0: no limit)");
   app.add_option("--out", fw_out, "--bus direct: output directory for summary.json and cycles.csv");
+  std::string plant = "thread";
+  int plant_cpu = -1;
+  double plant_wait_us = 0.0, plant_poll_us = 100.0;
+  int plant_priority = 0;
+  app.add_option("--plant-priority", plant_priority, "--bus direct: the plant thread's SCHED_FIFO priority "
+                                                     "(default 0: SCHED_OTHER)")->check(CLI::Range(0, 99));
+  app.add_option("--plant", plant, "--bus direct: the plant on its own thread (default) or inline on the loop's")
+      ->check(CLI::IsMember({"thread", "inline"}));
+  app.add_option("--plant-cpu", plant_cpu, "--bus direct: pin the plant thread to this CPU, -1: no affinity (default: "
+                                           "the other CPU than --cpu when that is given, else none)");
+  app.add_option("--plant-wait-us", plant_wait_us, "--bus direct: wait at most this long for the frame's measurement "
+                                                   "(default 0: take the newest, count it stale)")
+      ->check(CLI::Range(0.0, 1e6));
+  app.add_option("--plant-poll-us", plant_poll_us, "--bus direct: the plant thread polls for commands this often "
+                                                   "(default 100; 0: a futex doorbell rung by the loop)")
+      ->check(CLI::Range(0.0, 1e5));
 #endif
   app.add_option("--timeout", o.timeout_s, "seconds without a frame before giving up")->check(CLI::Range(1, 3600));
 #ifdef FF_PROCESS_SIM
@@ -72,6 +89,12 @@ int main(int argc, char** argv) {
     d.mode = app.count("--mode") ? o.mode : scenario.mode;
     d.drive = app.count("--drive") ? o.drive : scenario.drives.velocity_drive;
     d.out_dir = fw_out;
+    d.loop.plant = plant == "inline" ? ff::tools::PlantPlacement::kInline : ff::tools::PlantPlacement::kThread;
+    d.loop.link.cpu = plant_cpu;
+    d.plant_cpu_auto = app.count("--plant-cpu") == 0;
+    d.loop.link.max_wait_ns = static_cast<std::uint64_t>(plant_wait_us * 1e3);
+    d.loop.link.poll_ns = static_cast<std::uint64_t>(plant_poll_us * 1e3);
+    d.loop.link.priority = plant_priority;
     return ff::tools::run_firmware_direct_realtime(scenario, d);
   }
   return ff::tools::run_firmware_process(scenario, o);

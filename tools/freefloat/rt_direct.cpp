@@ -2,6 +2,7 @@
 
 #include <signal.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -21,6 +22,51 @@ namespace rt = hal::rt;
 
 std::vector<std::string> direct_phase_names() {
   return {"read", "estimate", "outer_law", "inner_loop", "write", "bus", "plant"};
+}
+
+const char* to_string(PlantPlacement p) { return p == PlantPlacement::kThread ? "thread" : "inline"; }
+
+int other_cpu(int loop_cpu) {
+  const long n = sysconf(_SC_NPROCESSORS_ONLN);
+  if (loop_cpu < 0 || n < 2) return -1;
+  return loop_cpu == 0 ? 1 : 0;
+}
+
+std::string direct_notes(const DirectRtLoop& loop) {
+  return loop.plant_text() +
+         "; phases: read/estimate/outer_law/inner_loop/write = Executive::step; bus = the port's I/O (plant thread: "
+         "newest measurement from the ring onto the lockstep port, the command into the ring and the doorbell); "
+         "plant = the simulator's step, inline only; compute = wake-up to end of the cycle; own_compute = the sum of "
+         "the phases, what attributes a slip to the loop's own computation";
+}
+
+std::vector<std::pair<std::string, std::uint64_t>> DirectRtLoop::handoff_counters() const {
+  const rt::PlantLink* l = link();
+  if (l == nullptr) return {};
+  const rt::PlantLinkCounters& c = l->counters();
+  return {{"measurements_fresh", c.fresh},
+          {"measurements_stale", c.stale},
+          {"measurements_missing", c.missing},
+          {"measurement_waits", c.waits},
+          {"commands_dropped", c.commands_dropped},
+          {"measurements_dropped", l->measurements_dropped()},
+          {"plant_steps", l->plant_steps()},
+          {"plant_wakes", c.wakes}};
+}
+
+std::string DirectRtLoop::plant_text() const {
+  const rt::PlantLink* l = link();
+  if (l == nullptr) return "plant inline (on the real-time thread)";
+  std::string s = "plant on its own thread (";  // policy, CPU, hand-off, read policy
+  s += l->config().priority > 0 && l->plant_warning().find("SCHED_FIFO") == std::string::npos
+           ? "SCHED_FIFO priority " + std::to_string(l->config().priority) + ", "
+           : std::string("SCHED_OTHER, ");
+  s += l->plant_cpu() >= 0 ? "CPU " + std::to_string(l->plant_cpu()) : std::string("no affinity");
+  s += l->config().poll_ns > 0 ? ", polls every " + std::to_string(l->config().poll_ns / 1000) + " us"
+                               : std::string(", futex doorbell");
+  s += l->config().max_wait_ns > 0 ? ", bounded wait " + std::to_string(l->config().max_wait_ns / 1000) + " us)"
+                                   : ", newest measurement, no wait)";
+  return s;
 }
 
 namespace {
@@ -44,28 +90,64 @@ class PhaseTimer final : public executive::PhaseObserver {
   std::uint64_t last_ = 0;
 };
 
-// As in runner.cpp (run_direct): the plant's state onto the lockstep port at time t.
+// The plant on the plant thread (PlantLink): the measurements publish_to_port would publish, one
+// frame of Plant::advance per command. The plant's time is the number of frames it applied.
+class SimPlantSide final : public rt::PlantSide {
+ public:
+  SimPlantSide(sim::Plant& plant, double t1, std::uint64_t t1_ns, int n)
+      : plant_(plant), t1_(t1), t1_ns_(t1_ns), n_(n), command_(Eigen::VectorXd::Zero(n)) {}
+  void measure(rt::PlantMeasurement& out) override {
+    const std::uint64_t t = steps_ * t1_ns_;
+    measure_plant(plant_, t, std::span<hal::JointMeasurement>(out.joints.data(), static_cast<std::size_t>(n_)), out.nav);
+    out.stamp_ns = t;
+    out.joint_count = static_cast<std::uint32_t>(n_);
+  }
+  void advance(const rt::PlantCommand& c) override {
+    for (int i = 0; i < n_; ++i) command_(i) = c.value[static_cast<std::size_t>(i)];
+    plant_.advance(t1_, command_);
+    ++steps_;
+  }
+
+ private:
+  sim::Plant& plant_;
+  double t1_;
+  std::uint64_t t1_ns_;
+  int n_;
+  Eigen::VectorXd command_;
+  std::uint64_t steps_ = 0;
+};
 
 template <int N>
 class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::CycleMonitor {
  public:
   Loop(const description::Scenario& s, description::Mode mode, description::VelocityDrive drive,
-       const model::ModelParams<N>& params, const rt::StatsConfig& sc)
+       const model::ModelParams<N>& params, const rt::StatsConfig& sc, const DirectLoopOptions& o)
       : stats_(direct_phase_names(), sc),
         timer_(stats_),
         model_(std::make_unique<model::Model<N>>(params)),
         port_(N),
         t1_(s.rates.inner_period),
         t1_ns_(static_cast<std::uint64_t>(std::llround(s.rates.inner_period * 1e9))),
-        command_(Eigen::VectorXd::Zero(N)) {
+        command_(Eigen::VectorXd::Zero(N)),
+        placement_(o.plant) {
+    static_assert(N <= static_cast<int>(rt::kLinkMaxJoints));
     executive::ExecutiveConfig c = executive_config(s, mode);
     c.phase_observer = &timer_;
     exec_ = std::make_unique<executive::Executive<N>>(*model_, c, port_, port_, port_);
     plant_ = make_plant(s, mode, drive);
+    if (placement_ == PlantPlacement::kThread) {
+      plant_side_ = std::make_unique<SimPlantSide>(*plant_, t1_, t1_ns_, N);
+      link_ = std::make_unique<rt::PlantLink>(o.link);
+    }
   }
+  ~Loop() override { stop_plant(); }
   bool init(std::string& error) {
     if (const executive::ExecutiveStatus st = exec_->init(); st != executive::ExecutiveStatus::kOk) {
       error = std::string("the executive refused the configuration: ") + executive::to_string(st);
+      return false;
+    }
+    if (link_ && !link_->start(*plant_side_, error)) {
+      error = "the plant thread did not start: " + error;
       return false;
     }
     return true;
@@ -81,13 +163,23 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   double last_position_error() const override { return exec_->last_record().position_error; }
   std::uint64_t executive_faults() const override { return faults_; }
   std::uint64_t period_ns() const override { return t1_ns_; }
+  PlantPlacement plant_placement() const override { return placement_; }
+  const rt::PlantLink* link() const override { return link_.get(); }
+  void stop_plant() override {
+    if (link_) link_->stop();
+  }
 
  private:
   void on_cycle(const rt::CycleTiming& t) override {
     stats_.on_cycle(t);
     if (extra_ != nullptr) extra_->on_cycle(t);
   }
+  // Every phase this body measures is its own work: the executive's phases, the port's I/O and,
+  // inline, the plant.
+  std::uint64_t own_compute_ns() const override { return stats_.phase_sum_ns(); }
+
   bool cycle(const rt::CycleTiming&) override {
+    if (link_) return cycle_with_plant_thread();
     const std::uint64_t a = rt::monotonic_ns();
     publish_to_port(port_, *plant_, frame_ * t1_ns_);
     stats_.add_phase(kPhBus, rt::monotonic_ns() - a);
@@ -99,10 +191,38 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
     stats_.add_phase(kPhBus, c - b);
     plant_->advance(t1_, command_);
     stats_.add_phase(kPhPlant, rt::monotonic_ns() - c);
+    finish_frame();
+    return true;
+  }
+
+  bool cycle_with_plant_thread() {
+    const std::uint64_t a = rt::monotonic_ns();
+    const rt::PlantMeasurement* m = nullptr;
+    link_->take_measurement(frame_, m);
+    if (m != nullptr) {
+      port_.publish_joints(std::span<const hal::JointMeasurement>(m->joints.data(), N));
+      port_.publish_navigation(m->nav);
+    }
+    port_.set_time_ns(frame_ * t1_ns_);
+    stats_.add_phase(kPhBus, rt::monotonic_ns() - a);
+    if (exec_->step() != executive::ExecutiveStatus::kOk) ++faults_;
+    const std::uint64_t b = rt::monotonic_ns();
+    rt::PlantCommand c;
+    c.sequence = frame_;
+    c.mode = port_.command_mode();
+    c.joint_count = N;
+    const std::span<const double> cmd = port_.command();
+    for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) c.value[i] = cmd[i];
+    link_->send_command(c);
+    stats_.add_phase(kPhBus, rt::monotonic_ns() - b);
+    finish_frame();
+    return true;
+  }
+
+  void finish_frame() {
     const double e = exec_->last_record().position_error;
     if (e > max_error_) max_error_ = e;
     ++frame_;
-    return true;
   }
 
   rt::CycleStats stats_;
@@ -114,6 +234,9 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   double t1_;
   std::uint64_t t1_ns_;
   Eigen::VectorXd command_;
+  PlantPlacement placement_;
+  std::unique_ptr<SimPlantSide> plant_side_;
+  std::unique_ptr<rt::PlantLink> link_;  // after the plant: destroyed (stopped) before it
   std::uint64_t frame_ = 0;
   std::uint64_t faults_ = 0;
   double max_error_ = 0.0;
@@ -122,10 +245,11 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
 
 template <int N>
 std::unique_ptr<DirectRtLoop> make_loop(const description::Scenario& s, description::Mode mode,
-                                        description::VelocityDrive drive, const rt::StatsConfig& sc, std::string& error) {
+                                        description::VelocityDrive drive, const rt::StatsConfig& sc,
+                                        const DirectLoopOptions& o, std::string& error) {
   model::ModelParams<N> params;
   if (!description::to_model_params<N>(s.robot, params, error)) return nullptr;
-  auto loop = std::make_unique<Loop<N>>(s, mode, drive, params, sc);
+  auto loop = std::make_unique<Loop<N>>(s, mode, drive, params, sc, o);
   if (!loop->init(error)) return nullptr;
   return loop;
 }
@@ -139,10 +263,10 @@ void on_signal(int) {
 
 std::unique_ptr<DirectRtLoop> DirectRtLoop::create(const description::Scenario& s, description::Mode mode,
                                                    description::VelocityDrive drive, const rt::StatsConfig& sc,
-                                                   std::string& error) {
+                                                   std::string& error, const DirectLoopOptions& o) {
   const std::size_t n = s.robot.joints.size();
 #define FF_DISPATCH(N) \
-  if (n == N) return make_loop<N>(s, mode, drive, sc, error);
+  if (n == N) return make_loop<N>(s, mode, drive, sc, o, error);
   FF_FOR_EACH_JOINT_COUNT(FF_DISPATCH)
 #undef FF_DISPATCH
   error = s.robot.source_file + ": " + std::to_string(n) + " joints is not a joint count this build supports";
@@ -153,7 +277,9 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
   rt::StatsConfig sc;
   sc.log_capacity = o.out_dir.empty() ? 0 : 16384;
   std::string error;
-  const std::unique_ptr<DirectRtLoop> loop = DirectRtLoop::create(scenario, o.mode, o.drive, sc, error);
+  DirectLoopOptions lo = o.loop;
+  if (o.plant_cpu_auto && lo.link.cpu < 0) lo.link.cpu = other_cpu(o.rt.cpu);
+  const std::unique_ptr<DirectRtLoop> loop = DirectRtLoop::create(scenario, o.mode, o.drive, sc, error, lo);
   if (!loop) {
     std::fprintf(stderr, "freefloat-fw: error: %s: %s\n", scenario.source_file.c_str(), error.c_str());
     return 2;
@@ -174,9 +300,9 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
   const rt::RealtimeSetup& setup = runtime.setup(rc);
   const double duration = o.duration_s > 0.0 ? o.duration_s : scenario.duration;
   const auto cycles = static_cast<std::uint64_t>(std::llround(duration * 1e9 / static_cast<double>(rc.period_ns)));
-  std::printf("freefloat-fw: %s on the direct port in real time: %llu cycles of %.3f ms, %s\n", scenario.name.c_str(),
-              static_cast<unsigned long long>(cycles), static_cast<double>(rc.period_ns) * 1e-6,
-              setup.policy_text().c_str());
+  std::printf("freefloat-fw: %s on the direct port in real time: %llu cycles of %.3f ms, %s; %s\n",
+              scenario.name.c_str(), static_cast<unsigned long long>(cycles), static_cast<double>(rc.period_ns) * 1e-6,
+              setup.policy_text().c_str(), loop->plant_text().c_str());
   std::fflush(stdout);
 
   rt::MonotonicClock clock;
@@ -188,12 +314,15 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
   sigaction(SIGTERM, &sa, nullptr);
   const rt::RunStatus status = loop->run(task, cycles);
   g_task = nullptr;
+  loop->stop_plant();
   log.stop();
 
   rt::TimingSummary s = rt::make_summary(loop->stats(), task.counters(), status, setup, rc.period_ns);
   s.label = "freefloat-fw " + scenario.name + ", direct port, real time";
-  s.notes = "phases: read/estimate/outer_law/inner_loop/write = Executive::step; bus = in-process lockstep port I/O; "
-            "plant = the simulator's step (not bus I/O); compute = wake-up to end of cycle";
+  s.notes = direct_notes(*loop);
+  s.extra_counters = loop->handoff_counters();
+  if (const rt::PlantLink* l = loop->link(); l != nullptr && !l->plant_warning().empty())
+    s.setup.warnings.push_back(l->plant_warning());
   if (rt::SpscRing<rt::CycleSample>* ring = loop->stats().log(); ring != nullptr) s.log_dropped = ring->dropped();
   rt::print_summary(stdout, s);
   std::printf("  executive: %llu frames, %llu with a fault status; max |e_P| %.3f mm, last %.4f mm\n",

@@ -1,5 +1,6 @@
 #include "setup.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -75,10 +76,10 @@ std::unique_ptr<sim::Plant> make_plant(const Scenario& s, Mode mode, VelocityDri
   return std::make_unique<sim::Plant>(model, plant_config(s, mode, drive), st);
 }
 
-void publish_to_port(hal::sim::LockstepPort& port, const sim::Plant& plant, std::uint64_t t_ns) {
+void measure_plant(const sim::Plant& plant, std::uint64_t t_ns, std::span<hal::JointMeasurement> m,
+                   hal::BaseNavState& nav) {
   const sim::PlantState& st = plant.state();
-  const auto n = static_cast<std::size_t>(st.q.size());
-  std::array<hal::JointMeasurement, hal::sim::kMaxJoints> m{};
+  const auto n = std::min(static_cast<std::size_t>(st.q.size()), m.size());
   for (std::size_t i = 0; i < n; ++i) {
     const auto k = static_cast<Eigen::Index>(i);
     m[i].position_rad = st.q(k);
@@ -87,8 +88,15 @@ void publish_to_port(hal::sim::LockstepPort& port, const sim::Plant& plant, std:
     m[i].stamp_ns = t_ns;
     m[i].health = hal::JointHealth::kOk;
   }
+  nav = sim::BusPlant::nav_state(st, t_ns);
+}
+
+void publish_to_port(hal::sim::LockstepPort& port, const sim::Plant& plant, std::uint64_t t_ns) {
+  const auto n = static_cast<std::size_t>(plant.state().q.size());
+  std::array<hal::JointMeasurement, hal::sim::kMaxJoints> m{};
+  hal::BaseNavState nav;
+  measure_plant(plant, t_ns, std::span<hal::JointMeasurement>(m.data(), n), nav);
   port.publish_joints(std::span<const hal::JointMeasurement>(m.data(), n));
-  const hal::BaseNavState nav = sim::BusPlant::nav_state(st, t_ns);
   port.publish_navigation(nav);
   port.set_time_ns(t_ns);
 }

@@ -2,6 +2,7 @@
 // From a scenario to the objects of a run: the executive's configuration, the plant, the bus
 // master's configuration. Shared by the one-process runner and the two processes of a CAN run.
 #include <memory>
+#include <span>
 
 #include "description/scenario.hpp"
 #include "dynamics/plant.hpp"
@@ -22,5 +23,9 @@ std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, descripti
 // The direct port's measurements from the plant's state at time t_ns: every joint healthy, the
 // navigation sample taken now.
 void publish_to_port(hal::sim::LockstepPort& port, const sim::Plant& plant, std::uint64_t t_ns);
+// The same measurements into `joints` (the plant's joint count of them) and `nav`: what
+// publish_to_port publishes; also used by the real-time loop's plant thread.
+void measure_plant(const sim::Plant& plant, std::uint64_t t_ns, std::span<hal::JointMeasurement> joints,
+                   hal::BaseNavState& nav);
 
 }  // namespace ff::tools

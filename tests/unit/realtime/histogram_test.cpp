@@ -113,6 +113,7 @@ CycleTiming timing(std::uint64_t k, std::int64_t latency, std::uint64_t compute)
   t.deadline_ns = 1'000'000 * (k + 1);
   t.wake_ns = static_cast<std::uint64_t>(static_cast<std::int64_t>(t.deadline_ns) + latency);
   t.end_ns = t.wake_ns + compute;
+  t.own_compute_ns = compute;  // as PeriodicTask sets it for a body that measures no phases
   return t;
 }
 
@@ -164,6 +165,7 @@ TEST(Summary, JsonHasThePercentilesSlipsAndPolicy) {
   lc.cycles = 1000;
   lc.slips = 3;
   lc.overruns = 1;
+  lc.latency_slips = 2;
   RealtimeSetup setup;
   setup.policy = 0;  // SCHED_OTHER
   setup.warnings.push_back("SCHED_FIFO priority 80 refused (Operation not permitted): running SCHED_OTHER");
@@ -173,7 +175,11 @@ TEST(Summary, JsonHasThePercentilesSlipsAndPolicy) {
   EXPECT_EQ(sum.metrics[0].p50_ns, 500'000u);
   EXPECT_EQ(sum.metrics[0].p99_ns, 990'000u);
   EXPECT_EQ(sum.metrics[0].p999_ns, 999'000u);
-  EXPECT_EQ(sum.metrics[2].name, "read");
+  EXPECT_EQ(sum.metrics[1].name, "compute");
+  EXPECT_EQ(sum.metrics[2].name, "own_compute");
+  EXPECT_EQ(sum.metrics[2].p50_ns, 10'000u);
+  EXPECT_EQ(sum.metrics[3].name, "read");
+  sum.extra_counters.emplace_back("stale_measurements", 4);
   const std::string path = ::testing::TempDir() + "/rt_summary.json";
   std::string error;
   ASSERT_TRUE(write_summary_json(path, sum, error)) << error;
@@ -181,6 +187,9 @@ TEST(Summary, JsonHasThePercentilesSlipsAndPolicy) {
   const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("\"slips\": 3"), std::string::npos);
   EXPECT_NE(text.find("\"overruns\": 1"), std::string::npos);
+  EXPECT_NE(text.find("\"slips_own_compute\": 1"), std::string::npos);
+  EXPECT_NE(text.find("\"slips_latency\": 2"), std::string::npos);
+  EXPECT_NE(text.find("\"stale_measurements\": 4"), std::string::npos);
   EXPECT_NE(text.find("\"policy\": \"SCHED_OTHER\""), std::string::npos);
   EXPECT_NE(text.find("\"p99_9\": 999000"), std::string::npos);
   EXPECT_NE(text.find("running SCHED_OTHER"), std::string::npos);
@@ -206,9 +215,9 @@ TEST(CycleLogWriter, WritesEveryRecordFromItsOwnThread) {
   std::getline(f, header);
   std::getline(f, row0);
   std::getline(f, row1);
-  EXPECT_EQ(header, "cycle,deadline_ns,latency_ns,compute_ns,read_ns,slipped,overrun,missed");
-  EXPECT_EQ(row0, "0,1000000,2000,5000,700,0,0,0");
-  EXPECT_EQ(row1, "1,2000000,2000,5000,,0,0,0");  // the phase did not run: empty field
+  EXPECT_EQ(header, "cycle,deadline_ns,latency_ns,compute_ns,own_compute_ns,read_ns,slipped,slip_own_compute,missed");
+  EXPECT_EQ(row0, "0,1000000,2000,5000,5000,700,0,0,0");
+  EXPECT_EQ(row1, "1,2000000,2000,5000,5000,,0,0,0");  // the phase did not run: empty field
   std::remove(path.c_str());
 }
 

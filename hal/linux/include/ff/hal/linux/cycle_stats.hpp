@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "ff/hal/linux/realtime.hpp"
@@ -68,11 +69,13 @@ struct CycleSample {
   std::uint64_t deadline_ns = 0;
   std::int64_t latency_ns = 0;   // wake-up minus deadline
   std::uint64_t compute_ns = 0;  // wake-up to end of the body
+  std::uint64_t own_compute_ns = 0;  // the body's own computation (CycleTiming::own_compute_ns)
   std::array<std::uint32_t, kMaxPhases> phase_ns{};
   std::uint32_t phases_ran = 0;  // bit i: phase i ran this cycle
   std::uint32_t missed = 0;      // deadlines skipped by a slip
   bool slipped = false;
-  bool overrun = false;
+  bool overrun = false;          // a slip caused by the own computation
+  [[nodiscard]] bool latency_slip() const { return slipped && !overrun; }
 };
 
 struct StatsConfig {
@@ -96,12 +99,21 @@ class CycleStats final : public CycleMonitor {
     current_.phase_ns[phase] = sum > 0xffffffffu ? 0xffffffffu : static_cast<std::uint32_t>(sum);
     current_.phases_ran |= 1u << phase;
   }
+  // The sum of the current cycle's phase times over the phases in `mask` (bit i: phase i) that
+  // ran: what a body reports as its own computation (CycleBody::own_compute_ns).
+  [[nodiscard]] std::uint64_t phase_sum_ns(std::uint32_t mask = 0xffffffffu) const {
+    std::uint64_t sum = 0;
+    for (std::size_t i = 0; i < phases_.size(); ++i)
+      if ((current_.phases_ran & mask) & (1u << i)) sum += current_.phase_ns[i];
+    return sum;
+  }
   // Closes the current cycle: histograms, history, log ring.
   void on_cycle(const CycleTiming& t) override;
 
   // ---- after (or from another thread: log() only) ----
   [[nodiscard]] const Histogram& latency() const { return latency_; }
   [[nodiscard]] const Histogram& compute() const { return compute_; }
+  [[nodiscard]] const Histogram& own_compute() const { return own_compute_; }
   [[nodiscard]] const Histogram& phase(std::size_t i) const { return phases_[i]; }
   [[nodiscard]] std::size_t phase_count() const { return phases_.size(); }
   [[nodiscard]] const std::string& phase_name(std::size_t i) const { return names_[i]; }
@@ -117,6 +129,7 @@ class CycleStats final : public CycleMonitor {
   std::vector<std::string> names_;
   Histogram latency_;
   Histogram compute_;
+  Histogram own_compute_;
   std::vector<Histogram> phases_;
   std::vector<CycleSample> history_;
   std::size_t history_next_ = 0;
@@ -144,8 +157,10 @@ struct TimingSummary {
   RunStatus status = RunStatus::kCompleted;
   LoopCounters counters;
   RealtimeSetup setup;
-  std::vector<MetricSummary> metrics;  // wake_latency, compute, then the phases
+  std::vector<MetricSummary> metrics;  // wake_latency, compute, own_compute, then the phases
   std::uint64_t log_dropped = 0;
+  // More counters of the run (e.g. the plant hand-off's), printed and written as they are.
+  std::vector<std::pair<std::string, std::uint64_t>> extra_counters;
   std::string notes;                 // free text (e.g. what a phase includes)
 };
 [[nodiscard]] TimingSummary make_summary(const CycleStats& stats, const LoopCounters& counters, RunStatus status,

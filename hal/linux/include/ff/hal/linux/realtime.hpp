@@ -22,8 +22,12 @@
 //   missed deadlines. A cycle that ends exactly on d_{k+1} is not a slip. With
 //   max_consecutive_slips = m > 0, the m-th slip in a row stops the loop with
 //   RunStatus::kSlipFault.
-//   Overrun: a slip whose own computation (wake-up to end) took longer than a period, i.e. a
-//   slip that no wake-up latency could have avoided.
+//   Slip attribution: a slip is caused by the task's own computation (an "overrun") when the
+//   cycle's own compute time exceeded the period: the time the body reports through
+//   CycleBody::own_compute_ns() (e.g. the sum of its measured phases: read, estimate, outer law,
+//   inner loop, write), or, if the body measures none, wake-up to end. Every other slip is caused
+//   by wake-up latency or preemption (LoopCounters::latency_slips): the computation alone fitted
+//   in the period, the cycle still ended after the next deadline.
 // Nothing in the loop allocates, throws or takes a lock.
 #include <atomic>
 #include <cstddef>
@@ -136,8 +140,11 @@ struct CycleTiming {
   std::uint64_t end_ns = 0;       // clock read after the body
   std::uint64_t next_deadline_ns = 0;
   bool slipped = false;           // end > the deadline after this one
-  bool overrun = false;           // slipped with end - wake > period
+  bool overrun = false;           // slipped, and own_compute_ns > period: caused by its own computation
   std::uint64_t missed = 0;       // deadlines skipped by this cycle's slip
+  std::uint64_t own_compute_ns = 0;  // the body's own computation this cycle (see CycleBody::own_compute_ns)
+  // A slip caused by wake-up latency or preemption, not by the computation.
+  [[nodiscard]] bool latency_slip() const { return slipped && !overrun; }
   [[nodiscard]] std::int64_t latency_ns() const {
     return static_cast<std::int64_t>(wake_ns) - static_cast<std::int64_t>(deadline_ns);
   }
@@ -145,8 +152,13 @@ struct CycleTiming {
 
 class CycleBody {
  public:
+  static constexpr std::uint64_t kNotMeasured = ~std::uint64_t{0};
   // One cycle; `t` has index, deadline_ns and wake_ns set. Return false to stop the loop.
   virtual bool cycle(const CycleTiming& t) = 0;
+  // Asked once after each cycle(): the time the cycle spent in its own computation, as the body
+  // measured it (the sum of its phases, without the gaps between them); kNotMeasured: the loop
+  // takes wake-up to end.
+  [[nodiscard]] virtual std::uint64_t own_compute_ns() const { return kNotMeasured; }
 
  protected:
   ~CycleBody() = default;
@@ -171,7 +183,8 @@ enum class RunStatus : std::uint8_t {
 struct LoopCounters {
   std::uint64_t cycles = 0;
   std::uint64_t slips = 0;
-  std::uint64_t overruns = 0;
+  std::uint64_t overruns = 0;       // slips caused by the own computation (own_compute_ns > period)
+  std::uint64_t latency_slips = 0;  // slips caused by wake-up latency / preemption (slips - overruns)
   std::uint64_t missed_deadlines = 0;
   std::uint32_t consecutive_slips = 0;
   std::uint32_t max_consecutive_slips = 0;
