@@ -1,16 +1,23 @@
 // freefloat-jitter: the firmware loop's wake-up latency at 1 kHz beside cyclictest's, in one run.
 //
 //   freefloat-jitter [--duration S] [--segments K] [--priority P] [--cpu C] [--scenario FILE]
-//                    [--mode torque|velocity] [--hist-max-us US] [--cyclictest PATH] --out DIR
+//                    [--mode torque|velocity] [--plant thread|inline] [--plant-cpu C]
+//                    [--plant-priority P] [--plant-poll-us US] [--hist-max-us US] [--cyclictest PATH] --out DIR
 //
-// The firmware loop (rt_direct.hpp: Executive::step and the simulator's step on the in-process
-// port, on the hal::rt runtime) and `cyclictest -m -p P -i 1000 -h US -q -l CYCLES` alternate in
-// K segments (default 6: firmware, cyclictest, firmware, ...) of duration/K each, so that drift in
-// the machine's load hits both. Both use the same SCHED_FIFO priority, 1000 us interval,
+// The firmware loop (rt_direct.hpp: Executive::step on the in-process port, on the hal::rt
+// runtime; the simulator on its own plant thread by default, so that the real-time thread does
+// only the firmware's work) and `cyclictest -m -p P -i 1000 -h US -q -l CYCLES` alternate in K
+// segments (default 20: firmware, cyclictest, firmware, ...) of duration/K each, so that drift in
+// the machine's load hits both alike. Both use the same SCHED_FIFO priority, 1000 us interval,
 // CLOCK_MONOTONIC absolute deadlines (clock_nanosleep TIMER_ABSTIME: cyclictest's default),
-// mlockall, /dev/cpu_dma_latency at 0 (cyclictest's default) and the same CPU affinity (none by
-// default). Latencies are binned in 1 us bins (cyclictest's own histogram), percentiles are
-// nearest-rank on them. If SCHED_FIFO is refused, both run SCHED_OTHER and the output says so.
+// mlockall, /dev/cpu_dma_latency at 0 (cyclictest's default) and the same CPU affinity (default:
+// the last CPU, `-a C` for cyclictest; the plant thread on another CPU). Latencies are binned in
+// 1 us bins (cyclictest's own histogram), percentiles are nearest-rank on them. If SCHED_FIFO is
+// refused, both run SCHED_OTHER and the output says so.
+//
+// Slips are attributed: one caused by the loop's own computation is a cycle whose own compute (the
+// sum of its measured phases: read, estimate, outer law, inner loop, write, port I/O) exceeded the
+// period; every other slip is caused by wake-up latency or preemption. Both are counted.
 //
 // Writes into DIR:
 //   jitter.md        the markdown table for docs/benchmarks.md (no image link: place jitter.png)
@@ -71,7 +78,7 @@ struct Segment {
   int index = 0;
   bool firmware = false;
   Stats latency;
-  std::uint64_t slips = 0, overruns = 0;
+  std::uint64_t slips = 0, overruns = 0, stale = 0;  // overruns: slips caused by the own computation
   bool ok = true;
   std::string policy;
 };
@@ -164,6 +171,15 @@ bool parse_cyclictest(const std::string& path, rt::Histogram& h, std::string& er
   return true;
 }
 
+std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  double a = 0, b = 0, c = 0;
+  if (!(f >> a >> b >> c)) return "unknown";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2f %.2f %.2f", a, b, c);
+  return buf;
+}
+
 std::string read_first_line(const std::string& path) {
   std::ifstream f(path);
   std::string s;
@@ -197,14 +213,25 @@ std::string json_ratio(double a, double b) { return b > 0 ? ratio(a, b) : "null"
 int main(int argc, char** argv) {
   CLI::App app{"freefloat-jitter: the firmware's 1 kHz wake-up latency beside cyclictest's, alternating segments"};
   double duration = 30.0;
-  int segments = 6, priority = 80, cpu = -1, hist_max_us = 20000;
+  const long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+  int segments = 20, priority = 80, cpu = ncpu >= 2 ? static_cast<int>(ncpu - 1) : -1, hist_max_us = 20000;
+  int plant_cpu = -1, plant_priority = 0;
+  double plant_poll_us = 100.0;
+  std::string plant = "thread";
   std::string scenario_path = FF_DEFAULT_SCENARIO, mode, out_dir, cyclictest = "cyclictest";
   std::string plot_script = FF_JITTER_PLOT, python = "/usr/bin/python3";
   app.add_option("--duration", duration, "total seconds, both programs together (default 30)")->check(CLI::PositiveNumber);
-  app.add_option("--segments", segments, "alternating segments, even (default 6: 3 firmware, 3 cyclictest)")
+  app.add_option("--segments", segments, "alternating segments, even (default 20: 10 firmware, 10 cyclictest)")
       ->check(CLI::Range(2, 1000));
   app.add_option("--priority", priority, "SCHED_FIFO priority of both (default 80)")->check(CLI::Range(1, 99));
-  app.add_option("--cpu", cpu, "pin both to this CPU (default: no affinity)");
+  app.add_option("--cpu", cpu, "pin both to this CPU, -1: no affinity (default: the last CPU)");
+  app.add_option("--plant", plant, "the simulator on its own thread (default) or inline on the loop's thread")
+      ->check(CLI::IsMember({"thread", "inline"}));
+  app.add_option("--plant-cpu", plant_cpu, "pin the plant thread to this CPU, -1: none (default: another CPU than --cpu)");
+  app.add_option("--plant-priority", plant_priority, "the plant thread's SCHED_FIFO priority (default 0: SCHED_OTHER)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--plant-poll-us", plant_poll_us, "the plant thread polls for commands this often (default 100; 0: "
+                                                   "futex doorbell rung by the loop)")->check(CLI::Range(0.0, 1e5));
   app.add_option("--scenario", scenario_path, "scenario of the firmware loop (default: the paper scenario)");
   app.add_option("--mode", mode, "input mode (default: the scenario's)")->check(CLI::IsMember({"torque", "velocity"}));
   app.add_option("--hist-max-us", hist_max_us, "histogram range, us (default 20000)")->check(CLI::Range(100, 1000000));
@@ -229,7 +256,13 @@ int main(int argc, char** argv) {
                                                               : ff::description::Mode::kTorque;
   rt::StatsConfig sc;
   sc.latency_bins = static_cast<std::size_t>(hist_max_us);
-  const auto loop = ff::tools::DirectRtLoop::create(scenario, run_mode, scenario.drives.velocity_drive, sc, error);
+  ff::tools::DirectLoopOptions lo;
+  lo.plant = plant == "inline" ? ff::tools::PlantPlacement::kInline : ff::tools::PlantPlacement::kThread;
+  lo.link.cpu = app.count("--plant-cpu") ? plant_cpu : ff::tools::other_cpu(cpu);
+  lo.link.priority = plant_priority;
+  lo.link.poll_ns = static_cast<std::uint64_t>(plant_poll_us * 1e3);
+  const std::string load_before = load_average();
+  const auto loop = ff::tools::DirectRtLoop::create(scenario, run_mode, scenario.drives.velocity_drive, sc, error, lo);
   if (!loop) {
     std::fprintf(stderr, "%s: error: %s\n", kName, error.c_str());
     return 2;
@@ -253,10 +286,13 @@ int main(int argc, char** argv) {
   rt::MonotonicClock clock;
   rt::PeriodicTask task(clock, period_ns);
 
-  std::printf("%s: %d segments of %.2f s (%llu cycles at %llu us), alternating firmware (%s, %s input) and cyclictest\n",
+  std::printf("%s: %d segments of %.2f s (%llu cycles at %llu us), alternating firmware (%s, %s input) and cyclictest\n"
+              "  both %s; %s; load average %s\n",
               kName, segments, static_cast<double>(seg_cycles) * static_cast<double>(period_ns) * 1e-9,
               static_cast<unsigned long long>(seg_cycles), static_cast<unsigned long long>(interval_us),
-              scenario.name.c_str(), run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque");
+              scenario.name.c_str(), run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque",
+              cpu >= 0 ? ("on CPU " + std::to_string(cpu)).c_str() : "without CPU affinity", loop->plant_text().c_str(),
+              load_before.c_str());
   std::fflush(stdout);
 
   rt::Histogram fw_all(1000, sc.latency_bins), ct_all(1000, sc.latency_bins);
@@ -271,6 +307,7 @@ int main(int argc, char** argv) {
     rt::Histogram h(1000, sc.latency_bins);
     if (seg.firmware) {
       const rt::LoopCounters before = task.counters();
+      const std::uint64_t stale_before = loop->link() ? loop->link()->counters().stale + loop->link()->counters().missing : 0;
       // Its own thread: the set-up (SCHED_FIFO, affinity) stays off the main thread, which forks
       // cyclictest.
       std::thread t([&] {
@@ -284,6 +321,7 @@ int main(int argc, char** argv) {
       have_setup = true;
       seg.slips = task.counters().slips - before.slips;
       seg.overruns = task.counters().overruns - before.overruns;
+      seg.stale = (loop->link() ? loop->link()->counters().stale + loop->link()->counters().missing : 0) - stale_before;
       seg.policy = setup.policy_text();
       fw_all.merge(h);
     } else if (!ct_failed) {
@@ -317,10 +355,13 @@ int main(int argc, char** argv) {
       seg.ok = false;
     }
     seg.latency = stats_of(h);
-    std::printf("  segment %d %-10s %-22s p50 %4.0f  p99 %5.0f  max %6.0f us%s\n", i,
+    const std::string tail = seg.firmware ? ", slips " + std::to_string(seg.slips) + " (own computation " +
+                                                std::to_string(seg.overruns) + "), stale measurements " +
+                                                std::to_string(seg.stale)
+                                          : std::string(seg.ok ? "" : " (failed)");
+    std::printf("  segment %2d %-10s %-22s p50 %4.0f  p99 %5.0f  p99.9 %5.0f  max %6.0f us%s\n", i,
                 seg.firmware ? "firmware" : "cyclictest", seg.policy.c_str(), seg.latency.p50, seg.latency.p99,
-                seg.latency.max,
-                seg.firmware ? (", slips " + std::to_string(seg.slips)).c_str() : (seg.ok ? "" : " (failed)"));
+                seg.latency.p999, seg.latency.max, tail.c_str());
     std::fflush(stdout);
     segs.push_back(seg);
   }
@@ -329,11 +370,15 @@ int main(int argc, char** argv) {
   const rt::LoopCounters& lc = task.counters();
   rt::TimingSummary ts = rt::make_summary(loop->stats(), lc, rt::RunStatus::kCompleted, setup, period_ns);
   ts.label = "freefloat-jitter: firmware loop, " + scenario.name + ", direct port";
-  ts.notes = "phases: read/estimate/outer_law/inner_loop/write = Executive::step; bus = in-process lockstep port I/O; "
-             "plant = the simulator's step (not bus I/O)";
+  loop->stop_plant();
+  ts.notes = ff::tools::direct_notes(*loop);
+  ts.extra_counters = loop->handoff_counters();
+  if (const rt::PlantLink* l = loop->link(); l != nullptr && !l->plant_warning().empty()) ts.setup.warnings.push_back(l->plant_warning());
+  const std::string load_after = load_average();
   std::printf("\n");
   rt::print_summary(stdout, ts);
-  const rt::MetricSummary compute = rt::summarize("compute", loop->stats().compute());
+  const rt::MetricSummary compute = rt::summarize("own_compute", loop->stats().own_compute());
+  const std::uint64_t stale = loop->link() ? loop->link()->counters().stale + loop->link()->counters().missing : 0;
 
   // ---- machine ----
   utsname u{};
@@ -346,14 +391,22 @@ int main(int argc, char** argv) {
 
   // ---- printed table ----
   std::printf("\nwake-up latency, us       cycles    min    p50    p99  p99.9    max\n");
-  std::printf("  firmware            %10llu %6.0f %6.0f %6.0f %6.0f %6.0f   slips %llu (overruns %llu)\n",
+  std::printf("  firmware            %10llu %6.0f %6.0f %6.0f %6.0f %6.0f   slips %llu: own computation %llu, "
+              "wake-up latency/preemption %llu\n",
               static_cast<unsigned long long>(fw.count), fw.min, fw.p50, fw.p99, fw.p999, fw.max,
-              static_cast<unsigned long long>(lc.slips), static_cast<unsigned long long>(lc.overruns));
+              static_cast<unsigned long long>(lc.slips), static_cast<unsigned long long>(lc.overruns),
+              static_cast<unsigned long long>(lc.latency_slips));
   std::printf("  cyclictest          %10llu %6.0f %6.0f %6.0f %6.0f %6.0f\n", static_cast<unsigned long long>(ct.count),
               ct.min, ct.p50, ct.p99, ct.p999, ct.max);
   std::printf("  ratio fw/cyclictest %10s %6s %6s %6s %6s %6s\n", "", "", ratio(fw.p50, ct.p50).c_str(),
               ratio(fw.p99, ct.p99).c_str(), ratio(fw.p999, ct.p999).c_str(), ratio(fw.max, ct.max).c_str());
-  std::printf("  policy: firmware %s, cyclictest %s\n", setup.policy_text().c_str(), ct_policy.c_str());
+  std::printf("  policy: firmware %s, cyclictest %s; %s\n", setup.policy_text().c_str(), ct_policy.c_str(),
+              cpu >= 0 ? ("both on CPU " + std::to_string(cpu)).c_str() : "no CPU affinity");
+  std::printf("  own compute per cycle: p50 %.1f us, p99 %.1f us, max %.1f us; stale measurements %llu; load average "
+              "%s before, %s after\n",
+              static_cast<double>(compute.p50_ns) / 1e3, static_cast<double>(compute.p99_ns) / 1e3,
+              static_cast<double>(compute.max_ns) / 1e3, static_cast<unsigned long long>(stale), load_before.c_str(),
+              load_after.c_str());
 
   // ---- files ----
   const std::string p_csv = out_dir + "/jitter_hist.csv", p_json = out_dir + "/jitter.json",
@@ -374,21 +427,25 @@ int main(int argc, char** argv) {
     f << "{\n  \"date\": \"" << date << "\",\n  \"kernel\": \"" << kernel << "\",\n  \"clocksource\": \"" << clocksource
       << "\",\n  \"scenario\": \"" << scenario.name << "\",\n  \"mode\": \""
       << (run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque") << "\",\n  \"duration_s\": " << duration
-      << ",\n  \"segments\": " << segments << ",\n  \"segment_s\": " << seg_s << ",\n  \"interval_us\": " << interval_us
+      << ",\n  \"load_average_before\": \"" << load_before << "\",\n  \"load_average_after\": \"" << load_after
+      << "\",\n  \"plant\": \"" << loop->plant_text() << "\",\n  \"segments\": " << segments << ",\n  \"segment_s\": " << seg_s << ",\n  \"interval_us\": " << interval_us
       << ",\n  \"priority_requested\": " << priority << ",\n  \"cpu\": " << cpu << ",\n  \"firmware_policy\": \""
       << setup.policy_text() << "\",\n  \"cyclictest_policy\": \"" << ct_policy << "\",\n  \"firmware\": "
       << json_stats(fw) << ",\n  \"cyclictest\": " << json_stats(ct) << ",\n  \"ratio\": {\"p50\": "
       << json_ratio(fw.p50, ct.p50) << ", \"p99\": " << json_ratio(fw.p99, ct.p99) << ", \"p99_9\": "
       << json_ratio(fw.p999, ct.p999) << ", \"max\": " << json_ratio(fw.max, ct.max) << "},\n  \"p99_goal_1_2x_met\": "
       << (goal ? "true" : "false") << ",\n  \"slips\": " << lc.slips << ",\n  \"overruns\": " << lc.overruns
-      << ",\n  \"missed_deadlines\": " << lc.missed_deadlines << ",\n  \"compute_us\": {\"p50\": "
+      << ",\n  \"slips_own_compute\": " << lc.overruns << ",\n  \"slips_latency\": " << lc.latency_slips
+      << ",\n  \"stale_measurements\": " << stale
+      << ",\n  \"missed_deadlines\": " << lc.missed_deadlines << ",\n  \"own_compute_us\": {\"p50\": "
       << static_cast<double>(compute.p50_ns) / 1e3 << ", \"p99\": " << static_cast<double>(compute.p99_ns) / 1e3
       << ", \"max\": " << static_cast<double>(compute.max_ns) / 1e3 << "},\n  \"segments_detail\": [\n";
     for (std::size_t i = 0; i < segs.size(); ++i) {
       const Segment& s = segs[i];
       f << "    {\"index\": " << s.index << ", \"program\": \"" << (s.firmware ? "firmware" : "cyclictest")
         << "\", \"ok\": " << (s.ok ? "true" : "false") << ", \"policy\": \"" << s.policy
-        << "\", \"latency\": " << json_stats(s.latency) << ", \"slips\": " << s.slips << "}"
+        << "\", \"latency\": " << json_stats(s.latency) << ", \"slips\": " << s.slips
+        << ", \"slips_own_compute\": " << s.overruns << ", \"stale_measurements\": " << s.stale << "}"
         << (i + 1 < segs.size() ? "," : "") << "\n";
     }
     f << "  ],\n  \"cyclictest_error\": \"" << ct_error << "\"\n}\n";
@@ -399,31 +456,39 @@ int main(int argc, char** argv) {
          "the firmware beside cyclictest in the same run: "
       << segments << " alternating segments of " << fmt(seg_s * 1000) << " ms ("
       << (ct_exe.empty() ? "cyclictest missing" : "firmware first") << "), " << scenario.name << " scenario, "
-      << (run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque")
-      << " input (each firmware cycle: `Executive::step` and the simulator's step on the in-process port). "
-         "Both: interval "
-      << interval_us << " us, CLOCK_MONOTONIC absolute deadlines, `mlockall`, `/dev/cpu_dma_latency` 0, "
-      << (cpu >= 0 ? "CPU " + std::to_string(cpu) : std::string("no CPU affinity")) << "; policy obtained: firmware "
-      << setup.policy_text() << ", cyclictest " << ct_policy << " (requested SCHED_FIFO " << priority
-      << "). Percentiles: nearest rank on 1 us bins. " << date << ", kernel " << u.release << ", clock source "
-      << clocksource << ".\n\n";
-    f << "| wake-up latency (us) | cycles | min | p50 | p99 | p99.9 | max | slips |\n";
-    f << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+      << (run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque") << " input. Each firmware cycle: "
+      << (loop->link() != nullptr ? "the newest measurement from the plant thread, `Executive::step`, the command to "
+                                    "the plant thread (" + loop->plant_text() + ")"
+                                  : std::string("`Executive::step` and the simulator's step, both on the real-time thread"))
+      << ". Both: interval " << interval_us << " us, CLOCK_MONOTONIC absolute deadlines, `mlockall`, "
+      << "`/dev/cpu_dma_latency` 0, " << (cpu >= 0 ? "pinned to CPU " + std::to_string(cpu) : std::string("no CPU affinity"))
+      << "; policy obtained: firmware " << setup.policy_text() << ", cyclictest " << ct_policy << " (requested SCHED_FIFO "
+      << priority << "). Percentiles: nearest rank on 1 us bins. " << date << ", kernel " << u.release
+      << ", clock source " << clocksource << ", load average " << load_before << " before, " << load_after
+      << " after (1, 5, 15 min).\n\n";
+    f << "| wake-up latency (us) | cycles | min | p50 | p99 | p99.9 | max | slips: own computation | slips: latency/preemption |\n";
+    f << "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     f << "| firmware loop | " << fw.count << " | " << fmt(fw.min) << " | " << fmt(fw.p50) << " | " << fmt(fw.p99) << " | "
-      << fmt(fw.p999) << " | " << fmt(fw.max) << " | " << lc.slips << " |\n";
+      << fmt(fw.p999) << " | " << fmt(fw.max) << " | " << lc.overruns << " | " << lc.latency_slips << " |\n";
     f << "| cyclictest | " << ct.count << " | " << fmt(ct.min) << " | " << fmt(ct.p50) << " | " << fmt(ct.p99) << " | "
-      << fmt(ct.p999) << " | " << fmt(ct.max) << " | |\n";
+      << fmt(ct.p999) << " | " << fmt(ct.max) << " | | |\n";
     f << "| **ratio firmware / cyclictest** | | | " << ratio(fw.p50, ct.p50) << " | " << ratio(fw.p99, ct.p99) << " | "
-      << ratio(fw.p999, ct.p999) << " | " << ratio(fw.max, ct.max) << " | |\n\n";
-    char buf[512];
+      << ratio(fw.p999, ct.p999) << " | " << ratio(fw.max, ct.max) << " | | |\n\n";
+    char buf[768];
     std::snprintf(buf, sizeof buf,
-                  "Firmware compute per cycle (wake-up to end of cycle, simulator step included): p50 %.1f us, p99 "
-                  "%.1f us, max %.1f us of the %llu us period. Slips (cycle ended after the next deadline): %llu, of "
-                  "which overruns (own computation longer than a period): %llu; deadlines skipped: %llu.\n\n",
+                  "Own computation per cycle (the sum of its measured phases: read, estimate, outer law, inner loop, "
+                  "write, port I/O%s): p50 %.1f us, p99 %.1f us, max %.1f us of the %llu us period. Slips (a cycle "
+                  "that ended after the next deadline): %llu, %llu caused by the own computation (own computation "
+                  "longer than the period), %llu by wake-up latency or preemption; deadlines skipped: %llu. Stale "
+                  "measurements (the plant thread had not answered the previous command in time; the frame ran on "
+                  "the older one): %llu of %llu frames.\n\n",
+                  loop->link() != nullptr ? "" : ", simulator step",
                   static_cast<double>(compute.p50_ns) / 1e3, static_cast<double>(compute.p99_ns) / 1e3,
                   static_cast<double>(compute.max_ns) / 1e3, static_cast<unsigned long long>(interval_us),
                   static_cast<unsigned long long>(lc.slips), static_cast<unsigned long long>(lc.overruns),
-                  static_cast<unsigned long long>(lc.missed_deadlines));
+                  static_cast<unsigned long long>(lc.latency_slips),
+                  static_cast<unsigned long long>(lc.missed_deadlines), static_cast<unsigned long long>(stale),
+                  static_cast<unsigned long long>(lc.cycles));
     f << buf;
     if (ct.count == 0)
       f << "Goal (firmware p99 within 1.2x of cyclictest's): not measured: " << (ct_error.empty() ? "cyclictest not run" : ct_error) << ".\n\n";
@@ -432,11 +497,16 @@ int main(int argc, char** argv) {
     else
       f << "Goal (firmware p99 within 1.2x of cyclictest's): missed: " << ratio(fw.p99, ct.p99) << "x, "
         << fmt(fw.p99 - 1.2 * ct.p99) << " us over the bound.\n\n";
-    f << "| segment | program | policy | p50 | p99 | max | slips |\n|---:|---|---|---:|---:|---:|---:|\n";
+    f << "Goal (zero slips caused by its own computation): " << (lc.overruns == 0 ? "met" : "missed") << " ("
+      << lc.overruns << " of " << lc.slips << " slips).\n\n";
+    f << "| segment | program | policy | p50 | p99 | p99.9 | max | slips (own computation) | stale measurements |\n"
+         "|---:|---|---|---:|---:|---:|---:|---:|---:|\n";
     for (const Segment& s : segs)
       f << "| " << s.index << " | " << (s.firmware ? "firmware" : "cyclictest") << (s.ok ? "" : " (not run)") << " | "
-        << s.policy << " | " << fmt(s.latency.p50) << " | " << fmt(s.latency.p99) << " | " << fmt(s.latency.max) << " | "
-        << (s.firmware ? std::to_string(s.slips) : std::string()) << " |\n";
+        << s.policy << " | " << fmt(s.latency.p50) << " | " << fmt(s.latency.p99) << " | " << fmt(s.latency.p999) << " | "
+        << fmt(s.latency.max) << " | "
+        << (s.firmware ? std::to_string(s.slips) + " (" + std::to_string(s.overruns) + ")" : std::string()) << " | "
+        << (s.firmware ? std::to_string(s.stale) : std::string()) << " |\n";
   }
   std::string title = "1 kHz wake-up latency: firmware (" + setup.policy_text() + ") vs cyclictest, " + scenario.name;
   const std::string cmd = "'" + python + "' '" + plot_script + "' '" + p_csv + "' '" + p_png + "' '" + title + "'";

@@ -35,7 +35,7 @@ int other_cpu(int loop_cpu) {
 std::string direct_notes(const DirectRtLoop& loop) {
   return loop.plant_text() +
          "; phases: read/estimate/outer_law/inner_loop/write = Executive::step; bus = the port's I/O (plant thread: "
-         "newest measurement from the ring onto the lockstep port, the command into the ring and the doorbell); "
+         "newest measurement from the ring onto the lockstep port, the command into the ring, and the futex doorbell when it is used); "
          "plant = the simulator's step, inline only; compute = wake-up to end of the cycle; own_compute = the sum of "
          "the phases, what attributes a slip to the loop's own computation";
 }
