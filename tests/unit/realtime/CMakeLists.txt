@@ -4,6 +4,13 @@ ff_add_test(NAME realtime_tests LABELS unit
   SOURCES fakes.hpp slip_policy_test.cpp histogram_test.cpp setup_test.cpp
   LIBS ff_hal_realtime)
 
+# The plant thread's hand-off (PlantLink) and the direct loop with the simulator on it: a binary
+# of its own, it links the simulator and the scenario loader (tools/freefloat's ff_rt_direct).
+ff_add_test(NAME realtime_plant_tests LABELS unit
+  SOURCES fakes.hpp plant_link_test.cpp
+  LIBS ff_hal_realtime ff_rt_direct)
+target_compile_definitions(realtime_plant_tests PRIVATE FF_PAPER_SCENARIO="${PROJECT_SOURCE_DIR}/sim/scenarios/paper.yaml")
+
 # Its own binary: it replaces the allocator (as tests/unit/firmware/no_heap_test.cpp).
 ff_add_test(NAME realtime_no_heap_tests LABELS unit
   SOURCES realtime_no_heap_test.cpp

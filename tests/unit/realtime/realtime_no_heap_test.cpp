@@ -11,6 +11,7 @@
 #include "executive/executive.hpp"
 #include "fakes.hpp"
 #include "ff/hal/linux/cycle_stats.hpp"
+#include "ff/hal/linux/plant_link.hpp"
 #include "ff/hal/linux/realtime.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "test_robots.hpp"
@@ -144,6 +145,49 @@ TEST(RealtimeNoHeap, ShortRunOnTheRealClock) {
   EXPECT_EQ(allocations_in_loop(executive::InputMode::kVelocity, clock, nullptr, 300, 200'000, lc, stats), 0);
   EXPECT_EQ(lc.cycles, 300u);
 }
+
+
+// The real-time side of the plant hand-off (take_measurement, send_command) and the plant thread
+// around it allocate nothing once started: 2000 frames, with the futex doorbell and polling.
+class EchoPlant final : public PlantSide {
+ public:
+  void measure(PlantMeasurement& out) override {
+    out.joint_count = 3;
+    out.joints[0].position_rad = x_;
+  }
+  void advance(const PlantCommand& c) override { x_ += c.value[0]; }
+
+ private:
+  double x_ = 0.0;
+};
+
+long handoff_allocations(std::uint64_t poll_ns) {
+  PlantLinkConfig c;
+  c.poll_ns = poll_ns;
+  c.max_wait_ns = 5'000'000'000ull;
+  PlantLink link(c);
+  EchoPlant plant;
+  std::string error;
+  if (!link.start(plant, error)) return -1;
+  g_allocations = 0;
+  g_counting = true;
+  for (std::uint64_t k = 0; k < 2000; ++k) {
+    const PlantMeasurement* m = nullptr;
+    if (link.take_measurement(k, m) != Freshness::kFresh) break;
+    PlantCommand cmd;
+    cmd.sequence = k;
+    cmd.value[0] = 1.0;
+    link.send_command(cmd);
+  }
+  g_counting = false;
+  const long n = g_allocations.load();
+  link.stop();
+  if (link.counters().fresh != 2000) return -2;
+  return n;
+}
+
+TEST(RealtimeNoHeap, PlantHandoffFutexDoorbell) { EXPECT_EQ(handoff_allocations(0), 0); }
+TEST(RealtimeNoHeap, PlantHandoffPolling) { EXPECT_EQ(handoff_allocations(20'000), 0); }
 
 }  // namespace
 }  // namespace ff::hal::rt

@@ -163,5 +163,110 @@ TEST(SlipPolicy, BodyReturningFalseAndRequestStopEndTheLoop) {
   EXPECT_EQ(task2.counters().cycles, 8u);
 }
 
+// ---- slip attribution: own computation or wake-up latency / preemption ----
+
+namespace attribution {
+
+// A body that reports its own computation (the sum of its phases) and models, on the fake clock,
+// a gap in which the thread was preempted (not part of any phase).
+class PhasedBody final : public CycleBody {
+ public:
+  PhasedBody(test::FakeClock& clock, std::uint64_t phases_ns, std::uint64_t preempted_ns)
+      : clock_(clock), phases_(phases_ns), preempted_(preempted_ns) {}
+  bool cycle(const CycleTiming&) override {
+    clock_.advance(phases_ / 2);
+    clock_.advance(preempted_);  // between two phases: not own computation
+    clock_.advance(phases_ - phases_ / 2);
+    return true;
+  }
+  std::uint64_t own_compute_ns() const override { return phases_; }
+
+ private:
+  test::FakeClock& clock_;
+  std::uint64_t phases_, preempted_;
+};
+
+class Recorder final : public CycleMonitor {
+ public:
+  void on_cycle(const CycleTiming& t) override { seen.push_back(t); }
+  std::vector<CycleTiming> seen;
+};
+
+TEST(SlipAttribution, OwnComputationLongerThanThePeriodIsAnOverrun) {
+  test::FakeClock clock(kT0);
+  PhasedBody body(clock, kP + kP / 5, 0);  // 1.2 periods of measured phases
+  Recorder rec;
+  PeriodicTask task(clock, kP);
+  EXPECT_EQ(task.run(body, 4, &rec), RunStatus::kCompleted);
+  EXPECT_EQ(task.counters().slips, 4u);
+  EXPECT_EQ(task.counters().overruns, 4u);
+  EXPECT_EQ(task.counters().latency_slips, 0u);
+  for (const CycleTiming& t : rec.seen) {
+    EXPECT_TRUE(t.overrun);
+    EXPECT_FALSE(t.latency_slip());
+    EXPECT_EQ(t.own_compute_ns, kP + kP / 5);
+  }
+}
+
+TEST(SlipAttribution, PreemptionBetweenPhasesIsNotOwnComputation) {
+  test::FakeClock clock(kT0);
+  // 0.3 ms of phases, 0.9 ms preempted between them: wake-up to end 1.2 ms, a slip every cycle,
+  // none caused by the computation.
+  PhasedBody body(clock, 300'000, 900'000);
+  Recorder rec;
+  PeriodicTask task(clock, kP);
+  EXPECT_EQ(task.run(body, 5, &rec), RunStatus::kCompleted);
+  EXPECT_EQ(task.counters().slips, 5u);
+  EXPECT_EQ(task.counters().overruns, 0u);
+  EXPECT_EQ(task.counters().latency_slips, 5u);
+  ASSERT_EQ(rec.seen.size(), 5u);
+  EXPECT_EQ(rec.seen[0].end_ns - rec.seen[0].wake_ns, 1'200'000u);
+  EXPECT_TRUE(rec.seen[0].latency_slip());
+}
+
+TEST(SlipAttribution, LateWakeUpWithShortComputationIsALatencySlip) {
+  test::FakeClock clock(kT0);
+  PhasedBody body(clock, 200'000, 0);
+  PeriodicTask task(clock, kP);
+  clock.wake_latency_ns = 850'000;  // 0.85 ms late + 0.2 ms of phases > 1 ms
+  EXPECT_EQ(task.run(body, 3), RunStatus::kCompleted);
+  EXPECT_EQ(task.counters().slips, 3u);
+  EXPECT_EQ(task.counters().latency_slips, 3u);
+  EXPECT_EQ(task.counters().overruns, 0u);
+}
+
+TEST(SlipAttribution, MixedRunCountsEachCauseAndTheyAddUpToTheSlips) {
+  test::FakeClock clock(kT0);
+  // Cycle 1: own computation 1.5 P (overrun). Cycle 3: woken 0.95 P late, 0.1 P of work (latency
+  // slip). Cycle 5: 0.5 P of work, fits. Others 0.1 P.
+  class Mixed final : public CycleBody {
+   public:
+    explicit Mixed(test::FakeClock& c) : c_(c) {}
+    bool cycle(const CycleTiming& t) override {
+      own_ = t.index == 1 ? kP + kP / 2 : t.index == 5 ? kP / 2 : kP / 10;
+      c_.advance(own_);
+      c_.wake_latency_ns = t.index == 2 ? 950'000 : 0;  // the next wake-up (cycle 3) is late
+      return true;
+    }
+    std::uint64_t own_compute_ns() const override { return own_; }
+    test::FakeClock& c_;
+    std::uint64_t own_ = 0;
+  } body(clock);
+  Recorder rec;
+  PeriodicTask task(clock, kP);
+  EXPECT_EQ(task.run(body, 8, &rec), RunStatus::kCompleted);
+  EXPECT_EQ(task.counters().slips, 2u);
+  EXPECT_EQ(task.counters().overruns, 1u);
+  EXPECT_EQ(task.counters().latency_slips, 1u);
+  EXPECT_EQ(task.counters().overruns + task.counters().latency_slips, task.counters().slips);
+  ASSERT_EQ(rec.seen.size(), 8u);
+  EXPECT_TRUE(rec.seen[1].overrun);
+  EXPECT_TRUE(rec.seen[3].latency_slip());
+  EXPECT_EQ(rec.seen[3].latency_ns(), 950'000);
+  EXPECT_FALSE(rec.seen[5].slipped);
+}
+
+}  // namespace attribution
+
 }  // namespace
 }  // namespace ff::hal::rt
