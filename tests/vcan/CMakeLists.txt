@@ -12,3 +12,13 @@ ff_add_test(NAME paper_vcan_tests LABELS vcan WHOLE
 target_compile_definitions(paper_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FF_FREEFLOAT_EXE="$<TARGET_FILE:freefloat>" FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
 add_dependencies(paper_vcan_tests freefloat freefloat-fw freefloat-sim)
+
+# freefloat-fw --realtime (the hal::rt runtime) over vcan0 against freefloat-sim, 1 s per mode:
+# the frame count, both summary.json files, and SCHED_FIFO granted or its warning path.
+ff_add_test(NAME realtime_vcan_tests LABELS vcan WHOLE
+  SOURCES realtime_vcan_test.cpp
+  LIBS ff_hal)
+target_compile_definitions(realtime_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FF_FW_EXE="$<TARGET_FILE:freefloat-fw>" FF_SIM_EXE="$<TARGET_FILE:freefloat-sim>"
+  FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
+add_dependencies(realtime_vcan_tests freefloat-fw freefloat-sim)

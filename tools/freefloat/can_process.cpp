@@ -2,6 +2,7 @@
 
 #include <poll.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -18,6 +19,8 @@
 #include "drives/bus_plant.hpp"
 #include "executive/executive.hpp"
 #include "ff/hal/canopen/profile.hpp"
+#include "ff/hal/linux/cycle_stats.hpp"
+#include "ff/hal/linux/realtime.hpp"
 #include "ff/hal/linux/socketcan_port.hpp"
 #include "ff/hal/log/candump.hpp"
 #include "ff/joint_counts.hpp"
@@ -28,6 +31,7 @@
 namespace ff::tools {
 
 namespace co = hal::canopen;
+namespace rt = hal::rt;
 
 namespace {
 
@@ -116,26 +120,20 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
 
   const double t1 = scenario.rates.inner_period;
   const auto t1_ns = static_cast<std::uint64_t>(std::llround(t1 * 1e9));
-  const auto frames = static_cast<long>(std::lround(scenario.duration / t1));
+  const double duration = o.duration_s > 0.0 ? o.duration_s : scenario.duration;
+  const auto frames = static_cast<long>(std::lround(duration / t1));
   const std::uint64_t t_start = t;
-  const std::uint64_t wall_start = monotonic_ns();
   std::uint64_t late_cycles = 0;
   // Warm-up cycles at rest until every measurement has arrived and the next SYNC counter is 1
-  // (as on the virtual bus), then frames 0..frames of the run.
+  // (as on the virtual bus), then frames 0..frames of the run. One cycle: SYNC (begin_cycle), wait
+  // for the frames due (lockstep: all of them; real time: until the compute slot), step.
   bool running = false;
   long k = 0;
-  for (long cycle = 0;; ++cycle) {
+  enum class Next { kGoOn, kDone, kFailed };
+  auto one_cycle = [&](long cycle) -> Next {
     t = t_start + static_cast<std::uint64_t>(cycle) * t1_ns;
-    if (o.realtime) {
-      // Absolute deadlines, never a relative sleep.
-      const std::uint64_t deadline = wall_start + static_cast<std::uint64_t>(cycle) * t1_ns;
-      timespec ts{static_cast<time_t>(deadline / 1'000'000'000ull), static_cast<long>(deadline % 1'000'000'000ull)};
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-      }
-    }
     clock.set(t);
     master->begin_cycle(t);
-    // Lockstep: wait for every frame due this cycle. Real time: wait until the compute slot.
     const std::uint64_t wait_until = o.realtime ? monotonic_ns() + 600'000ull
                                                 : monotonic_ns() + static_cast<std::uint64_t>(o.timeout_s) * 1'000'000'000ull;
     master->poll(t);
@@ -150,29 +148,99 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
       if (!o.realtime) {
         std::fprintf(stderr, "freefloat-fw: error: cycle %ld: the frames due after SYNC did not arrive within %d s\n",
                      cycle, o.timeout_s);
-        return 1;
+        return Next::kFailed;
       }
     }
     if (!running) {
       running = master->measurements_ready() && master->sync_counter() == co::kSyncCounterOverflow;
       if (!running && cycle > 10 * co::kSyncCounterOverflow) {
         std::fprintf(stderr, "freefloat-fw: error: warm-up: the measurements were not complete after %ld cycles\n", cycle);
-        return 1;
+        return Next::kFailed;
       }
-      continue;
+      return Next::kGoOn;
     }
-    if (k == frames) break;
+    if (k == frames) return Next::kDone;
     exec->step();
     ++k;
+    return Next::kGoOn;
+  };
+
+  rt::RealtimeSetup setup;
+  rt::LoopCounters loop_counters;
+  rt::RunStatus run_status = rt::RunStatus::kCompleted;
+  std::unique_ptr<rt::CycleStats> stats;
+  if (!o.realtime) {
+    for (long cycle = 0;; ++cycle) {
+      const Next n = one_cycle(cycle);
+      if (n == Next::kFailed) return 1;
+      if (n == Next::kDone) break;
+    }
+  } else {
+    // On the hal::rt runtime: SCHED_FIFO, mlockall, prefaulted stack (each refused setting is a
+    // named warning and the run goes on), SYNC at absolute CLOCK_MONOTONIC deadlines, slips skipped
+    // and counted.
+    stats = std::make_unique<rt::CycleStats>(std::vector<std::string>{});
+    rt::LinuxOs os;
+    rt::RealtimeRuntime runtime(os);
+    rt::RealtimeConfig rc;
+    rc.period_ns = t1_ns;
+    rc.priority = o.priority;
+    rc.cpu = o.cpu;
+    setup = runtime.setup(rc);
+    std::printf("freefloat-fw: real time on %s: %s, memory %s\n", o.interface_name.c_str(), setup.policy_text().c_str(),
+                setup.memory_locked ? "locked" : "not locked");
+    std::fflush(stdout);
+    // Own computation: the CPU time the thread used in the cycle (CLOCK_THREAD_CPUTIME_ID), so
+    // that neither the wait for the drives' frames nor a preemption counts as its own.
+    struct Body final : rt::CycleBody {
+      explicit Body(decltype(one_cycle)& f) : f_(f) {}
+      static std::uint64_t cpu_ns() {
+        timespec ts{};
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+        return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
+      }
+      bool cycle(const rt::CycleTiming& ct) override {
+        cpu0_ = cpu_ns();
+        next = f_(static_cast<long>(ct.index));
+        return next == Next::kGoOn;
+      }
+      std::uint64_t own_compute_ns() const override { return cpu_ns() - cpu0_; }
+      decltype(one_cycle)& f_;
+      std::uint64_t cpu0_ = 0;
+      Next next = Next::kGoOn;
+    } body(one_cycle);
+    rt::MonotonicClock mono;
+    rt::PeriodicTask task(mono, t1_ns);
+    run_status = task.run(body, 0, stats.get());
+    loop_counters = task.counters();
+    if (body.next == Next::kFailed) return 1;
   }
   master->stop_nodes();
   candump.close();
   std::printf("freefloat-fw: %ld cycles on %s (%s), start-up %llu ms, %llu SDO transfers, %llu cycles incomplete%s%s\n",
-              frames, o.interface_name.c_str(), o.realtime ? "real time" : "lockstep",
+              k, o.interface_name.c_str(), o.realtime ? "real time" : "lockstep",
               static_cast<unsigned long long>(startup_ms),
               static_cast<unsigned long long>(master->counters().sdo_transfers),
               static_cast<unsigned long long>(late_cycles), o.candump.empty() ? "" : ", candump ",
               o.candump.c_str());
+  if (stats) {
+    rt::TimingSummary ts = rt::make_summary(*stats, loop_counters, run_status, setup, t1_ns);
+    ts.label = "freefloat-fw " + scenario.name + " on " + o.interface_name + ", real time";
+    ts.notes = "one cycle: SYNC, the wait for the cycle's TPDOs until the 600 us compute slot, Executive::step (warm-up "
+               "cycles included); compute = wake-up to end of the cycle; own_compute = the thread's CPU time in the "
+               "cycle (CLOCK_THREAD_CPUTIME_ID: neither the wait for frames nor a preemption)";
+    ts.extra_counters = {{"frames", static_cast<std::uint64_t>(k)}, {"incomplete_cycles", late_cycles}};
+    rt::print_summary(stdout, ts);
+    if (!o.fw_out_dir.empty()) {
+      mkdir(o.fw_out_dir.c_str(), 0777);
+      std::string err;
+      if (!rt::write_summary_json(o.fw_out_dir + "/summary.json", ts, err)) {
+        std::fprintf(stderr, "freefloat-fw: error: %s\n", err.c_str());
+        return 1;
+      }
+      std::printf("  wrote %s/summary.json\n", o.fw_out_dir.c_str());
+    }
+  }
   return 0;
 }
 

@@ -22,6 +22,12 @@ struct CanProcessOptions {
   std::string out_dir;        // simulator: log.csv, skeleton.csv, summary.json
   std::string candump;        // firmware: every frame it sends and receives, candump -L format
   bool realtime = false;
+  // firmware, real time (hal::rt runtime): SCHED_FIFO priority (0: SCHED_OTHER), CPU (-1: any),
+  // and where its timing summary.json goes (empty: printed only)
+  int priority = 80;
+  int cpu = -1;
+  std::string fw_out_dir;
+  double duration_s = 0.0;    // firmware: frames to run, in s (0: the scenario's duration)
   int timeout_s = 20;         // no frame for this long (wall time): stop with an error
   int ready_fd = -1;          // simulator: write "ready\n" here once its socket is open
 };

@@ -1,5 +1,6 @@
 // freefloat-fw and freefloat-sim: the two processes of a SocketCAN run. FF_PROCESS_SIM selects.
-//   freefloat-fw  <scenario.yaml> --mode torque|velocity --bus IFNAME [--candump FILE] [--realtime]
+//   freefloat-fw  <scenario.yaml> --mode torque|velocity --bus IFNAME [--candump FILE]
+//                 [--realtime [--priority P] [--cpu C] [--duration S] [--out DIR]]
 //   freefloat-fw  <scenario.yaml> [--mode ...] [--drive ...] --bus direct --realtime [--priority P] [--cpu C]
 //                 [--duration S] [--slip-limit K] [--plant thread|inline] [--plant-cpu C] [--plant-wait-us US]
 //                 [--out DIR]   (the in-process simulator, no bus; rt_direct.hpp)
@@ -32,12 +33,14 @@ int main(int argc, char** argv) {
   ff::tools::DirectRtOptions d;
   std::string fw_out;
   app.add_option("--drive", drive, "velocity drive model (--bus direct)")->check(CLI::IsMember({"ideal", "pi"}));
-  app.add_option("--priority", d.rt.priority, "--bus direct: SCHED_FIFO priority (0: SCHED_OTHER)")->check(CLI::Range(0, 99));
-  app.add_option("--cpu", d.rt.cpu, "--bus direct: pin the loop to this CPU (-1: no affinity)");
-  app.add_option("--duration", d.duration_s, "--bus direct: seconds to run (default: the scenario's duration)")
+  app.add_option("--priority", d.rt.priority, "--realtime: SCHED_FIFO priority (default 80; 0: SCHED_OTHER)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--cpu", d.rt.cpu, "--realtime: pin the loop to this CPU (-1: no affinity)");
+  app.add_option("--duration", d.duration_s, "seconds of the run (default: the scenario's duration)")
       ->check(CLI::PositiveNumber);
   app.add_option("--slip-limit", d.rt.max_consecutive_slips, "--bus direct: fault after this many slips in a row (0: no limit)");
-  app.add_option("--out", fw_out, "--bus direct: output directory for summary.json and cycles.csv");
+  app.add_option("--out", fw_out, "--realtime: output directory for the timing summary.json (and, --bus direct, "
+                                  "cycles.csv)");
   std::string plant = "thread";
   int plant_cpu = -1;
   double plant_wait_us = 0.0, plant_poll_us = 100.0;
@@ -97,6 +100,14 @@ int main(int argc, char** argv) {
     d.loop.link.priority = plant_priority;
     return ff::tools::run_firmware_direct_realtime(scenario, d);
   }
+  if (!o.realtime && app.count("--out")) {
+    std::fprintf(stderr, "%s: error: --out: the lockstep firmware writes no timing summary (add --realtime)\n", name);
+    return 2;
+  }
+  o.priority = d.rt.priority;
+  o.cpu = d.rt.cpu;
+  o.fw_out_dir = fw_out;
+  o.duration_s = d.duration_s;
   return ff::tools::run_firmware_process(scenario, o);
 #endif
 }

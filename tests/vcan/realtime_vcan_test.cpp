@@ -1,0 +1,169 @@
+// `freefloat-fw --realtime` over vcan0 against freefloat-sim, briefly (1 s of the paper scenario):
+// the firmware runs on the hal::rt runtime (SYNC at absolute 1 ms deadlines), the run completes
+// with the expected number of frames, and both summaries are written: the firmware's timing
+// summary.json (policy, cycles, slips and their causes, wake-up latency) and the simulator's
+// run summary.json. If SCHED_FIFO is refused (as it may be inside user-mode Linux), the named
+// warning is printed and recorded and the run goes on: whichever path runs is asserted. Nothing
+// about the timing is asserted.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sched.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// The integer value of "key": N in a flat JSON file; -1 if absent.
+long long json_int(const std::string& text, const std::string& key) {
+  const std::regex re("\"" + key + "\": (-?[0-9]+)");
+  std::smatch m;
+  return std::regex_search(text, m, re) ? std::stoll(m[1].str()) : -1;
+}
+
+struct Sim {
+  pid_t pid = -1;
+  int out_fd = -1;  // its stdout and stderr
+};
+
+// Starts freefloat-sim on vcan0 and waits until it listens.
+bool start_sim(const std::string& mode, const fs::path& out, Sim& sim, std::string& error) {
+  int ready[2], output[2];
+  if (pipe(ready) != 0 || pipe(output) != 0) {
+    error = "pipe failed";
+    return false;
+  }
+  const std::string scenario = std::string(FF_SOURCE_DIR) + "/sim/scenarios/paper.yaml";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(ready[0]);
+    close(output[0]);
+    dup2(output[1], 1);
+    dup2(output[1], 2);
+    const std::string fd = std::to_string(ready[1]);
+    // The simulator stands in for hardware drives, which the firmware never starves: SCHED_FIFO 90,
+    // above the firmware's 80, when allowed. Inside user-mode Linux (one slow CPU, a simulator
+    // step of ~2 ms there) it would otherwise fall behind the 1 kHz SYNCs, its socket queue would
+    // overflow and drop frames (the NMT stop among them).
+    sched_param p{};
+    p.sched_priority = 90;
+    sched_setscheduler(0, SCHED_FIFO, &p);
+    execl(FF_SIM_EXE, "freefloat-sim", scenario.c_str(), "--mode", mode.c_str(), "--bus", "vcan0", "--out",
+          out.c_str(), "--timeout", "30", "--ready-fd", fd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(ready[1]);
+  close(output[1]);
+  sim.pid = pid;
+  sim.out_fd = output[0];
+  char buf[16] = {};
+  pollfd p{ready[0], POLLIN, 0};
+  const bool up = poll(&p, 1, 30'000) == 1 && read(ready[0], buf, sizeof buf) > 0;
+  close(ready[0]);
+  if (!up) {
+    kill(pid, SIGTERM);
+    error = "freefloat-sim did not come up on vcan0";
+    return false;
+  }
+  return true;
+}
+
+int finish_sim(Sim& sim, std::string& output) {
+  int status = 0;
+  waitpid(sim.pid, &status, 0);
+  char buf[512];
+  ssize_t n = 0;
+  while ((n = read(sim.out_fd, buf, sizeof buf)) > 0) output.append(buf, static_cast<std::size_t>(n));
+  close(sim.out_fd);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+int run_fw(const std::string& args, std::string& output) {
+  const std::string cmd = std::string(FF_FW_EXE) + " " + args + " 2>&1";
+  std::FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return -1;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe)) output += buf;
+  const int status = pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+void realtime_run(const std::string& mode) {
+  const fs::path out = fs::path(FF_VCAN_OUTPUT) / ("realtime_" + mode);
+  fs::remove_all(out);
+  fs::create_directories(out);
+  Sim sim;
+  std::string error;
+  ASSERT_TRUE(start_sim(mode, out / "sim", sim, error)) << error;
+  std::string fw_out, sim_out;
+  const std::string scenario = std::string(FF_SOURCE_DIR) + "/sim/scenarios/paper.yaml";
+  const int fw_code = run_fw(scenario + " --mode " + mode + " --bus vcan0 --realtime --priority 80 --duration 1 " +
+                                 "--timeout 30 --out " + (out / "fw").string(),
+                             fw_out);
+  if (fw_code != 0) kill(sim.pid, SIGTERM);
+  const int sim_code = finish_sim(sim, sim_out);
+  std::printf("freefloat-fw:\n%sfreefloat-sim:\n%s", fw_out.c_str(), sim_out.c_str());
+  ASSERT_EQ(fw_code, 0) << fw_out;
+  ASSERT_EQ(sim_code, 0) << sim_out;
+
+  // The run: 1 s of 1 ms frames, in real time.
+  EXPECT_NE(fw_out.find("freefloat-fw: 1000 cycles on vcan0 (real time)"), std::string::npos) << fw_out;
+
+  // The firmware's timing summary.
+  const std::string fw_json = slurp(out / "fw/summary.json");
+  ASSERT_FALSE(fw_json.empty()) << "no " << (out / "fw/summary.json");
+  EXPECT_EQ(json_int(fw_json, "frames"), 1000);
+  EXPECT_EQ(json_int(fw_json, "period_ns"), 1'000'000);
+  const long long cycles = json_int(fw_json, "cycles");
+  EXPECT_GT(cycles, 1000);  // warm-up cycles at rest come first (until the SYNC counter wraps)
+  EXPECT_LT(cycles, 1000 + 10 * 10 + 2);
+  EXPECT_EQ(json_int(fw_json, "slips"), json_int(fw_json, "slips_own_compute") + json_int(fw_json, "slips_latency"));
+  EXPECT_NE(fw_json.find("\"status\": \"stopped\""), std::string::npos) << fw_json;  // the body ended the run
+  const std::regex latency_count("\"wake_latency\": \\{\"count\": ([0-9]+)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(fw_json, m, latency_count)) << fw_json;
+  EXPECT_EQ(std::stoll(m[1].str()), cycles);  // one wake-up latency per cycle
+  // SCHED_FIFO obtained, or refused with the named warning (printed and recorded) and the run went on.
+  const bool fifo = fw_json.find("\"sched_fifo\": true") != std::string::npos;
+  if (fifo) {
+    EXPECT_NE(fw_json.find("\"policy\": \"SCHED_FIFO priority 80\""), std::string::npos) << fw_json;
+    EXPECT_EQ(fw_out.find("SCHED_FIFO priority 80 refused"), std::string::npos) << fw_out;
+    std::printf("SCHED_FIFO priority 80 was granted\n");
+  } else {
+    EXPECT_NE(fw_out.find("warning: SCHED_FIFO priority 80 refused ("), std::string::npos) << fw_out;
+    EXPECT_NE(fw_json.find("SCHED_FIFO priority 80 refused ("), std::string::npos) << fw_json;
+    EXPECT_NE(fw_json.find("\"policy\": \"SCHED_OTHER\""), std::string::npos) << fw_json;
+    std::printf("SCHED_FIFO priority 80 was refused: the warning path ran\n");
+  }
+
+  // The simulator's run summary: the frames it saw (from the first RPDO1 to the NMT stop).
+  const std::string sim_json = slurp(out / "sim/summary.json");
+  ASSERT_FALSE(sim_json.empty()) << "no " << (out / "sim/summary.json");
+  const long long sim_frames = json_int(sim_json, "frames");
+  EXPECT_GE(sim_frames, 999) << sim_json;
+  EXPECT_LE(sim_frames, 1001) << sim_json;
+  EXPECT_GT(fs::file_size(out / "sim/log.csv"), 10000u);
+}
+
+TEST(RealtimeOverVcan, TorqueInputRunsOneSecondAndWritesBothSummaries) { realtime_run("torque"); }
+TEST(RealtimeOverVcan, VelocityInputRunsOneSecondAndWritesBothSummaries) { realtime_run("velocity"); }
+
+}  // namespace
