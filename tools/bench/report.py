@@ -228,16 +228,21 @@ def main():
           f"| ≥ 5× faster than KDL: {r['label']} | {r['ratio']:.2f}× | {verdict_at_least(r['ratio'], KDL_GOAL)} |")
     if jit and jit.get("ratio", {}).get("p99") is not None:
         p99r = float(jit["ratio"]["p99"])
-        slips, overruns = jit.get("slips", 0), jit.get("overruns", jit.get("slips", 0))
+        slips = jit.get("slips", 0)
+        own = jit.get("slips_own_compute", jit.get("overruns", slips))
+        lat = jit.get("slips_latency", slips - own)
         parts = [f"p99 **MET** ({p99r:.2f}× ≤ 1.2×)" if p99r <= JITTER_GOAL else
                  f"p99 **MISSED** by a factor {p99r / JITTER_GOAL:.2f} ({p99r:.2f}× of 1.2×)"]
-        parts.append("zero slips from its own computation **MET**" if overruns == 0 else
-                     f"zero slips from its own computation **MISSED** by {overruns} (overrun{'s' if overruns != 1 else ''}: "
-                     "a cycle's own computation, simulator step included, longer than the period)")
+        parts.append("zero slips from its own computation **MET**" if own == 0 else
+                     f"zero slips from its own computation **MISSED** by {own} (a cycle whose own computation, the "
+                     "sum of its measured phases, was longer than the period)")
         v = "; ".join(parts)
+        r = jit.get("ratio", {})
+        ratios = ", ".join(f"{k} {r[k]}×" for k in ("p50", "p99", "p99_9", "max") if r.get(k) is not None)
         w(f"| firmware p99 wake-up latency within 1.2× of cyclictest's, zero slips caused by its own computation | "
-          f"p99 {jit['firmware']['p99_us']:.0f} µs vs cyclictest {jit['cyclictest']['p99_us']:.0f} µs; {slips} slips in "
-          f"all, {overruns} of them overruns | {v} |")
+          f"p99 {jit['firmware']['p99_us']:.0f} µs vs cyclictest {jit['cyclictest']['p99_us']:.0f} µs "
+          f"(ratios {ratios}); {slips} slips: {own} from its own computation, {lat} from wake-up latency/preemption"
+          f"{'; load average ' + jit['load_average_before'] if jit.get('load_average_before') else ''} | {v} |")
     else:
         w("| firmware p99 wake-up latency within 1.2× of cyclictest's, zero slips | – | NOT MEASURED here "
           "(see Jitter) |")
@@ -543,6 +548,22 @@ def main():
         w("")
         if os.path.exists(os.path.join(out, "jitter", "jitter.png")):
             w("![wake-up latency histograms: firmware loop and cyclictest](figures/jitter.png)")
+            w("")
+        inl = load_json(os.path.join(out, "jitter-inline", "jitter.json"))
+        if jit and inl:
+            w("The same benchmark with the simulator's step inline on the real-time thread (`--plant inline`, "
+              "the way it ran before the plant thread), run right after:")
+            w("")
+            w("| firmware loop | p50 | p99 | p99.9 | max (µs) | ratio p50 / p99 / p99.9 / max to cyclictest | "
+              "own compute p50 / p99 / max (µs) | slips: own computation / latency | stale measurements |")
+            w("|---|---:|---:|---:|---:|---|---|---|---:|")
+            for name, j in (("plant on its own thread", jit), ("plant inline", inl)):
+                f, r, oc = j["firmware"], j.get("ratio", {}), j.get("own_compute_us", j.get("compute_us", {}))
+                w(f"| {name} | {f['p50_us']:.0f} | {f['p99_us']:.0f} | {f['p99_9_us']:.0f} | {f['max_us']:.0f} | "
+                  + " / ".join(str(r.get(k)) for k in ("p50", "p99", "p99_9", "max")) + " | "
+                  + f"{oc.get('p50', 0):.1f} / {oc.get('p99', 0):.1f} / {oc.get('max', 0):.1f} | "
+                  + f"{j.get('slips_own_compute', j.get('overruns', 0))} / {j.get('slips_latency', 0)} | "
+                  + f"{j.get('stale_measurements', 0)} |")
             w("")
     elif os.path.exists(os.path.join(out, "jitter.missing")):
         w("Not measured: `freefloat-jitter` is not built yet (it comes with the real-time runtime).")

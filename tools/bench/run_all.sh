@@ -6,11 +6,12 @@
 #               freefloat-steps record + replay under callgrind), and where a whole run spends them;
 #   simspeed    real-time factor of the paper scenario in one process, direct port and virtual CAN
 #               bus, both inputs, best of 3 (freefloat run); vcan0 if this kernel has one;
-#   jitter      freefloat-jitter --duration JITTER_S beside cyclictest, if that program is built;
+#   jitter      freefloat-jitter --duration JITTER_S beside cyclictest, if that program is built, and
+#               again with --plant inline (the simulator on the real-time thread) unless JITTER_INLINE=0;
 #   report      docs/benchmarks.md from all of the above (tools/bench/report.py).
 # A user command, not CI: it takes about 4-6 minutes with JITTER_S=30. Prints how long each stage took.
 #
-# Environment: FF_BUILD (default build/host), FF_BENCH_OUT (default out/bench), JITTER_S (30),
+# Environment: FF_BUILD (default build/host), FF_BENCH_OUT (default out/bench), JITTER_S (30), JITTER_INLINE (1),
 # REPETITIONS (10), MIN_TIME (0.05 s per repetition), FF_BENCH_DOC (default docs/benchmarks.md).
 source "$(dirname "$0")/../ci/common.sh"
 FF_PACKAGES+=(libbenchmark-dev liborocos-kdl-dev valgrind rt-tests python3)
@@ -110,6 +111,11 @@ stage jitter
 jitter=$FF_BUILD/tools/freefloat/freefloat-jitter
 if [ "$have_jitter_target" = 1 ] && [ -x "$jitter" ]; then
   "$jitter" --duration "$jitter_s" --out "$out/jitter" || echo "freefloat-jitter exited with $?" | tee "$out/jitter.failed"
+  # The same with the simulator inline on the real-time thread (the old way), for comparison.
+  if [ "${JITTER_INLINE:-1}" = 1 ]; then
+    "$jitter" --duration "$jitter_s" --plant inline --out "$out/jitter-inline" \
+      || echo "freefloat-jitter --plant inline exited with $?" | tee "$out/jitter-inline.failed"
+  fi
   if [ -f "$out/jitter/jitter.png" ]; then
     mkdir -p "$FF_ROOT/docs/figures"
     cp "$out/jitter/jitter.png" "$FF_ROOT/docs/figures/jitter.png"
