@@ -1,5 +1,6 @@
-# The real-time runtime and its instrumentation (issue 4). No test asserts wall-clock timing: the
-# loop runs on a fake clock, the OS settings on a fake OS.
+# The real-time runtime and its instrumentation (issue 4). No test asserts how fast anything runs:
+# the loop runs on a fake clock, the OS settings on a fake OS (the plant link's bounded-wait test
+# only checks that the wait lasted at least its bound).
 ff_add_test(NAME realtime_tests LABELS unit
   SOURCES fakes.hpp slip_policy_test.cpp histogram_test.cpp setup_test.cpp
   LIBS ff_hal_realtime)
