@@ -14,7 +14,7 @@ constexpr std::array<FaultRule, kFaultCount> kRules{{
     {SafetyMode::kSafeHold, 0, "1 frame after the statusword"},
     {SafetyMode::kSafeHold, 0, "1 frame after the statusword"},
     {SafetyMode::kDegraded, 3, "1 frame; safe hold after 3 consecutive frames"},
-    {SafetyMode::kSafeHold, 0, "once position and the integral of velocity differ by 0.5 mrad (+ <= 10 ms to the next position sample)"},
+    {SafetyMode::kSafeHold, 0, "once the position has moved 1 mrad more (or less) than its velocity explains (+ <= 10 ms to the next position sample)"},
     {SafetyMode::kSafeHold, 0, "1 frame"},
     {SafetyMode::kSafeHold, 0, "1 frame"},
     {SafetyMode::kSafeHold, 0, "1 frame"},

@@ -120,7 +120,10 @@ class FaultLog {
 // each fault's appearance and every mode change, and returns the mode for this frame.
 struct SafetyConfig {
   int rest_frames = 50;                        // frames at rest before the drives are disabled
-  std::uint64_t safe_hold_timeout_ns = 3'000'000'000ULL;  // then quick stop, whatever the motion
+  // Then quick stop, whatever the motion. The damping brings the paper arm from its top joint
+  // speed to rest in ~0.2 s; a hold that has not seen rest in 1 s has lost its measurements (a
+  // bus-off controller) or its drives.
+  std::uint64_t safe_hold_timeout_ns = 1'000'000'000ULL;
 };
 
 class SafetyManager {

@@ -1,5 +1,6 @@
 #include "fault/fault_monitor.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "ff/joint_counts.hpp"
@@ -66,16 +67,33 @@ void FaultMonitor<N>::evaluate(const MonitorInput& in, std::span<const hal::Join
     if (!joint_usable_[u]) continue;
     if (!anchored_) continue;
     const double dt = m.stamp_ns > prev_stamp_ns_ ? static_cast<double>(m.stamp_ns - prev_stamp_ns_) * 1e-9 : 0.0;
-    q_int_[u] += 0.5 * (dq_prev_[u] + m.velocity_rad_s) * dt;
-    const double residual = m.position_rad - q_int_[u];
-    if (std::abs(residual) > c.encoder_tolerance_rad) faults_.raise(Fault::kEncoderMismatch, i, residual);
+    // Over a frame, with the velocity monotonic between its two samples (or a step at either end,
+    // as an ideal velocity drive makes it), the position moves by between dt·min and dt·max of the
+    // two velocities; what it moves beyond that range is unexplained by the velocity, and adds up.
+    const double dq = m.position_rad - q_prev_[u];
+    const double lo = dt * std::min(dq_prev_[u], m.velocity_rad_s);
+    const double hi = dt * std::max(dq_prev_[u], m.velocity_rad_s);
+    residual_[u] += dq - std::clamp(dq, lo, hi);
+    const double residual = residual_[u];
+    if (std::abs(residual) > c.encoder_tolerance_rad) {
+      faults_.raise(Fault::kEncoderMismatch, i, residual);
+    } else if (++anchor_age_[u] >= kReanchorFrames && std::abs(residual) <= 0.25 * c.encoder_tolerance_rad) {
+      // Agreeing: start again from here, so that small differences (position quantization,
+      // round-off) never add up to the tolerance over a long run.
+      residual_[u] = 0.0;
+      anchor_age_[u] = 0;
+    }
   }
   if (all_joints) {
     if (!anchored_) {
-      for (int i = 0; i < N; ++i) q_int_[static_cast<std::size_t>(i)] = joints[static_cast<std::size_t>(i)].position_rad;
+      residual_ = {};
+      anchor_age_ = {};
       anchored_ = true;
     }
-    for (int i = 0; i < N; ++i) dq_prev_[static_cast<std::size_t>(i)] = joints[static_cast<std::size_t>(i)].velocity_rad_s;
+    for (int i = 0; i < N; ++i) {
+      dq_prev_[static_cast<std::size_t>(i)] = joints[static_cast<std::size_t>(i)].velocity_rad_s;
+      q_prev_[static_cast<std::size_t>(i)] = joints[static_cast<std::size_t>(i)].position_rad;
+    }
     prev_stamp_ns_ = joints[0].stamp_ns;
   } else {
     anchored_ = false;  // a gap in the velocities: start the integral again at the next full frame

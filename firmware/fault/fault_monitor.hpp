@@ -13,8 +13,12 @@
 //   invalid_measurement a NaN or infinity anywhere, a joint rate or base rate beyond what is
 //                       physically possible, a base position beyond nav_position_limit_m, an
 //                       attitude quaternion whose norm is off by more than 1e-2: this frame
-//   encoder_mismatch    |q − q_int| > encoder_tolerance_rad, q_int the trapezoidal integral of the
-//                       joint's velocity since the first usable sample (re-anchored on recovery)
+//   encoder_mismatch    the position change that the velocity does not explain (per frame: beyond
+//                       dt·[min, max] of the frame's two velocity samples), summed since the
+//                       anchor, exceeds encoder_tolerance_rad. The anchor is the first usable
+//                       sample after a gap, moved to the present every 100 frames while the sum is
+//                       within a quarter of the tolerance; so a stuck encoder is caught once the
+//                       joint has moved 3/4 of the tolerance within 100 ms (joint rates > 7.5 mrad/s)
 //   position/velocity/torque_limit   a usable sample beyond its limit: this frame
 //   bus_error_warning/passive, bus_off   LinkHealth::bus_state: this frame
 //   tx_timeout          LinkHealth::tx_timeouts or send_failures grew since the last frame
@@ -44,7 +48,7 @@ struct FaultConfig {
   Vec command_max = Vec::Constant(kNoLimit);    // |command| the drive accepts (N·m or rad/s)
   std::uint64_t joint_stale_ns = 3'000'000;
   std::uint64_t nav_stale_ns = 25'000'000;
-  double encoder_tolerance_rad = 5e-4;
+  double encoder_tolerance_rad = 1e-3;
   double implausible_joint_rate = 100.0;        // rad/s: no joint of this class turns this fast
   double nav_position_limit_m = 1e4;            // from the origin of Σ_I
   double implausible_base_speed = 100.0;        // m/s relative to Σ_I's origin
@@ -94,8 +98,11 @@ class FaultMonitor {
   std::array<bool, N> joint_usable_{};
   // Encoder check.
   bool anchored_ = false;
-  std::array<double, N> q_int_{};
+  std::array<double, N> residual_{};  // position change not explained by the velocity, since the anchor
+  std::array<double, N> q_prev_{};
   std::array<double, N> dq_prev_{};
+  std::array<int, N> anchor_age_{};
+  static constexpr int kReanchorFrames = 100;  // the integral restarts where it agrees, at most this often
   std::uint64_t prev_stamp_ns_ = 0;
   // Link counters at the last frame.
   std::uint64_t tx_timeouts_ = 0, send_failures_ = 0;

@@ -107,7 +107,14 @@ std::uint16_t Cia402Drive::statusword() const {
 JointDemand Cia402Drive::demand() const {
   JointDemand d;
   const bool faulted = state_ == DriveState::kFaultReactionActive || state_ == DriveState::kFault;
-  if (faulted || brake_hold_) {  // the brake (see "Drive protection" in the header)
+  // The power stage is off below Operation enabled: the fail-safe holding brake is engaged.
+  const bool power_off = state_ == DriveState::kNotReadyToSwitchOn || state_ == DriveState::kSwitchOnDisabled ||
+                         state_ == DriveState::kReadyToSwitchOn || state_ == DriveState::kSwitchedOn;
+  // Quick stop in CST: the drive decelerates the joint itself (its own velocity loop), it does not
+  // just drop the torque.
+  const bool cst_quick_stop = state_ == DriveState::kQuickStopActive && mode() == co::OperationMode::kCst;
+  if (faulted || brake_hold_ || cst_quick_stop || (power_off && config_.brake_when_disabled)) {
+    // the brake (see "Drive protection" in the header)
     if (mode() == co::OperationMode::kCsv) {
       d.kind = JointDemandKind::kVelocity;
       d.value = 0.0;

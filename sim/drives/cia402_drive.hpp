@@ -57,7 +57,9 @@
 //     b = brake_damping_nms and q̇ the velocity of the drive's last sample (held over the cycle).
 //     Without a mode (neither CSV nor CST) it stays torque off. This stands for a real servo's
 //     fault reaction: a quick-stop ramp to zero velocity, then the holding brake. (Before issue 6
-//     a faulted drive was torque off: the joint kept its speed.)
+//     a faulted drive was torque off: the joint kept its speed.) The same brake holds whenever the
+//     power stage is off (Not ready to switch on .. Switched on) if the drive has a fail-safe
+//     holding brake (brake_when_disabled), and in CST quick stop (the drive stops the joint itself).
 //   * SYNC loss. A drive in Operation enabled that has received a SYNC in Operation enabled and
 //     then sees none for more than sync_timeout_ms (checked at every tick()) faults itself with
 //     EMCY 0x8100 (communication) and brakes. The watch is armed by the first SYNC received in
@@ -118,6 +120,11 @@ struct Cia402DriveConfig {
   double brake_damping_nms = 5e4;
   // SYNC loss: fault with EMCY 0x8100 after this long without SYNC in Operation enabled; 0: off.
   std::uint32_t sync_timeout_ms = 5;
+  // The holding brake is engaged whenever the power stage is off (Not ready to switch on, Switch on
+  // disabled, Ready to switch on, Switched on), as a fail-safe brake is; false (the default, a
+  // drive without a holding brake): torque off, the joint free-wheels. Either way nothing moves a
+  // joint at rest. The runs of `freefloat run` model drives with brakes (tools/freefloat/setup).
+  bool brake_when_disabled = false;
 };
 
 class Cia402Drive : public CanopenSlave {

@@ -150,7 +150,8 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
   if (c.expect == Expect::kDegraded) {
     EXPECT_EQ(s.final_mode, "degraded");
     EXPECT_LT(s.safe_hold_frame, 0);
-    EXPECT_LT(s.position_error_at_end, 1e-3);  // control went on
+    // Control went on: the tracking error stays what it is in the nominal run (max 15.5 mm).
+    EXPECT_LT(s.max_position_error, 0.016);
     return;
   }
   // The safe state: safe hold, then the drives disabled, the joints at rest.

@@ -26,7 +26,10 @@ namespace ff::tools {
 namespace {
 
 constexpr std::uint64_t kMs = 1'000'000;
-constexpr int kStartupLimitMs = 5000;  // start-up that takes longer has hung: stop with the master's fault
+constexpr int kStartupLimitMs = 5000;
+// The frames due after a SYNC must have arrived by 70 % of the cycle (the nominal schedule's last
+// TPDO ends at 545-610 µs); the compute slot starts then at the latest.
+constexpr std::uint64_t kReceiveWindowPercent = 70;  // start-up that takes longer has hung: stop with the master's fault
 
 // The executive's clock in lockstep: the cycle's time, set by the loop.
 class ManualClock final : public hal::Clock {
@@ -64,6 +67,24 @@ class BusObserver final : public hal::sim::BusMonitor {
   bool cycles_ = false;
   std::uint64_t sync_start_ = 0;
 };
+
+// Runs the bus until it is idle or until `deadline`, whichever is first: what is still on the wire
+// or pending then stays there, as on a real bus at that instant (an overloaded bus carries frames
+// over into the next cycle). Returns true if it went idle; the bus time is then the end of the last
+// frame, exactly as deliver_all() leaves it, else the deadline. While the bus keeps up (every
+// nominal run) this is deliver_all().
+bool run_bus(hal::sim::VirtualCanBus& bus, std::uint64_t deadline) {
+  while (!bus.idle()) {
+    const std::uint64_t next = bus.next_event_ns();
+    if (next > deadline) {
+      bus.advance_to(deadline);
+      return false;
+    }
+    // A frame that could start at `next` only starts when the bus is run past that instant.
+    bus.advance_to(next > bus.now_ns() ? next : next + 1);
+  }
+  return true;
+}
 
 // The faults of the firmware's own CAN controller (the others are the emulators'), at `since_ns`
 // after frame 0: the controller's fault-confinement state, and TX timeouts.
@@ -127,7 +148,8 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   // The simulator side.
   sim::BusPlantConfig plant_config;
   plant_config.cycle_s = scenario.rates.inner_period;
-  plant_config.faults = scenario.faults;  // the emulators' part; the controller faults are applied below
+  plant_config.faults = scenario.faults;
+  plant_config.drives = drive_configs(scenario);  // the emulators' part; the controller faults are applied below
   plant_config.velocity_drive =
       drive == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
   std::unique_ptr<sim::Plant> initial = make_plant(scenario, mode, drive);
@@ -205,7 +227,7 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
     if (running) apply_controller_faults(scenario.faults, t - t_frame0, fw_port);
     clock.set(t);
     master->begin_cycle(t);
-    bus.deliver_all();
+    run_bus(bus, t + t1_ns);
     const std::uint64_t syncs_before = plant.stats().syncs;
     while (plant.poll(t)) {
     }
@@ -215,13 +237,16 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
       log.record(k, plant.plant(), plant.last_command());
       if (k == frames) break;
     }
-    const std::uint64_t tpdos_in = bus.deliver_all();
+    // The firmware's compute slot starts when the frames due have arrived, at the latest at
+    // kReceiveWindow of the cycle; a frame later than that is late (the master sees it missing).
+    run_bus(bus, t + t1_ns * kReceiveWindowPercent / 100);
+    const std::uint64_t tpdos_in = bus.now_ns();
     master->poll(t);
     if (running) {
       bus.advance_to(std::max(tpdos_in, t) + compute_ns);  // the firmware's modelled compute time
       exec->step();
       telemetry.record<N>(exec->last_record(), exec->fault_log(), log.result().summary);
-      bus.deliver_all();
+      run_bus(bus, t + t1_ns);
       ++k;
       progress.update(static_cast<double>(k) * t1);
     } else if (master->measurements_ready() && master->sync_counter() == hal::canopen::kSyncCounterOverflow) {

@@ -133,13 +133,17 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
   // for the frames due (lockstep: all of them; real time: until the compute slot), step.
   bool running = false;
   long k = 0;
+  const bool faults_injected = !scenario.faults.empty();
   enum class Next { kGoOn, kDone, kFailed };
   auto one_cycle = [&](long cycle) -> Next {
     t = t_start + static_cast<std::uint64_t>(cycle) * t1_ns;
     clock.set(t);
     master->begin_cycle(t);
-    const std::uint64_t wait_until = o.realtime ? monotonic_ns() + 600'000ull
-                                                : monotonic_ns() + static_cast<std::uint64_t>(o.timeout_s) * 1'000'000'000ull;
+    // With injected faults a frame may never come: lockstep then waits a bounded 100 ms (wall
+    // time; the simulator answers a SYNC within a few ms) and the master sees the frame missing.
+    const std::uint64_t lockstep_wait = faults_injected ? 100'000'000ull
+                                                        : static_cast<std::uint64_t>(o.timeout_s) * 1'000'000'000ull;
+    const std::uint64_t wait_until = monotonic_ns() + (o.realtime ? 600'000ull : lockstep_wait);
     master->poll(t);
     while (!master->cycle_complete()) {
       const std::uint64_t now = monotonic_ns();
@@ -149,7 +153,7 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
     }
     if (!master->cycle_complete()) {
       ++late_cycles;
-      if (!o.realtime) {
+      if (!o.realtime && !faults_injected) {
         std::fprintf(stderr, "freefloat-fw: error: cycle %ld: the frames due after SYNC did not arrive within %d s\n",
                      cycle, o.timeout_s);
         return Next::kFailed;
@@ -312,6 +316,8 @@ int simulator_process(const description::Scenario& scenario, const CanProcessOpt
   sim::BusPlantConfig pc;
   pc.cycle_s = scenario.rates.inner_period;
   pc.velocity_drive = o.drive == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
+  pc.drives = drive_configs(scenario);
+  pc.faults = scenario.faults;  // the controller faults are the virtual bus's only: skipped here
   std::unique_ptr<sim::Plant> initial = make_plant(scenario, o.mode, o.drive);
   sim::BusPlant plant(std::move(*initial), joint_ports, *locals.back(), pc);
   RunOptions ro;
@@ -351,6 +357,7 @@ int simulator_process(const description::Scenario& scenario, const CanProcessOpt
       const co::CobId c = co::classify(f.can_id());
       if (k < 0 && c.service == co::Service::kRpdo && c.pdo == 1) {
         k = 0;
+        plant.start_faults(sync_base + static_cast<std::uint64_t>(syncs > 0 ? syncs - 1 : 0) * kMs);  // frame 0's SYNC
         log.record(0, plant.plant(), plant.last_command());
       }
       sync = f.can_id() == co::kSyncId;

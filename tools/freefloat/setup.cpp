@@ -63,6 +63,15 @@ fault::FaultConfig<N> fault_config(const Scenario& s, Mode mode, VelocityDrive d
 FF_FOR_EACH_JOINT_COUNT(FF_INSTANTIATE)
 #undef FF_INSTANTIATE
 
+std::vector<sim::Cia402DriveConfig> drive_configs(const Scenario& s) {
+  std::vector<sim::Cia402DriveConfig> out(s.robot.joints.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i].node_id = static_cast<std::uint8_t>(hal::canopen::kFirstJointNode + static_cast<int>(i));
+    out[i].brake_when_disabled = true;
+  }
+  return out;
+}
+
 sim::PlantConfig plant_config(const Scenario& s, Mode mode, VelocityDrive drive) {
   const auto n = static_cast<Eigen::Index>(s.robot.joints.size());
   sim::PlantConfig c;

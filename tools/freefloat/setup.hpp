@@ -2,9 +2,11 @@
 // From a scenario to the objects of a run: the executive's configuration, the plant, the bus
 // master's configuration. Shared by the one-process runner and the two processes of a CAN run.
 #include <memory>
+#include <vector>
 #include <span>
 
 #include "description/scenario.hpp"
+#include "drives/cia402_drive.hpp"
 #include "dynamics/plant.hpp"
 #include "executive/executive.hpp"
 
@@ -27,6 +29,10 @@ sim::PlantConfig plant_config(const description::Scenario& s, description::Mode 
 // The plant at the scenario's initial state (zero momentum unless the base twist is given).
 std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, description::Mode mode,
                                        description::VelocityDrive drive);
+
+// The joint drives of a CAN run: node kFirstJointNode + i, the profile's defaults, and a fail-safe
+// holding brake (engaged whenever the power stage is off), as space-arm joints have.
+std::vector<sim::Cia402DriveConfig> drive_configs(const description::Scenario& s);
 
 // The direct port's measurements from the plant's state at time t_ns: every joint healthy, the
 // navigation sample taken now.

@@ -234,9 +234,9 @@ TEST(FaultMonitor, StuckEncoderIsCaughtByTheVelocityIntegral) {
     if (detected_at < 0 && m.faults().has(Fault::kEncoderMismatch)) detected_at = k;
     q_true += 0.2e-3;
   }
-  // 0.5 mrad at 0.2 rad/s: 2.5 ms after it stuck.
-  EXPECT_GE(detected_at, 21);
-  EXPECT_LE(detected_at, 23);
+  // 1 mrad at 0.2 rad/s: 5 ms after it stuck.
+  EXPECT_GE(detected_at, 24);
+  EXPECT_LE(detected_at, 26);
 }
 
 TEST(FaultMonitor, LinkHealthAndSlips) {
