@@ -115,8 +115,28 @@ class Model {
                                            const Vector3& base_angular_velocity, const JointVector<N>& dq) const;
 
  private:
+  // What of joint i's motion is constant, precomputed once (the constructor). Link i's rotation is
+  // R_{i+1} = R_i R_p Rot(a, q_i) with R_p the joint placement's rotation and a the joint axis.
+  struct JointConstants {
+    // a = sign · e_axis for a coordinate axis (axis 0, 1, 2: x, y, z), so Rot(a, q) turns two columns
+    // of R_i R_p by ±q; kGeneralAxis otherwise (Rodrigues with the constants R_p K and R_p K²).
+    int axis = kGeneralAxis;
+    double sign = 1.0;
+    // R_p: the identity, a rotation about the (coordinate) axis by θ₀ (then R_p Rot(a, q) is the
+    // rotation by θ₀ ± q: cos_0, sin_0), or anything else (kGeneralPlacement: one 3×3 product).
+    int placement = kGeneralPlacement;
+    double cos_0 = 1.0, sin_0 = 0.0;
+    Matrix3 rotation = Matrix3::Identity();  // R_p
+    Matrix3 rk = Matrix3::Zero();            // R_p K (K = [a]×), general axis only
+    Matrix3 rk2 = Matrix3::Zero();           // R_p K², general axis only
+    Vector3 axis_in_parent = Vector3::Zero();  // R_p a
+  };
+  static constexpr int kGeneralAxis = 3;
+  static constexpr int kIdentityPlacement = 0, kAboutAxisPlacement = 1, kGeneralPlacement = 2;
+
   ModelParams<N> params_;
   double total_mass_ = 0.0;
+  std::array<JointConstants, N> joints_{};
 };
 
 }  // namespace ff::model

@@ -3,12 +3,15 @@
 // against finite differences of the kinematics, and the power identity ẋᵀc = ½ ẋᵀḢẋ for the bias.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "model/free_floating_model.hpp"
+#include "model/sin_cos.hpp"
 #include "test_robots.hpp"
 
 namespace ff::model {
@@ -218,6 +221,121 @@ TEST(Model, ReducedInertiaIsSymmetricPositiveDefinite) {
   const Eigen::SelfAdjointEigenSolver<JointMatrix<7>> diff(d.h_m - d.h_star);
   EXPECT_GE(diff.eigenvalues().minCoeff(), -1e-9);
 }
+
+// The model's own sin/cos (model/sin_cos.hpp) against the C library's, in units of the last place of
+// the C library's value: within 2.5 ulp for joint angles (|x| <= 100 rad; 1.5 measured against long
+// double), within 3.5 up to the reduction's limit, and the C library's own values beyond it.
+TEST(SinCos, MatchesTheCLibrary) {
+  auto ulps = [](double got, double ref) {
+    const double ulp = std::nextafter(std::fabs(ref), std::numeric_limits<double>::infinity()) - std::fabs(ref);
+    return std::fabs(got - ref) / std::max(ulp, std::numeric_limits<double>::denorm_min());
+  };
+  double worst_small = 0.0, worst_large = 0.0;
+  auto check = [&](double x) {
+    double s = 0.0, c = 0.0;
+    sin_cos(x, s, c);
+    const double e = std::max(ulps(s, std::sin(x)), ulps(c, std::cos(x)));
+    double& worst = std::fabs(x) <= 100.0 ? worst_small : worst_large;
+    worst = std::max(worst, e);
+  };
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> joint(-4.0, 4.0), wide(-100.0, 100.0), large(-kSinCosReducedLimit, kSinCosReducedLimit);
+  for (int i = 0; i < 200000; ++i) {
+    check(joint(rng));
+    check(wide(rng));
+    check(large(rng));
+  }
+  // Around every multiple of π/4 in ±100 rad (quadrant edges, sin or cos near zero), a few ulps either side.
+  for (int k = -127; k <= 127; ++k) {
+    double up = k * (M_PI / 4), down = up;
+    for (int t = 0; t < 8; ++t) {
+      check(up);
+      check(down);
+      up = std::nextafter(up, 1e300);
+      down = std::nextafter(down, -1e300);
+    }
+  }
+  for (double x : {0.0, -0.0, 1e-300, -1e-300, 1e-9, M_PI, -M_PI, M_PI / 2, kSinCosReducedLimit}) check(x);
+  EXPECT_LE(worst_small, 2.5);
+  EXPECT_LE(worst_large, 3.5);
+  EXPECT_GT(worst_small, 0.0);  // the comparison compared something
+  // Beyond the limit, and for NaN and infinities: the C library's values.
+  for (double x : {1.5e5, -3e7, 1e300}) {
+    double s = 0.0, c = 0.0;
+    sin_cos(x, s, c);
+    EXPECT_EQ(s, std::sin(x)) << x;
+    EXPECT_EQ(c, std::cos(x)) << x;
+  }
+  for (double x : {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
+    double s = 0.0, c = 0.0;
+    sin_cos(x, s, c);
+    EXPECT_TRUE(std::isnan(s) && std::isnan(c)) << x;
+  }
+}
+
+// Every kind of joint the kinematics tells apart: coordinate axes of both signs (x, y, z), a general
+// axis, placements that are the identity, a rotation about the joint's own axis, or anything else.
+ModelParams<7> every_joint_kind() {
+  ModelParams<7> p = test::random_arm7(41);
+  using Eigen::AngleAxisd;
+  const Vector3 x = Vector3::UnitX(), y = Vector3::UnitY(), z = Vector3::UnitZ();
+  const Vector3 axes[7] = {z, -y, x, -z, Vector3(1, -2, 0.5).normalized(), -x, y};
+  // Rotations about a coordinate axis written out, so that the other entries are exactly 0 and 1.
+  auto about = [](int k, double angle) {
+    Matrix3 m = Matrix3::Identity();
+    const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+    m(k1, k1) = m(k2, k2) = std::cos(angle);
+    m(k2, k1) = std::sin(angle);
+    m(k1, k2) = -std::sin(angle);
+    return m;
+  };
+  const Matrix3 placements[7] = {AngleAxisd(0.7, Vector3(1, 1, 0).normalized()).toRotationMatrix(),  // general
+                                 Matrix3::Identity(),
+                                 about(0, 0.3),   // about the axis
+                                 about(2, -2.2),  // about the (negative) axis
+                                 about(1, 0.4),   // general axis, placement about a coordinate axis
+                                 about(1, 0.9),   // about another axis than the joint's
+                                 Matrix3::Identity()};
+  for (std::size_t i = 0; i < 7; ++i) {
+    p.joint_axis[i] = axes[i];
+    p.joint_placement[i].rotation = placements[i];
+  }
+  return p;
+}
+
+TEST(Model, KinematicsOfEveryJointKindMatchesAngleAxis) {
+  const ModelParams<7> p = every_joint_kind();
+  const Model<7> model(p);
+  std::mt19937 rng(42);
+  for (int trial = 0; trial < 20; ++trial) {
+    const State<7> s = random_state<7>(rng);
+    Data<7> d;
+    model.update_kinematics(d, s.base, s.q);
+    // The straightforward chain: R_{i+1} = R_i R_p AngleAxis(q_i, a_i), o_{i+1} = o_i + R_i t_p.
+    Matrix3 r = s.base.rotation;
+    Vector3 o = s.base.position;
+    for (std::size_t i = 0; i < 7; ++i) {
+      const Matrix3 joint = r * p.joint_placement[i].rotation;
+      o += r * p.joint_placement[i].translation;
+      r = joint * Eigen::AngleAxisd(s.q(static_cast<int>(i)), p.joint_axis[i]).toRotationMatrix();
+      EXPECT_LT((d.body_rotation[i + 1] - r).cwiseAbs().maxCoeff(), 1e-14) << "joint " << i;
+      EXPECT_LT((d.joint_axis[i] - joint * p.joint_axis[i]).norm(), 1e-14) << "joint " << i;
+      EXPECT_LT((d.body_origin[i + 1] - o).norm(), 1e-14) << "joint " << i;
+      EXPECT_LT((d.joint_offset[i] - (o - s.base.position)).norm(), 1e-14) << "joint " << i;
+      EXPECT_LT((d.body_com[i + 1] - (o - s.base.position + r * p.link[i].com)).norm(), 1e-14) << "joint " << i;
+    }
+    EXPECT_LT((d.ee_rotation - r * p.end_effector.rotation).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_LT((d.ee_position - (o + r * p.end_effector.translation)).norm(), 1e-14);
+  }
+}
+
+TEST(Model, InertiaMatchesKineticEnergyEveryJointKind) { check_inertia_against_energy<7>(every_joint_kind(), 43); }
+TEST(Model, BiasSatisfiesPowerIdentityEveryJointKind) { check_bias_power<7>(every_joint_kind(), 44); }
+TEST(Model, ClosedFormBaseSolveEveryJointKind) { check_base_solve<7>(every_joint_kind(), 45); }
+TEST(Model, FixedBaseJacobianMatchesFiniteDifferencesEveryJointKind) {
+  check_fixed_base_jacobian<7>(every_joint_kind(), 46);
+}
+TEST(Model, MomentumRoundTripEveryJointKind) { check_momentum_round_trip<7>(every_joint_kind(), 47); }
 
 }  // namespace
 }  // namespace ff::model
