@@ -121,6 +121,7 @@ class Model {
     // a = sign · e_axis for a coordinate axis (axis 0, 1, 2: x, y, z), so Rot(a, q) turns two columns
     // of R_i R_p by ±q; kGeneralAxis otherwise (Rodrigues with the constants R_p K and R_p K²).
     int axis = kGeneralAxis;
+    int axis_next = 0, axis_after = 0;  // (axis + 1) mod 3, (axis + 2) mod 3
     double sign = 1.0;
     // R_p: the identity, a rotation about the (coordinate) axis by θ₀ (then R_p Rot(a, q) is the
     // rotation by θ₀ ± q: cos_0, sin_0), or anything else (kGeneralPlacement: one 3×3 product).

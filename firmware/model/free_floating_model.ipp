@@ -22,6 +22,17 @@ inline Matrix3 skew(const Vector3& v) {
   return s;
 }
 
+// p[0..5] = [a; b]: a column of a 6-row matrix (column-major) or a 6-vector, stored entry by entry
+// (Eigen's comma initializer builds a temporary and checks the alignment at run time).
+inline void set6(double* p, const Vector3& a, const Vector3& b) {
+  p[0] = a.x();
+  p[1] = a.y();
+  p[2] = a.z();
+  p[3] = b.x();
+  p[4] = b.y();
+  p[5] = b.z();
+}
+
 // A symmetric 3×3 matrix by its 6 unique entries.
 struct Sym3 {
   double xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0;
@@ -111,6 +122,8 @@ Model<N>::Model(const ModelParams<N>& params) : params_(params) {
     // A coordinate axis: is R_p the identity, or a rotation about that axis (exactly of the form
     // [[c, −s], [s, c]] in the other two coordinates, the axis' row and column those of E)?
     const int k = c.axis, k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+    c.axis_next = k1;
+    c.axis_after = k2;
     const bool fixes_axis = rp(k, k) == 1.0 && rp(k1, k) == 0.0 && rp(k2, k) == 0.0 && rp(k, k1) == 0.0 &&
                             rp(k, k2) == 0.0;
     if (rp == Matrix3::Identity()) {
@@ -152,7 +165,7 @@ void Model<N>::update_kinematics(Data<N>& d, const BaseState& base, const JointV
         s = jc.sin_0 * c + jc.cos_0 * s;
         c = c1;
       }
-      const int k = jc.axis, k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+      const int k = jc.axis, k1 = jc.axis_next, k2 = jc.axis_after;
       // Rot(e_k, θ) maps e_k1 to c e_k1 + s e_k2 and e_k2 to −s e_k1 + c e_k2.
       if (jc.placement == kGeneralPlacement) {
         Matrix3 p;
@@ -199,8 +212,9 @@ void Model<N>::update_inertia(Data<N>& d) const {
   double m = 0.0;
   Vector3 h = Vector3::Zero();
   detail::Sym3 inertia;
-  std::array<Vector3, N> s_lin;
-  for (std::size_t j = 0; j < static_cast<std::size_t>(N); ++j) s_lin[j] = d.joint_offset[j].cross(d.joint_axis[j]);
+  std::array<Vector6, N> motion;  // s_i = [d_i × k_i; k_i]
+  for (std::size_t j = 0; j < static_cast<std::size_t>(N); ++j)
+    motion[j] << d.joint_offset[j].cross(d.joint_axis[j]), d.joint_axis[j];
   for (int i = N - 1; i >= 0; --i) {
     const auto j = static_cast<std::size_t>(i);
     const double mi = params_.link[j].mass;
@@ -211,13 +225,13 @@ void Model<N>::update_inertia(Data<N>& d) const {
     inertia.add(d.body_inertia[j + 1]);
     inertia.add_point_mass(mc, c);
     const Vector3& k = d.joint_axis[j];
-    const Vector3 f_lin = m * s_lin[j] - h.cross(k);
-    const Vector3 f_ang = h.cross(s_lin[j]) + inertia * k;
-    d.h_bm.col(i) << f_lin, f_ang;
+    const Vector3 s_lin = motion[j].template head<3>();
+    Vector6 f;
+    f << m * s_lin - h.cross(k), h.cross(s_lin) + inertia * k;
+    d.h_bm.col(i) = f;
     // H_m(i, l) = s_l · f_i for l <= i (joint l moves the composite body i).
     for (int l = 0; l <= i; ++l) {
-      const auto jl = static_cast<std::size_t>(l);
-      const double value = s_lin[jl].dot(f_lin) + d.joint_axis[jl].dot(f_ang);
+      const double value = motion[static_cast<std::size_t>(l)].dot(f);
       d.h_m(i, l) = value;
       d.h_m(l, i) = value;
     }
@@ -259,7 +273,7 @@ void Model<N>::update_inertia(Data<N>& d) const {
     const Vector3 f = d.h_bm.col(i).template head<3>();
     const Vector3 n = d.h_bm.col(i).template tail<3>();
     const Vector3 w = ic_inv * (n - com.cross(f));
-    d.h_b_inv_h_bm.col(i) << inv_m * f + com.cross(w), w;
+    detail::set6(d.h_b_inv_h_bm.col(i).data(), inv_m * f + com.cross(w), w);
   }
 }
 
@@ -280,10 +294,10 @@ void Model<N>::update_generalized_jacobian(Data<N>& d) const {
     const auto j = static_cast<std::size_t>(i);
     const Vector3& k = d.joint_axis[j];
     const Vector3 lin = k.cross(e - d.joint_offset[j]);
-    d.j_m.col(i) << lin, k;
+    detail::set6(d.j_m.col(i).data(), lin, k);
     const Vector3 x_lin = d.h_b_inv_h_bm.col(i).template head<3>();
     const Vector3 x_ang = d.h_b_inv_h_bm.col(i).template tail<3>();
-    d.j_star.col(i) << lin - (x_lin - e.cross(x_ang)), k - x_ang;
+    detail::set6(d.j_star.col(i).data(), lin - (x_lin - e.cross(x_ang)), k - x_ang);
   }
   d.j_b.setIdentity();
   d.j_b.template topRightCorner<3, 3>() = -detail::skew(e);
@@ -353,7 +367,7 @@ void Model<N>::update_bias(Data<N>& d, const Vector3& base_velocity, const Vecto
   t_sum += torque[0];
   d.force[0] = f_sum;
   d.moment[0] = t_sum;
-  d.c_b << f_sum, t_sum;
+  detail::set6(d.c_b.data(), f_sum, t_sum);
   d.c_star.noalias() = d.c_m - d.h_b_inv_h_bm.transpose() * d.c_b;
 }
 
