@@ -239,7 +239,8 @@ TEST(SinCos, MatchesTheCLibrary) {
     worst = std::max(worst, e);
   };
   std::mt19937_64 rng(31);
-  std::uniform_real_distribution<double> joint(-4.0, 4.0), wide(-100.0, 100.0), large(-kSinCosReducedLimit, kSinCosReducedLimit);
+  std::uniform_real_distribution<double> joint(-4.0, 4.0), wide(-100.0, 100.0);
+  std::uniform_real_distribution<double> large(-kSinCosReducedLimit, kSinCosReducedLimit);
   for (int i = 0; i < 200000; ++i) {
     check(joint(rng));
     check(wide(rng));
