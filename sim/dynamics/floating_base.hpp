@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "plant_model.hpp"
+#include "spatial.hpp"
 
 namespace ff::sim {
 
@@ -66,47 +67,87 @@ class FloatingBaseDynamics {
   [[nodiscard]] std::vector<Eigen::Vector3d> skeleton_points(const PlantState& s) const;
 
   // The joint-space dynamics with the base eliminated, as the simulator sees them: the joint
-  // accelerations obey H*(q) ddq + C*(q, dq, base twist) = tau. Built from N+1 ABA calls, used by
-  // tests to check the firmware's model and by the ideal velocity drive to report torques.
+  // accelerations obey H*(q) ddq + C*(q, dq, base twist) = tau. Built by the ABA: C* from one pass
+  // at tau = 0, the columns of H*^-1 from N torque-only passes over the same articulated inertias.
+  // Used by tests to check the firmware's model and by the ideal velocity drive to report torques.
   void reduced_dynamics(const PlantState& s, Eigen::MatrixXd& h_star, Eigen::VectorXd& c_star) const;
 
  private:
-  using Vec6 = Eigen::Matrix<double, 6, 1>;
-  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  // The algorithms work in *aligned* body frames: every body frame turned about its origin so that
+  // its joint's axis is z (the base keeps its own frame). Then the motion subspace of a joint is
+  // e_z, U = I^A S is a column of I^A, D one of its entries, and the rotation of a joint frame by q
+  // is fixed_rot * Rz(q). Poses and twists reported outside are those of the model's frames.
 
-  // Poses and velocities of every body (index 0: the base, b = j + 1: the child of joint j), and
-  // the scratch of the articulated-body algorithm; sized once by the constructor.
+  using Sym3 = spatial::Sym3;
+  // Constants of body b (0: the base; b >= 1: the child of joint b - 1), set by the constructor.
+  struct Body {
+    std::size_t parent = 0;
+    double mass = 0.0;
+    Eigen::Vector3d h = Eigen::Vector3d::Zero();  // mass * CoM, aligned frame
+    Sym3 ibar;                                    // rotational inertia about the frame origin
+    // Rotation of the (aligned) child frame in the parent's aligned frame: fixed_rot * Rz(q).
+    Eigen::Matrix3d fixed_rot = Eigen::Matrix3d::Identity();
+    bool fixed_identity = true;                   // fixed_rot is exactly the identity
+    Eigen::Vector3d t = Eigen::Vector3d::Zero();  // child origin in the parent's aligned frame
+    Eigen::Matrix3d align = Eigen::Matrix3d::Identity();  // aligned axes in the model's body frame
+  };
+  // Per-evaluation quantities of body b, in its aligned frame.
+  struct BodyVars {
+    spatial::JointRotation jr;                              // fixed_rot Rz(q)
+    Eigen::Vector3d w = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();    // spatial velocity
+    Eigen::Vector3d cw = Eigen::Vector3d::Zero(), cv = Eigen::Vector3d::Zero();  // v x S dq
+    Sym3 ia_a, ia_c;                                        // articulated inertia [A B; B^T C]
+    Eigen::Matrix3d ia_b = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d pn = Eigen::Vector3d::Zero(), pf = Eigen::Vector3d::Zero();  // bias force
+    Eigen::Vector3d ut = Eigen::Vector3d::Zero(), ub = Eigen::Vector3d::Zero();  // U = I^A S
+    double dinv = 0.0, u = 0.0;                             // 1/D, tau - S^T p^A
+    Eigen::Vector3d aw = Eigen::Vector3d::Zero(), av = Eigen::Vector3d::Zero();  // acceleration
+    Eigen::Matrix3d prot = Eigen::Matrix3d::Identity();     // pose in Σ_I (if poses were asked for)
+    Eigen::Vector3d ppos = Eigen::Vector3d::Zero();
+    double sub_mass = 0.0;                                  // the subtree's rigid-body inertia
+    Eigen::Vector3d sub_h = Eigen::Vector3d::Zero();
+    Sym3 sub_i;
+  };
   struct Workspace {
-    std::vector<Eigen::Matrix3d> rot;    // body to Σ_I (if poses were asked for)
-    std::vector<Eigen::Vector3d> pos;    // body origin in Σ_I (if poses were asked for)
-    std::vector<Eigen::Matrix3d> x_rot;  // rotation of X_up (parent -> body); its origin is fixed
-    std::vector<Vec6> v;                 // spatial velocity, body coordinates
-    std::vector<Mat6> ia;                // articulated-body inertias
-    std::vector<Vec6> pa, c, u_vec, a;   // bias forces, velocity-product accelerations, I^A S, a
-    std::vector<double> d, u;
-    Eigen::Matrix3d r0;                  // base attitude as a rotation matrix
-    // set_base_twist_for_momentum's system inertia about the base origin (LDL^T factors) and
-    // momentum due to dq, in base coordinates: functions of q and dq only, kept for the last ones.
+    std::vector<BodyVars> body;
+    Eigen::Matrix3d r0 = Eigen::Matrix3d::Identity();  // base attitude as a rotation matrix
+    double base_ld[6][6] = {};                         // LDL^T of the base's articulated inertia
+    double base_dinv[6] = {};
+    // set_base_twist_for_momentum: the system's composite rigid-body inertia about the base origin
+    // (mass, first moment, the CoM inertia's LDL^T) and the momentum due to dq, in base
+    // coordinates: functions of q and dq only, kept for the last ones.
     bool twist_cache_valid = false;
     Eigen::VectorXd twist_cache_q, twist_cache_dq;
-    Mat6 ic_ld;
-    Vec6 ic_dinv, h_dq;
-    Eigen::VectorXd tau;                 // reduced_dynamics' unit torques
-    Eigen::VectorXd ddq0;
+    double sys_mass = 0.0;
+    Eigen::Vector3d sys_h = Eigen::Vector3d::Zero();
+    double jc_ld[3][3] = {}, jc_dinv[3] = {};
+    Eigen::Vector3d h_dq_n = Eigen::Vector3d::Zero(), h_dq_f = Eigen::Vector3d::Zero();
+    Eigen::VectorXd tau;                 // reduced_dynamics' torques and matrices
+    Eigen::MatrixXd h_inv;
     PlantAcceleration acc;
   };
 
-  // Fills ws_.x_rot and ws_.v, and with `poses` also ws_.rot and ws_.pos. With base_identity the
-  // base frame is taken as Σ_I; with zero_base_twist the base does not move.
-  void compute_kinematics(const PlantState& s, bool base_identity, bool zero_base_twist, bool poses) const;
+  // Sets every body's joint rotation jr and, with `velocities`, w, v (the base's from s, or zero with
+  // zero_base_twist), with `poses` also prot and ppos (the base at s's pose, or at Σ_I with
+  // base_identity).
+  void compute_kinematics(const PlantState& s, bool base_identity, bool zero_base_twist, bool velocities,
+                          bool poses) const;
+  // The articulated-body algorithm. aba_inertias: kinematics, articulated inertias and bias forces
+  // for torques tau (leaves to root) and the factors of the base's articulated inertia.
+  // aba_accelerations: the base's acceleration and the joints' (root to leaves) into out; with
+  // velocity_terms false the velocity-product accelerations are left out (for the response to
+  // torques alone, after aba_torque_bias).
+  void aba_inertias(const PlantState& s, const Eigen::VectorXd& tau) const;
+  void aba_accelerations(bool velocity_terms, Eigen::VectorXd& ddq) const;
+  // Bias forces of torques tau alone (no velocity terms), with the inertias of the last aba_inertias.
+  void aba_torque_bias(const Eigen::VectorXd& tau) const;
+  // Momentum of every subtree about its root's origin, in its coordinates, into pn/pf; needs v.
+  void subtree_momenta() const;
 
   PlantModel model_;
-  // Spatial inertia of every body (0: base, i+1: child of joint i) about its frame origin,
-  // in body coordinates. Computed once from the model.
-  std::vector<Mat6> body_inertia_;
-  std::vector<std::size_t> parent_;  // parent body of body b >= 1
-  std::vector<Vec6> s_;              // joint motion subspace [axis; 0] of body b >= 1
-  std::vector<char> identity_rotation_;  // joint b - 1's fixed rotation is exactly the identity
+  std::vector<Body> bodies_;
+  Eigen::Matrix3d ee_rot_ = Eigen::Matrix3d::Identity();  // Σ_E in its body's aligned frame
+  Eigen::Vector3d ee_pos_ = Eigen::Vector3d::Zero();
   mutable Workspace ws_;
 };
 

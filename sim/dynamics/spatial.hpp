@@ -1,211 +1,202 @@
 #pragma once
-// Minimal spatial vector algebra (Featherstone, "Rigid Body Dynamics Algorithms", ch. 2).
-// Motion vectors are [angular; linear], force vectors are [moment; force]. Private to sim/.
+// Spatial vector algebra by 3x3 blocks (Featherstone, "Rigid Body Dynamics Algorithms", ch. 2).
+// Motion vectors are [angular; linear], force vectors are [moment; force]. A spatial inertia is kept
+// as its blocks [A B; B^T C] (A, C symmetric), a rigid body's as (m, h = m c, I about the origin),
+// so that no general 6x6 product is formed. Private to sim/.
+#include <cmath>
+
 #include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace ff::sim::spatial {
 
-using Vec6 = Eigen::Matrix<double, 6, 1>;
-using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
 
-inline Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
+// A symmetric 3x3 matrix by its upper triangle.
+struct Sym3 {
+  double xx = 0.0, xy = 0.0, xz = 0.0, yy = 0.0, yz = 0.0, zz = 0.0;
+};
+
+inline Vector3d mul(const Sym3& s, const Vector3d& x) {
+  return {s.xx * x.x() + s.xy * x.y() + s.xz * x.z(), s.xy * x.x() + s.yy * x.y() + s.yz * x.z(),
+          s.xz * x.x() + s.yz * x.y() + s.zz * x.z()};
+}
+
+inline Sym3 sym_from(const Matrix3d& m) {  // the symmetric part of m
+  return {m(0, 0), 0.5 * (m(0, 1) + m(1, 0)), 0.5 * (m(0, 2) + m(2, 0)),
+          m(1, 1), 0.5 * (m(1, 2) + m(2, 1)), m(2, 2)};
+}
+
+inline Matrix3d skew(const Vector3d& v) {
+  Matrix3d m;
   m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
   return m;
 }
 
-// Plücker transform from frame A coordinates to frame B coordinates, where frame B has rotation
-// `rot` (B axes expressed in A, i.e. B to A) and origin `pos` (in A coordinates).
-// As a matrix: X = [E 0; -E r~ E] with E = rot^T, r = pos.
-struct Transform {
-  Eigen::Matrix3d rot = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d pos = Eigen::Vector3d::Zero();
+// The rotation of a child frame in its parent's frame, R = F Rz(q): a constant F (often exactly
+// the identity, the fast path) times the joint's rotation about z. c2, s2: cos 2q, sin 2q.
+struct JointRotation {
+  double c = 1.0, s = 0.0, c2 = 1.0, s2 = 0.0;
+  bool fixed_identity = true;
+  Matrix3d r = Matrix3d::Identity();  // F Rz(q), kept only when F is not the identity
 
-  // Motion vector A -> B.
-  [[nodiscard]] Vec6 apply_motion(const Vec6& m) const {
-    Vec6 out;
-    const Eigen::Vector3d w = m.head<3>();
-    out.head<3>() = rot.transpose() * w;
-    out.tail<3>() = rot.transpose() * (m.tail<3>() - pos.cross(w));
+  void set(double q, const Matrix3d& fixed, bool identity) {
+    c = std::cos(q);
+    s = std::sin(q);
+    c2 = c * c - s * s;
+    s2 = 2.0 * c * s;
+    fixed_identity = identity;
+    if (!identity) {
+      r.col(0) = c * fixed.col(0) + s * fixed.col(1);
+      r.col(1) = c * fixed.col(1) - s * fixed.col(0);
+      r.col(2) = fixed.col(2);
+    }
+  }
+  [[nodiscard]] Matrix3d matrix() const {
+    if (!fixed_identity) return r;
+    Matrix3d m;
+    m << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0;
+    return m;
+  }
+  // R x.
+  [[nodiscard]] Vector3d to_parent(const Vector3d& x) const {
+    if (!fixed_identity) return r * x;
+    return {c * x.x() - s * x.y(), s * x.x() + c * x.y(), x.z()};
+  }
+  // R^T x.
+  [[nodiscard]] Vector3d to_child(const Vector3d& x) const {
+    if (!fixed_identity) return r.transpose() * x;
+    return {c * x.x() + s * x.y(), c * x.y() - s * x.x(), x.z()};
+  }
+  // R S R^T.
+  [[nodiscard]] Sym3 rotate(const Sym3& m) const {
+    if (fixed_identity) {
+      const double mean = 0.5 * (m.xx + m.yy);
+      const double dif = 0.5 * (m.xx - m.yy);
+      return {mean + dif * c2 - m.xy * s2, dif * s2 + m.xy * c2, c * m.xz - s * m.yz,
+              mean - dif * c2 + m.xy * s2, s * m.xz + c * m.yz, m.zz};
+    }
+    // t = R S, then the upper triangle of t R^T.
+    double t[3][3];
+    for (int i = 0; i < 3; ++i) {
+      const double r0 = r(i, 0), r1 = r(i, 1), r2 = r(i, 2);
+      t[i][0] = r0 * m.xx + r1 * m.xy + r2 * m.xz;
+      t[i][1] = r0 * m.xy + r1 * m.yy + r2 * m.yz;
+      t[i][2] = r0 * m.xz + r1 * m.yz + r2 * m.zz;
+    }
+    const auto e = [&](int i, int j) { return t[i][0] * r(j, 0) + t[i][1] * r(j, 1) + t[i][2] * r(j, 2); };
+    return {e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2)};
+  }
+  // R B R^T.
+  [[nodiscard]] Matrix3d rotate(const Matrix3d& b) const {
+    if (!fixed_identity) return r * b * r.transpose();
+    Matrix3d p;  // Rz B
+    for (int j = 0; j < 3; ++j) {
+      p(0, j) = c * b(0, j) - s * b(1, j);
+      p(1, j) = s * b(0, j) + c * b(1, j);
+      p(2, j) = b(2, j);
+    }
+    Matrix3d out;  // p Rz^T
+    for (int i = 0; i < 3; ++i) {
+      out(i, 0) = c * p(i, 0) - s * p(i, 1);
+      out(i, 1) = s * p(i, 0) + c * p(i, 1);
+      out(i, 2) = p(i, 2);
+    }
     return out;
-  }
-  // Force vector B -> A (X^T f).
-  [[nodiscard]] Vec6 apply_transpose_force(const Vec6& f) const {
-    Vec6 out;
-    const Eigen::Vector3d fa = rot * f.tail<3>();
-    out.tail<3>() = fa;
-    out.head<3>() = rot * f.head<3>() + pos.cross(fa);
-    return out;
-  }
-  // Force vector A -> B (X^* f = X^{-T} f).
-  [[nodiscard]] Vec6 apply_force(const Vec6& f) const {
-    Vec6 out;
-    const Eigen::Vector3d fa = f.tail<3>();
-    out.tail<3>() = rot.transpose() * fa;
-    out.head<3>() = rot.transpose() * (f.head<3>() - pos.cross(fa));
-    return out;
-  }
-  [[nodiscard]] Mat6 matrix() const {
-    Mat6 x = Mat6::Zero();
-    const Eigen::Matrix3d e = rot.transpose();
-    x.topLeftCorner<3, 3>() = e;
-    x.bottomRightCorner<3, 3>() = e;
-    x.bottomLeftCorner<3, 3>() = -e * skew(pos);
-    return x;
-  }
-  // Inertia in B coordinates -> A coordinates: X^T I X.
-  [[nodiscard]] Mat6 transform_inertia_to_parent(const Mat6& inertia_b) const {
-    const Mat6 x = matrix();
-    return x.transpose() * inertia_b * x;
   }
 };
 
-// Spatial cross product for motion vectors: crm(v) m = v x m.
-inline Vec6 cross_motion(const Vec6& v, const Vec6& m) {
-  Vec6 out;
-  const Eigen::Vector3d w = v.head<3>();
-  const Eigen::Vector3d vl = v.tail<3>();
-  out.head<3>() = w.cross(m.head<3>());
-  out.tail<3>() = w.cross(m.tail<3>()) + vl.cross(m.head<3>());
-  return out;
-}
-
-// Spatial cross product for force vectors: crf(v) f = v x* f.
-inline Vec6 cross_force(const Vec6& v, const Vec6& f) {
-  Vec6 out;
-  const Eigen::Vector3d w = v.head<3>();
-  const Eigen::Vector3d vl = v.tail<3>();
-  out.head<3>() = w.cross(f.head<3>()) + vl.cross(f.tail<3>());
-  out.tail<3>() = w.cross(f.tail<3>());
-  return out;
-}
-
-// Adds X^T I X to `out`, for the transform X from parent to child coordinates given by the child
-// frame's rotation `rot` (child axes in the parent) and origin `pos` (in the parent), and a
-// symmetric 6x6 inertia I = [A B; B^T C] in child coordinates: the same as
-// out += Transform{rot, pos}.transform_inertia_to_parent(I) up to round-off, by blocks (rotate,
-// then shift by r = pos) instead of two dense 6x6 products. With R = rot and A' = R A R^T,
-// B' = R B R^T, C' = R C R^T:  X^T I X = [A' - B'' r~ - (B' r~)^T, B''; B''^T, C'],
-// B'' = B' + r~ C'. Only the upper triangles of A and C are read; the result is symmetric.
-inline void add_inertia_to_parent(const Eigen::Matrix3d& rot, const Eigen::Vector3d& pos, const Mat6& inertia,
-                                  Mat6& out) {
-  const Eigen::Matrix3d& r = rot;
-  // t = A R^T, then the upper triangle of A' = R t (A symmetric); the same for C.
-  Eigen::Matrix3d ta, tc, tb;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      // A(i, k) = A(min, max) so that only the upper triangle is used.
-      const double a0 = i <= 0 ? inertia(i, 0) : inertia(0, i);
-      const double a1 = i <= 1 ? inertia(i, 1) : inertia(1, i);
-      const double a2 = inertia(i, 2);
-      ta(i, j) = a0 * r(j, 0) + a1 * r(j, 1) + a2 * r(j, 2);
-      const double c0 = i <= 0 ? inertia(3 + i, 3) : inertia(3, 3 + i);
-      const double c1 = i <= 1 ? inertia(3 + i, 4) : inertia(4, 3 + i);
-      const double c2 = inertia(3 + i, 5);
-      tc(i, j) = c0 * r(j, 0) + c1 * r(j, 1) + c2 * r(j, 2);
-      tb(i, j) = inertia(i, 3) * r(j, 0) + inertia(i, 4) * r(j, 1) + inertia(i, 5) * r(j, 2);
-    }
-  }
-  double a1[3][3], c1[3][3], b1[3][3];
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i; j < 3; ++j) {
-      a1[i][j] = r(i, 0) * ta(0, j) + r(i, 1) * ta(1, j) + r(i, 2) * ta(2, j);
-      c1[i][j] = r(i, 0) * tc(0, j) + r(i, 1) * tc(1, j) + r(i, 2) * tc(2, j);
-      c1[j][i] = c1[i][j];
-    }
-    for (int j = 0; j < 3; ++j) b1[i][j] = r(i, 0) * tb(0, j) + r(i, 1) * tb(1, j) + r(i, 2) * tb(2, j);
-  }
-  const double px = pos.x(), py = pos.y(), pz = pos.z();
-  // B'' = B' + r~ C' (column j: r x C'_j).
-  double b2[3][3];
+// Adds to a parent's spatial inertia [pa pb; pb^T pc] (about its origin) a child's one whose blocks
+// a, b, c are already in the parent's axes but about the child's origin, at t in the parent:
+// X^T I X for the shift X = [1 0; -t~ 1] is [a - b' t~ - (b t~)^T, b'; b'^T, c] with b' = b + t~ c.
+inline void add_shifted_inertia(const Sym3& a, const Matrix3d& b, const Sym3& c, const Vector3d& t, Sym3& pa,
+                                Matrix3d& pb, Sym3& pc) {
+  const double tx = t.x(), ty = t.y(), tz = t.z();
+  // b' = b + t~ c, column j: t x c_j.
+  Matrix3d b2;
+  const double cc[3][3] = {{c.xx, c.xy, c.xz}, {c.xy, c.yy, c.yz}, {c.xz, c.yz, c.zz}};
   for (int j = 0; j < 3; ++j) {
-    b2[0][j] = b1[0][j] + (py * c1[2][j] - pz * c1[1][j]);
-    b2[1][j] = b1[1][j] + (pz * c1[0][j] - px * c1[2][j]);
-    b2[2][j] = b1[2][j] + (px * c1[1][j] - py * c1[0][j]);
+    b2(0, j) = b(0, j) + (ty * cc[2][j] - tz * cc[1][j]);
+    b2(1, j) = b(1, j) + (tz * cc[0][j] - tx * cc[2][j]);
+    b2(2, j) = b(2, j) + (tx * cc[1][j] - ty * cc[0][j]);
   }
-  // Rows of M r~ are (row of M) x r.
-  double p[3][3], q[3][3];  // B'' r~, B' r~
-  for (int i = 0; i < 3; ++i) {
-    p[i][0] = b2[i][1] * pz - b2[i][2] * py;
-    p[i][1] = b2[i][2] * px - b2[i][0] * pz;
-    p[i][2] = b2[i][0] * py - b2[i][1] * px;
-    q[i][0] = b1[i][1] * pz - b1[i][2] * py;
-    q[i][1] = b1[i][2] * px - b1[i][0] * pz;
-    q[i][2] = b1[i][0] * py - b1[i][1] * px;
-  }
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i; j < 3; ++j) {
-      // The exact result is symmetric; average the two round-offs of the off-diagonal terms.
-      const double a2 = i == j ? a1[i][i] - p[i][i] - q[i][i]
-                               : a1[i][j] - 0.5 * ((p[i][j] + q[j][i]) + (p[j][i] + q[i][j]));
-      out(i, j) += a2;
-      if (j != i) out(j, i) += a2;
-      out(3 + i, 3 + j) += c1[i][j];
-      if (j != i) out(3 + j, 3 + i) += c1[i][j];
+  // Row i of m t~ is (row i of m) x t: p = b' t~ (upper triangle), q = b t~ (the transposed entries).
+  const auto rx = [&](const Matrix3d& m, int i, int k) {
+    switch (k) {
+      case 0: return m(i, 1) * tz - m(i, 2) * ty;
+      case 1: return m(i, 2) * tx - m(i, 0) * tz;
+      default: return m(i, 0) * ty - m(i, 1) * tx;
     }
-    for (int j = 0; j < 3; ++j) {
-      out(i, 3 + j) += b2[i][j];
-      out(3 + j, i) += b2[i][j];
-    }
-  }
+  };
+  pa.xx += a.xx - rx(b2, 0, 0) - rx(b, 0, 0);
+  pa.xy += a.xy - rx(b2, 0, 1) - rx(b, 1, 0);
+  pa.xz += a.xz - rx(b2, 0, 2) - rx(b, 2, 0);
+  pa.yy += a.yy - rx(b2, 1, 1) - rx(b, 1, 1);
+  pa.yz += a.yz - rx(b2, 1, 2) - rx(b, 2, 1);
+  pa.zz += a.zz - rx(b2, 2, 2) - rx(b, 2, 2);
+  pb += b2;
+  pc.xx += c.xx;
+  pc.xy += c.xy;
+  pc.xz += c.xz;
+  pc.yy += c.yy;
+  pc.yz += c.yz;
+  pc.zz += c.zz;
 }
 
-// LDL^T factorisation without pivoting of a symmetric positive definite 6x6 matrix (reads its
+// Adds to a parent's rigid-body inertia (first moment ph, rotational inertia pi about its origin)
+// a child's (mass m, first moment h, rotational inertia i about the child origin, child axes),
+// for the child frame at t in the parent with rotation jr (the masses add separately).
+inline void add_rigid_to_parent(const JointRotation& jr, const Vector3d& t, double m, const Vector3d& h,
+                                const Sym3& i, Vector3d& ph, Sym3& pi) {
+  const Vector3d hr = jr.to_parent(h);
+  const Sym3 ir = jr.rotate(i);
+  // About the parent origin: ir + (2 hr.t + m t.t) 1 - (hr t^T + t hr^T + m t t^T).
+  const double d = 2.0 * hr.dot(t) + m * t.dot(t);
+  const Vector3d g = hr + 0.5 * m * t;  // hr t^T + t hr^T + m t t^T = g t^T + t g^T
+  pi.xx += ir.xx + d - 2.0 * g.x() * t.x();
+  pi.yy += ir.yy + d - 2.0 * g.y() * t.y();
+  pi.zz += ir.zz + d - 2.0 * g.z() * t.z();
+  pi.xy += ir.xy - (g.x() * t.y() + t.x() * g.y());
+  pi.xz += ir.xz - (g.x() * t.z() + t.x() * g.z());
+  pi.yz += ir.yz - (g.y() * t.z() + t.y() * g.z());
+  ph += hr + m * t;
+}
+
+// LDL^T factorisation without pivoting of a symmetric positive definite N x N matrix (reads its
 // lower triangle): `ld` gets L below the diagonal and D on it, `dinv` the reciprocals of D.
-inline void factor_spd(const Mat6& m, Mat6& ld, Vec6& dinv) {
-  for (int j = 0; j < 6; ++j) {
-    double w[6];  // L(j, k) D(k)
-    double dj = m(j, j);
+template <int N>
+void factor_spd(const double (&m)[N][N], double (&ld)[N][N], double (&dinv)[N]) {
+  for (int j = 0; j < N; ++j) {
+    double w[N];  // L(j, k) D(k)
+    double dj = m[j][j];
     for (int k = 0; k < j; ++k) {
-      w[k] = ld(j, k) * ld(k, k);
-      dj -= ld(j, k) * w[k];
+      w[k] = ld[j][k] * ld[k][k];
+      dj -= ld[j][k] * w[k];
     }
-    ld(j, j) = dj;
-    dinv(j) = 1.0 / dj;
-    for (int i = j + 1; i < 6; ++i) {
-      double lij = m(i, j);
-      for (int k = 0; k < j; ++k) lij -= ld(i, k) * w[k];
-      ld(i, j) = lij * dinv(j);
+    ld[j][j] = dj;
+    dinv[j] = 1.0 / dj;
+    for (int i = j + 1; i < N; ++i) {
+      double lij = m[i][j];
+      for (int k = 0; k < j; ++k) lij -= ld[i][k] * w[k];
+      ld[i][j] = lij * dinv[j];
     }
   }
 }
 
-// Solves m x = rhs with the factors of factor_spd().
-inline Vec6 solve_factored_spd(const Mat6& ld, const Vec6& dinv, const Vec6& rhs) {
-  double x[6];
-  for (int i = 0; i < 6; ++i) {
-    double xi = rhs(i);
-    for (int k = 0; k < i; ++k) xi -= ld(i, k) * x[k];
+// Solves m x = rhs with the factors of factor_spd() (x may be rhs).
+template <int N>
+void solve_factored_spd(const double (&ld)[N][N], const double (&dinv)[N], const double (&rhs)[N], double (&x)[N]) {
+  double y[N];
+  for (int i = 0; i < N; ++i) {
+    double yi = rhs[i];
+    for (int k = 0; k < i; ++k) yi -= ld[i][k] * y[k];
+    y[i] = yi;
+  }
+  for (int i = N - 1; i >= 0; --i) {
+    double xi = y[i] * dinv[i];
+    for (int k = i + 1; k < N; ++k) xi -= ld[k][i] * x[k];
     x[i] = xi;
   }
-  Vec6 out;
-  for (int i = 5; i >= 0; --i) {
-    double xi = x[i] * dinv(i);
-    for (int k = i + 1; k < 6; ++k) xi -= ld(k, i) * out(k);
-    out(i) = xi;
-  }
-  return out;
-}
-
-// Solves m x = rhs for a symmetric positive definite 6x6 m (reads its lower triangle).
-inline Vec6 solve_spd(const Mat6& m, const Vec6& rhs) {
-  Mat6 ld;
-  Vec6 dinv;
-  factor_spd(m, ld, dinv);
-  return solve_factored_spd(ld, dinv, rhs);
-}
-
-// Spatial inertia at the body-frame origin of a body of mass m, CoM c and rotational inertia
-// ic about the CoM (body axes).
-inline Mat6 rigid_body_inertia(double m, const Eigen::Vector3d& c, const Eigen::Matrix3d& ic) {
-  Mat6 out;
-  const Eigen::Matrix3d cx = skew(c);
-  out.topLeftCorner<3, 3>() = ic + m * cx * cx.transpose();
-  out.topRightCorner<3, 3>() = m * cx;
-  out.bottomLeftCorner<3, 3>() = m * cx.transpose();
-  out.bottomRightCorner<3, 3>() = m * Eigen::Matrix3d::Identity();
-  return out;
 }
 
 }  // namespace ff::sim::spatial
