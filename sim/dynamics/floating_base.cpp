@@ -64,6 +64,19 @@ void rigid_momentum(double m, const Vector3d& h, const Sym3& ibar, const Vector3
   f = m * v - h.cross(w);
 }
 
+// The rotation matrix of a quaternion, normalised on the way (one division, no square root).
+Matrix3d rotation_of(const Eigen::Quaterniond& q) {
+  const double x = q.x(), y = q.y(), z = q.z(), w = q.w();
+  const double s = 2.0 / (x * x + y * y + z * z + w * w);
+  const double xs = x * s, ys = y * s, zs = z * s;
+  const double wx = w * xs, wy = w * ys, wz = w * zs;
+  const double xx = x * xs, xy = x * ys, xz = x * zs;
+  const double yy = y * ys, yz = y * zs, zz = z * zs;
+  Matrix3d r;
+  r << 1.0 - (yy + zz), xy - wz, xz + wy, xy + wz, 1.0 - (xx + zz), yz - wx, xz - wy, yz + wx, 1.0 - (xx + yy);
+  return r;
+}
+
 }  // namespace
 
 FloatingBaseDynamics::FloatingBaseDynamics(PlantModel model) : model_(std::move(model)) {
@@ -123,7 +136,7 @@ FloatingBaseDynamics::FloatingBaseDynamics(PlantModel model) : model_(std::move(
 void FloatingBaseDynamics::compute_kinematics(const PlantState& s, bool base_identity, bool zero_base_twist,
                                               bool velocities, bool poses) const {
   Workspace& k = ws_;
-  const Matrix3d r0 = s.base_attitude.normalized().toRotationMatrix();
+  const Matrix3d r0 = rotation_of(s.base_attitude);
   k.r0 = r0;
   BodyVars& b0 = k.body[0];
   if (poses) {
@@ -164,25 +177,41 @@ void FloatingBaseDynamics::compute_kinematics(const PlantState& s, bool base_ide
 }
 
 void FloatingBaseDynamics::aba_inertias(const PlantState& s, const Eigen::VectorXd& tau) const {
-  compute_kinematics(s, false, false, true, false);
   Workspace& k = ws_;
+  k.r0 = rotation_of(s.base_attitude);
   const std::size_t nb = bodies_.size();
-  // Rigid-body inertias, bias forces v x* I v and velocity-product accelerations v x S dq.
+  const double* q = s.q.data();
+  const double* dq = s.dq.data();
+  // Root to leaves: velocities, rigid-body inertias, bias forces v x* I v and velocity-product
+  // accelerations v x S dq.
   for (std::size_t b = 0; b < nb; ++b) {
     const Body& c = bodies_[b];
     BodyVars& x = k.body[b];
-    x.ia_a = c.ibar;
-    x.ia_b = spatial::skew(c.h);
-    x.ia_c = Sym3{c.mass, 0.0, 0.0, c.mass, 0.0, c.mass};
-    Vector3d n, f;
-    rigid_momentum(c.mass, c.h, c.ibar, x.w, x.v, n, f);
-    x.pn = x.w.cross(n) + x.v.cross(f);
-    x.pf = x.w.cross(f);
-    if (b > 0) {
-      const double dq = s.dq(static_cast<Eigen::Index>(b - 1));
-      x.cw = Vector3d(x.w.y() * dq, -x.w.x() * dq, 0.0);
-      x.cv = Vector3d(x.v.y() * dq, -x.v.x() * dq, 0.0);
+    Vector3d w, v;
+    if (b == 0) {
+      w.noalias() = k.r0.transpose() * s.base_angular_velocity;
+      v.noalias() = k.r0.transpose() * s.base_velocity;
+    } else {
+      const BodyVars& p = k.body[c.parent];
+      x.jr.set(q[b - 1], c.fixed_rot, c.fixed_identity);
+      const Vector3d pw = p.w;
+      w = x.jr.to_child(pw);
+      v = x.jr.to_child(p.v - c.t.cross(pw));
+      const double d = dq[b - 1];
+      x.cw = Vector3d(w.y() * d, -w.x() * d, 0.0);  // (w + S dq) x S dq = w x S dq
+      x.cv = Vector3d(v.y() * d, -v.x() * d, 0.0);
+      w.z() += d;
     }
+    x.w = w;
+    x.v = v;
+    // With I = (m, h, I_O): v x* I v = [w x I_O w + h x (w x v); m w x v - w x (h x w)], and
+    // w x (h x w) = h (w.w) - w (w.h).
+    const Vector3d wv = w.cross(v);
+    x.pn = w.cross(spatial::mul(c.ibar, w)) + c.h.cross(wv);
+    x.pf = c.mass * wv - (w.squaredNorm() * c.h - w.dot(c.h) * w);
+    x.ia_a = c.ibar;
+    x.ia_b << 0.0, -c.h.z(), c.h.y(), c.h.z(), 0.0, -c.h.x(), -c.h.y(), c.h.x(), 0.0;
+    x.ia_c = Sym3{c.mass, 0.0, 0.0, c.mass, 0.0, c.mass};
   }
   // Articulated-body inertias and bias forces, leaves to root. S = e_z, so U = I^A S is the third
   // column of I^A and D = A_zz.

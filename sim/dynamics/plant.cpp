@@ -23,14 +23,23 @@ Eigen::Vector4d quaternion_rate(const Eigen::Quaterniond& q, const Eigen::Vector
 template <typename D>
 void add_scaled(const PlantState& s, const D& k, double h, PlantState& out) {
   out.base_position = s.base_position + h * k.d_position;
-  Eigen::Quaterniond q;
-  q.coeffs() = s.base_attitude.coeffs() + h * k.d_attitude;
-  q.normalize();
-  out.base_attitude = q;
+  Eigen::Vector4d c = s.base_attitude.coeffs() + h * k.d_attitude;
+  c *= 1.0 / std::sqrt(c.squaredNorm());
+  out.base_attitude.coeffs() = c;
   out.base_velocity = s.base_velocity + h * k.d_velocity;
   out.base_angular_velocity = s.base_angular_velocity + h * k.d_angular_velocity;
-  out.q = s.q + h * k.d_q;
-  out.dq = s.dq + h * k.d_dq;
+  // Plain loops: N is small, and Eigen's dynamic-size vectorised loops cost more than they save.
+  const Eigen::Index n = s.q.size();
+  const double* q = s.q.data();
+  const double* dq = s.dq.data();
+  const double* kq = k.d_q.data();
+  const double* kdq = k.d_dq.data();
+  double* oq = out.q.data();
+  double* odq = out.dq.data();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    oq[i] = q[i] + h * kq[i];
+    odq[i] = dq[i] + h * kdq[i];
+  }
 }
 
 // tau := clamp(tau, ±limit); an empty limit means none.
@@ -63,8 +72,11 @@ void Plant::rk4_step(double h, F&& f) {
   k.d_angular_velocity = (k1.d_angular_velocity + 2.0 * k2.d_angular_velocity +
                           2.0 * k3.d_angular_velocity + k4.d_angular_velocity) /
                          6.0;
-  k.d_q = (k1.d_q + 2.0 * k2.d_q + 2.0 * k3.d_q + k4.d_q) / 6.0;
-  k.d_dq = (k1.d_dq + 2.0 * k2.d_dq + 2.0 * k3.d_dq + k4.d_dq) / 6.0;
+  const Eigen::Index n = k.d_q.size();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    k.d_q(i) = (k1.d_q(i) + 2.0 * k2.d_q(i) + 2.0 * k3.d_q(i) + k4.d_q(i)) / 6.0;
+    k.d_dq(i) = (k1.d_dq(i) + 2.0 * k2.d_dq(i) + 2.0 * k3.d_dq(i) + k4.d_dq(i)) / 6.0;
+  }
   add_scaled(state_, k, h, state_);  // normalises the attitude
 }
 

@@ -166,17 +166,21 @@ inline void add_rigid_to_parent(const JointRotation& jr, const Vector3d& t, doub
 // lower triangle): `ld` gets L below the diagonal and D on it, `dinv` the reciprocals of D.
 template <int N>
 void factor_spd(const double (&m)[N][N], double (&ld)[N][N], double (&dinv)[N]) {
+#pragma GCC unroll 6
   for (int j = 0; j < N; ++j) {
     double w[N];  // L(j, k) D(k)
     double dj = m[j][j];
+#pragma GCC unroll 6
     for (int k = 0; k < j; ++k) {
       w[k] = ld[j][k] * ld[k][k];
       dj -= ld[j][k] * w[k];
     }
     ld[j][j] = dj;
     dinv[j] = 1.0 / dj;
+#pragma GCC unroll 6
     for (int i = j + 1; i < N; ++i) {
       double lij = m[i][j];
+#pragma GCC unroll 6
       for (int k = 0; k < j; ++k) lij -= ld[i][k] * w[k];
       ld[i][j] = lij * dinv[j];
     }
@@ -187,13 +191,17 @@ void factor_spd(const double (&m)[N][N], double (&ld)[N][N], double (&dinv)[N]) 
 template <int N>
 void solve_factored_spd(const double (&ld)[N][N], const double (&dinv)[N], const double (&rhs)[N], double (&x)[N]) {
   double y[N];
+#pragma GCC unroll 6
   for (int i = 0; i < N; ++i) {
     double yi = rhs[i];
+#pragma GCC unroll 6
     for (int k = 0; k < i; ++k) yi -= ld[i][k] * y[k];
     y[i] = yi;
   }
+#pragma GCC unroll 6
   for (int i = N - 1; i >= 0; --i) {
     double xi = y[i] * dinv[i];
+#pragma GCC unroll 6
     for (int k = i + 1; k < N; ++k) xi -= ld[k][i] * x[k];
     x[i] = xi;
   }
