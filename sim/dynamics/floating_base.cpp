@@ -445,7 +445,6 @@ void FloatingBaseDynamics::set_base_twist_for_momentum(PlantState& s, const Mome
     spatial::factor_spd<3>(j, w.jc_ld, w.jc_dinv);
     w.sys_mass = mass;
     w.sys_h = h;
-    w.sys_i = ib;
     w.h_dq_n = x0.pn;
     w.h_dq_f = x0.pf;
     w.twist_cache_q = s.q;
@@ -456,24 +455,11 @@ void FloatingBaseDynamics::set_base_twist_for_momentum(PlantState& s, const Mome
   const Matrix3d r = s.base_attitude.normalized().toRotationMatrix();
   const Vector3d f = r.transpose() * m.linear - w.h_dq_f;
   const Vector3d n = r.transpose() * (m.angular - s.base_position.cross(m.linear)) - w.h_dq_n;
-  // Solve, then one step of iterative refinement: J is the difference of the inertia about the
-  // base origin and a large parallel-axis term, so its solution alone loses digits.
-  const double mass = w.sys_mass;
-  const Vector3d& h = w.sys_h;
-  const auto solve = [&](const Vector3d& nn, const Vector3d& ff, Vector3d& om, Vector3d& ve) {
-    const Vector3d rhs = nn - h.cross(ff) / mass;
-    double x[3] = {rhs.x(), rhs.y(), rhs.z()};
-    spatial::solve_factored_spd<3>(w.jc_ld, w.jc_dinv, x, x);
-    om = Vector3d(x[0], x[1], x[2]);
-    ve = (ff + h.cross(om)) / mass;
-  };
-  Vector3d omega, vel, d_omega, d_vel;
-  solve(n, f, omega, vel);
-  const Vector3d n_res = n - (spatial::mul(w.sys_i, omega) + h.cross(vel));
-  const Vector3d f_res = f - (mass * vel - h.cross(omega));
-  solve(n_res, f_res, d_omega, d_vel);
-  omega += d_omega;
-  vel += d_vel;
+  const Vector3d rhs = n - w.sys_h.cross(f) / w.sys_mass;
+  double om[3] = {rhs.x(), rhs.y(), rhs.z()};
+  spatial::solve_factored_spd<3>(w.jc_ld, w.jc_dinv, om, om);
+  const Vector3d omega(om[0], om[1], om[2]);
+  const Vector3d vel = (f + w.sys_h.cross(omega)) / w.sys_mass;
   s.base_angular_velocity.noalias() = r * omega;
   s.base_velocity.noalias() = r * vel;
 }

@@ -120,7 +120,6 @@ class FloatingBaseDynamics {
     Eigen::VectorXd twist_cache_q, twist_cache_dq;
     double sys_mass = 0.0;
     Eigen::Vector3d sys_h = Eigen::Vector3d::Zero();
-    Sym3 sys_i;
     double jc_ld[3][3] = {}, jc_dinv[3] = {};
     Eigen::Vector3d h_dq_n = Eigen::Vector3d::Zero(), h_dq_f = Eigen::Vector3d::Zero();
     Eigen::VectorXd tau;                 // reduced_dynamics' torques and matrices
