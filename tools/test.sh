@@ -17,4 +17,6 @@ ff_stage vcan
 bash "$FF_ROOT/tools/vcan/run_vcan_tests.sh" "$FF_BUILD"
 ff_stage targets
 FF_HOST_BUILD="$FF_BUILD" bash "$FF_ROOT/tools/targets/ci_targets.sh"
+ff_stage static; bash "$FF_ROOT/tools/ci/static.sh"
+ff_stage coverage; bash "$FF_ROOT/tools/ci/coverage.sh"
 ff_stage

@@ -7,8 +7,7 @@
 namespace ff::model {
 
 template <int N>
-Model<N>::Model(const ModelParams<N>& params) : params_(params) {
-  total_mass_ = params_.base.mass;
+Model<N>::Model(const ModelParams<N>& params) : params_(params), total_mass_(params.base.mass) {
   for (int i = 0; i < N; ++i) total_mass_ += params_.link[static_cast<std::size_t>(i)].mass;
 }
 

@@ -180,13 +180,9 @@ std::uint32_t classic_exact_bits(const CanFrame& f) {
   StuffedStream s;
   put_identifier(s, f, true);
   s.put(remote, true);  // RTR
-  if (is_extended(f)) {
-    s.put(false, true);  // r1
-    s.put(false, true);  // r0
-  } else {
-    s.put(false, true);  // IDE
-    s.put(false, true);  // r0
-  }
+  // Two dominant bits follow either way: IDE and r0 (standard), r1 and r0 (extended).
+  s.put(false, true);
+  s.put(false, true);
   s.put_bits(len, 4, true);  // DLC
   if (!remote) {
     for (std::uint8_t i = 0; i < len; ++i) s.put_bits(f.data[i], 8, true);

@@ -103,7 +103,7 @@ bool decode_heartbeat(const CanFrame& f, std::uint8_t& node, NmtState& state) {
 
 CanFrame encode_emcy(std::uint8_t node, const Emergency& e) {
   CanFrame f = frame(emcy_id(node), 8);
-  put_u16(&f.data[0], e.error_code);
+  put_u16(f.data.data(), e.error_code);
   f.data[2] = e.error_register;
   for (std::size_t i = 0; i < 5; ++i) f.data[3 + i] = e.manufacturer[i];
   return f;
@@ -112,7 +112,7 @@ bool decode_emcy(const CanFrame& f, std::uint8_t& node, Emergency& e) {
   const CobId c = classify(f.can_id());
   if (!standard(f) || c.service != Service::kEmcy || f.len != 8) return false;
   node = c.node;
-  e.error_code = get_u16(&f.data[0]);
+  e.error_code = get_u16(f.data.data());
   e.error_register = f.data[2];
   for (std::size_t i = 0; i < 5; ++i) e.manufacturer[i] = f.data[3 + i];
   return true;
@@ -176,7 +176,7 @@ SdoMessage decode_sdo(const CanFrame& f) {
   }
   // Expedited transfers only: e = bit 1, s = bit 0. Without s the size is unspecified: take 4.
   const bool expedited = (cs & 0x02u) != 0;
-  const std::uint8_t size = (cs & 0x01u) ? static_cast<std::uint8_t>(4u - ((cs >> 2) & 0x03u)) : 4u;
+  const std::uint8_t size = (cs & 0x01u) != 0 ? static_cast<std::uint8_t>(4u - ((cs >> 2) & 0x03u)) : 4u;
   if (from_client && ccs == 1 && expedited) {
     m.kind = SdoKind::kDownloadRequest;
   } else if (from_client && cs == sdo::kUploadRequest) {
@@ -196,15 +196,15 @@ SdoMessage decode_sdo(const CanFrame& f) {
   return m;
 }
 
-DriveState decode_statusword(std::uint16_t sw) {
-  if ((sw & 0x4Fu) == 0x00u) return DriveState::kNotReadyToSwitchOn;
-  if ((sw & 0x4Fu) == 0x40u) return DriveState::kSwitchOnDisabled;
-  if ((sw & 0x6Fu) == 0x21u) return DriveState::kReadyToSwitchOn;
-  if ((sw & 0x6Fu) == 0x23u) return DriveState::kSwitchedOn;
-  if ((sw & 0x6Fu) == 0x27u) return DriveState::kOperationEnabled;
-  if ((sw & 0x6Fu) == 0x07u) return DriveState::kQuickStopActive;
-  if ((sw & 0x4Fu) == 0x0Fu) return DriveState::kFaultReactionActive;
-  if ((sw & 0x4Fu) == 0x08u) return DriveState::kFault;
+DriveState decode_statusword(std::uint16_t statusword) {
+  if ((statusword & 0x4Fu) == 0x00u) return DriveState::kNotReadyToSwitchOn;
+  if ((statusword & 0x4Fu) == 0x40u) return DriveState::kSwitchOnDisabled;
+  if ((statusword & 0x6Fu) == 0x21u) return DriveState::kReadyToSwitchOn;
+  if ((statusword & 0x6Fu) == 0x23u) return DriveState::kSwitchedOn;
+  if ((statusword & 0x6Fu) == 0x27u) return DriveState::kOperationEnabled;
+  if ((statusword & 0x6Fu) == 0x07u) return DriveState::kQuickStopActive;
+  if ((statusword & 0x4Fu) == 0x0Fu) return DriveState::kFaultReactionActive;
+  if ((statusword & 0x4Fu) == 0x08u) return DriveState::kFault;
   return DriveState::kNotReadyToSwitchOn;
 }
 

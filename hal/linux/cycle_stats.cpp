@@ -95,7 +95,7 @@ void CycleStats::on_cycle(const CycleTiming& t) {
   latency_.add(s.latency_ns < 0 ? 0 : static_cast<std::uint64_t>(s.latency_ns));
   compute_.add(s.compute_ns);
   for (std::size_t i = 0; i < phases_.size(); ++i)
-    if ((s.phases_ran >> i) & 1u) phases_[i].add(s.phase_ns[i]);
+    if (((s.phases_ran >> i) & 1u) != 0) phases_[i].add(s.phase_ns[i]);
   if (cycles_ == 0 || s.latency_ns > worst_.latency_ns) worst_ = s;
   history_[history_next_] = s;
   history_next_ = (history_next_ + 1) % history_.size();
@@ -151,25 +151,25 @@ TimingSummary make_summary(const CycleStats& stats, const LoopCounters& counters
 }
 
 void print_summary(std::FILE* out, const TimingSummary& s) {
-  if (!s.label.empty()) std::fprintf(out, "%s\n", s.label.c_str());
-  std::fprintf(out, "  policy %s, memory %s, cpu %s, period %.3f ms: %s\n", s.setup.policy_text().c_str(),
+  if (!s.label.empty()) (void)std::fprintf(out, "%s\n", s.label.c_str());
+  (void)std::fprintf(out, "  policy %s, memory %s, cpu %s, period %.3f ms: %s\n", s.setup.policy_text().c_str(),
                s.setup.memory_locked ? "locked" : "NOT locked",
                s.setup.cpu >= 0 ? std::to_string(s.setup.cpu).c_str() : "any", static_cast<double>(s.period_ns) * 1e-6,
                to_string(s.status));
-  std::fprintf(out, "  cycles %llu, slips %llu, overruns %llu, missed deadlines %llu, max consecutive slips %u\n",
+  (void)std::fprintf(out, "  cycles %llu, slips %llu, overruns %llu, missed deadlines %llu, max consecutive slips %u\n",
                static_cast<unsigned long long>(s.counters.cycles), static_cast<unsigned long long>(s.counters.slips),
                static_cast<unsigned long long>(s.counters.overruns),
                static_cast<unsigned long long>(s.counters.missed_deadlines), s.counters.max_consecutive_slips);
-  std::fprintf(out, "  %-14s %9s %9s %9s %9s %9s %9s %9s   (us)\n", "", "count", "min", "mean", "p50", "p99", "p99.9",
+  (void)std::fprintf(out, "  %-14s %9s %9s %9s %9s %9s %9s %9s   (us)\n", "", "count", "min", "mean", "p50", "p99", "p99.9",
                "max");
   for (const MetricSummary& m : s.metrics) {
-    std::fprintf(out, "  %-14s %9llu %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f\n", m.name.c_str(),
+    (void)std::fprintf(out, "  %-14s %9llu %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f\n", m.name.c_str(),
                  static_cast<unsigned long long>(m.count), static_cast<double>(m.min_ns) * 1e-3, m.mean_ns * 1e-3,
                  static_cast<double>(m.p50_ns) * 1e-3, static_cast<double>(m.p99_ns) * 1e-3,
                  static_cast<double>(m.p999_ns) * 1e-3, static_cast<double>(m.max_ns) * 1e-3);
   }
-  if (s.log_dropped) std::fprintf(out, "  per-cycle log: %llu records dropped (ring full)\n", static_cast<unsigned long long>(s.log_dropped));
-  if (!s.notes.empty()) std::fprintf(out, "  %s\n", s.notes.c_str());
+  if (s.log_dropped != 0) (void)std::fprintf(out, "  per-cycle log: %llu records dropped (ring full)\n", static_cast<unsigned long long>(s.log_dropped));
+  if (!s.notes.empty()) (void)std::fprintf(out, "  %s\n", s.notes.c_str());
 }
 
 namespace {
@@ -181,7 +181,7 @@ std::string json_escape(const std::string& in) {
       out += c;
     } else if (static_cast<unsigned char>(c) < 0x20) {
       char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      (void)std::snprintf(buf, sizeof buf, "\\u%04x", c);
       out += buf;
     } else {
       out += c;
@@ -197,17 +197,17 @@ bool write_summary_json(const std::string& path, const TimingSummary& s, std::st
     error = path + ": cannot write: " + std::strerror(errno);
     return false;
   }
-  std::fprintf(f, "{\n  \"label\": \"%s\",\n  \"period_ns\": %llu,\n  \"status\": \"%s\",\n", json_escape(s.label).c_str(),
+  (void)std::fprintf(f, "{\n  \"label\": \"%s\",\n  \"period_ns\": %llu,\n  \"status\": \"%s\",\n", json_escape(s.label).c_str(),
                static_cast<unsigned long long>(s.period_ns), to_string(s.status));
-  std::fprintf(f,
+  (void)std::fprintf(f,
                "  \"policy\": \"%s\",\n  \"sched_fifo\": %s,\n  \"priority\": %d,\n  \"memory_locked\": %s,\n"
                "  \"stack_prefaulted_kib\": %zu,\n  \"cpu\": %d,\n  \"cpu_dma_latency_held\": %s,\n  \"warnings\": [",
                s.setup.policy_text().c_str(), s.setup.fifo ? "true" : "false", s.setup.priority,
                s.setup.memory_locked ? "true" : "false", s.setup.stack_prefaulted_kib, s.setup.cpu,
                s.setup.cpu_dma_latency_held ? "true" : "false");
   for (std::size_t i = 0; i < s.setup.warnings.size(); ++i)
-    std::fprintf(f, "%s\"%s\"", i ? ", " : "", json_escape(s.setup.warnings[i]).c_str());
-  std::fprintf(f,
+    (void)std::fprintf(f, "%s\"%s\"", i != 0 ? ", " : "", json_escape(s.setup.warnings[i]).c_str());
+  (void)std::fprintf(f,
                "],\n  \"cycles\": %llu,\n  \"slips\": %llu,\n  \"overruns\": %llu,\n  \"missed_deadlines\": %llu,\n"
                "  \"max_consecutive_slips\": %u,\n  \"log_dropped\": %llu,\n  \"notes\": \"%s\",\n  \"metrics_ns\": {\n",
                static_cast<unsigned long long>(s.counters.cycles), static_cast<unsigned long long>(s.counters.slips),
@@ -216,7 +216,7 @@ bool write_summary_json(const std::string& path, const TimingSummary& s, std::st
                static_cast<unsigned long long>(s.log_dropped), json_escape(s.notes).c_str());
   for (std::size_t i = 0; i < s.metrics.size(); ++i) {
     const MetricSummary& m = s.metrics[i];
-    std::fprintf(f,
+    (void)std::fprintf(f,
                  "    \"%s\": {\"count\": %llu, \"min\": %llu, \"mean\": %.1f, \"p50\": %llu, \"p99\": %llu, "
                  "\"p99_9\": %llu, \"max\": %llu}%s\n",
                  json_escape(m.name).c_str(), static_cast<unsigned long long>(m.count),
@@ -224,7 +224,7 @@ bool write_summary_json(const std::string& path, const TimingSummary& s, std::st
                  static_cast<unsigned long long>(m.p99_ns), static_cast<unsigned long long>(m.p999_ns),
                  static_cast<unsigned long long>(m.max_ns), i + 1 < s.metrics.size() ? "," : "");
   }
-  std::fprintf(f, "  }\n}\n");
+  (void)std::fprintf(f, "  }\n}\n");
   const bool ok = std::ferror(f) == 0;
   if (std::fclose(f) != 0 || !ok) {
     error = path + ": write failed";
@@ -245,10 +245,11 @@ bool CycleLogWriter::start(SpscRing<CycleSample>& ring, const std::vector<std::s
   }
   ring_ = &ring;
   phases_ = phase_names.size() < kMaxPhases ? phase_names.size() : kMaxPhases;
-  std::fprintf(file_, "cycle,deadline_ns,latency_ns,compute_ns");
-  for (std::size_t i = 0; i < phases_; ++i) std::fprintf(file_, ",%s_ns", phase_names[i].c_str());
-  std::fprintf(file_, ",slipped,overrun,missed\n");
+  (void)std::fprintf(file_, "cycle,deadline_ns,latency_ns,compute_ns");
+  for (std::size_t i = 0; i < phases_; ++i) (void)std::fprintf(file_, ",%s_ns", phase_names[i].c_str());
+  (void)std::fprintf(file_, ",slipped,overrun,missed\n");
   stop_ = false;
+  failed_ = false;
   written_ = 0;
   thread_ = std::thread([this] { run(); });
   return true;
@@ -264,16 +265,16 @@ void CycleLogWriter::run() {
     bool any = false;
     while (ring_->try_pop(s)) {
       any = true;
-      std::fprintf(file_, "%llu,%llu,%lld,%llu", static_cast<unsigned long long>(s.index),
+      (void)std::fprintf(file_, "%llu,%llu,%lld,%llu", static_cast<unsigned long long>(s.index),
                    static_cast<unsigned long long>(s.deadline_ns), static_cast<long long>(s.latency_ns),
                    static_cast<unsigned long long>(s.compute_ns));
       for (std::size_t i = 0; i < phases_; ++i) {
-        if ((s.phases_ran >> i) & 1u)
-          std::fprintf(file_, ",%u", s.phase_ns[i]);
+        if (((s.phases_ran >> i) & 1u) != 0)
+          (void)std::fprintf(file_, ",%u", s.phase_ns[i]);
         else
-          std::fputs(",", file_);
+          (void)std::fputs(",", file_);
       }
-      std::fprintf(file_, ",%d,%d,%u\n", s.slipped ? 1 : 0, s.overrun ? 1 : 0, s.missed);
+      (void)std::fprintf(file_, ",%d,%d,%u\n", s.slipped ? 1 : 0, s.overrun ? 1 : 0, s.missed);
       written_.fetch_add(1, std::memory_order_relaxed);
     }
     if (!any) {
@@ -289,7 +290,8 @@ void CycleLogWriter::stop() {
     thread_.join();
   }
   if (file_ != nullptr) {
-    std::fclose(file_);
+    if (std::ferror(file_) != 0) failed_ = true;
+    if (std::fclose(file_) != 0) failed_ = true;
     file_ = nullptr;
   }
 }

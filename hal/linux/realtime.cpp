@@ -3,6 +3,7 @@
 #include <alloca.h>
 #include <fcntl.h>
 #include <malloc.h>
+#include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -94,9 +95,20 @@ std::string RealtimeSetup::policy_text() const {
   return s;
 }
 
+std::size_t stack_size_kib() {
+  pthread_attr_t attr;
+  if (pthread_getattr_np(pthread_self(), &attr) != 0) return 0;
+  void* base = nullptr;
+  std::size_t size = 0;
+  const bool ok = pthread_attr_getstack(&attr, &base, &size) == 0;
+  (void)pthread_attr_destroy(&attr);
+  return ok ? size / 1024 : 0;
+}
+
 __attribute__((noinline)) void prefault_stack(std::size_t kib) {
   if (kib == 0) return;
   const std::size_t bytes = kib * 1024;
+  // cppcheck-suppress allocaCalled ; touching a run-time-sized stack area is the point (bounded in setup)
   auto* p = static_cast<volatile unsigned char*>(alloca(bytes));
   const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE) > 0 ? sysconf(_SC_PAGESIZE) : 4096);
   for (std::size_t i = 0; i < bytes; i += page) p[i] = 0;
@@ -108,7 +120,7 @@ RealtimeRuntime::~RealtimeRuntime() {
 }
 
 void RealtimeRuntime::warn(std::string text) {
-  if (warn_ != nullptr) std::fprintf(warn_, "warning: %s\n", text.c_str());
+  if (warn_ != nullptr) (void)std::fprintf(warn_, "warning: %s\n", text.c_str());
   setup_.warnings.push_back(std::move(text));
 }
 
@@ -140,7 +152,8 @@ const RealtimeSetup& RealtimeRuntime::setup(const RealtimeConfig& c) {
   }
   if (c.priority > 0) {
     if (const int e = os_.set_fifo(c.priority); e != 0) {
-      int policy = 0, prio = 0;
+      int policy = 0;
+      int prio = 0;
       os_.current_policy(policy, prio);
       warn("SCHED_FIFO priority " + std::to_string(c.priority) + " refused (" + std::strerror(e) + "): running " +
            policy_name(policy));
@@ -148,9 +161,21 @@ const RealtimeSetup& RealtimeRuntime::setup(const RealtimeConfig& c) {
   }
   os_.current_policy(setup_.policy, setup_.priority);
   setup_.fifo = setup_.policy == SCHED_FIFO;
-  // Last, with the final policy: the stack the loop will use.
-  prefault_stack(c.prefault_stack_kib);
-  setup_.stack_prefaulted_kib = c.prefault_stack_kib;
+  // Last, with the final policy: the stack the loop will use. Touching more than this thread's
+  // stack would overflow it (SIGSEGV): clamp to its size less a margin for the frames in use.
+  std::size_t kib = c.prefault_stack_kib;
+  const std::size_t limit_kib = stack_size_kib();
+  constexpr std::size_t kMarginKib = 64;
+  if (limit_kib > 0) {
+    const std::size_t max_kib = limit_kib > kMarginKib ? limit_kib - kMarginKib : 0;
+    if (kib > max_kib) {
+      warn("stack prefault of " + std::to_string(kib) + " KiB exceeds this thread's " + std::to_string(limit_kib) +
+           " KiB stack: prefaulting " + std::to_string(max_kib) + " KiB");
+      kib = max_kib;
+    }
+  }
+  prefault_stack(kib);
+  setup_.stack_prefaulted_kib = kib;
   return setup_;
 }
 

@@ -162,6 +162,7 @@ bool SocketCanPort::open(std::string_view ifname, const SocketCanOptions& option
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifindex;
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): bind(2) takes the generic sockaddr; sockaddr_can is its CAN form
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) < 0) {
     const int e = errno;
     last_errno_ = e;
@@ -301,13 +302,13 @@ bool SocketCanPort::receive(CanFrame& out, RxTimes& times) {
   }
 }
 
-void SocketCanPort::apply_error_frame(const CanFrame& ef) {
+void SocketCanPort::apply_error_frame(const CanFrame& error_frame) {
   ++counters_.error_frames;
-  const std::uint32_t cls = ef.id & CAN_ERR_MASK;
+  const std::uint32_t cls = error_frame.id & CAN_ERR_MASK;
   if ((cls & CAN_ERR_TX_TIMEOUT) != 0) ++counters_.tx_timeouts;
   if ((cls & CAN_ERR_LOSTARB) != 0) ++counters_.lost_arbitration;
   if ((cls & CAN_ERR_CRTL) != 0) {
-    const std::uint8_t d1 = ef.data[1];
+    const std::uint8_t d1 = error_frame.data[1];
     if ((d1 & CAN_ERR_CRTL_RX_OVERFLOW) != 0) ++counters_.rx_overflows;
     if ((d1 & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) != 0) {
       state_ = BusState::kErrorPassive;
@@ -322,9 +323,9 @@ void SocketCanPort::apply_error_frame(const CanFrame& ef) {
     state_ = BusState::kBusOff;
   }
   if ((cls & CAN_ERR_RESTARTED) != 0) state_ = BusState::kErrorActive;
-  if ((cls & CAN_ERR_CNT) != 0 || ef.data[6] != 0 || ef.data[7] != 0) {
-    tx_error_count_ = ef.data[6];
-    rx_error_count_ = ef.data[7];
+  if ((cls & CAN_ERR_CNT) != 0 || error_frame.data[6] != 0 || error_frame.data[7] != 0) {
+    tx_error_count_ = error_frame.data[6];
+    rx_error_count_ = error_frame.data[7];
   }
 }
 

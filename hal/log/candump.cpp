@@ -167,7 +167,7 @@ std::string format_line(const CanFrame& frame, std::uint64_t time_ns, std::strin
   char text[kMaxFrameText];
   format_frame(frame, text);
   char stamp[40];
-  std::snprintf(stamp, sizeof(stamp), "(%010" PRIu64 ".%06" PRIu64 ") ", static_cast<std::uint64_t>(time_ns / 1'000'000'000u),
+  (void)std::snprintf(stamp, sizeof(stamp), "(%010" PRIu64 ".%06" PRIu64 ") ", static_cast<std::uint64_t>(time_ns / 1'000'000'000u),
                 static_cast<std::uint64_t>((time_ns % 1'000'000'000u) / 1000u));
   std::string line = stamp;
   line += interface_name;
@@ -206,12 +206,15 @@ bool CandumpWriter::open(const std::string& path, std::string interface_name, bo
 }
 
 void CandumpWriter::close() {
-  if (file_ != nullptr) std::fclose(file_);
+  // A buffered line that cannot be written shows up only here: keep the first error.
+  if (file_ != nullptr && std::fclose(file_) != 0 && error_.empty())
+    error_ = "closing candump log " + path_ + " failed: " + std::strerror(errno);
   file_ = nullptr;
 }
 
 void CandumpWriter::flush() {
-  if (file_ != nullptr) std::fflush(file_);
+  if (file_ != nullptr && std::fflush(file_) != 0 && error_.empty())
+    error_ = "write to " + path_ + " failed: " + std::strerror(errno);
 }
 
 bool CandumpWriter::write(const CanFrame& frame, std::uint64_t time_ns, Direction direction) {
@@ -316,11 +319,11 @@ bool parse_line(std::string_view line, CandumpRecord& out, std::string& error) {
 }
 
 CandumpReader::~CandumpReader() {
-  if (file_ != nullptr) std::fclose(file_);
+  if (file_ != nullptr) (void)std::fclose(file_);  // read-only: nothing is lost if closing fails
 }
 
 bool CandumpReader::open(const std::string& path) {
-  if (file_ != nullptr) std::fclose(file_);
+  if (file_ != nullptr) (void)std::fclose(file_);  // read-only: nothing is lost if closing fails
   path_ = path;
   line_ = 0;
   error_.clear();

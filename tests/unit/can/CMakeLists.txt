@@ -9,7 +9,7 @@ ff_add_test(NAME virtual_can_bus_tests LABELS unit
   LIBS ff_hal_virtual_can)
 
 ff_add_test(NAME candump_tests LABELS unit
-  SOURCES candump_test.cpp
+  SOURCES candump_test.cpp candump_close_test.cpp
   LIBS ff_candump ff_hal_virtual_can)
 
 ff_add_test(NAME socketcan_native_tests LABELS unit

@@ -1,7 +1,8 @@
 # The real-time runtime and its instrumentation (issue 4). No test asserts wall-clock timing: the
 # loop runs on a fake clock, the OS settings on a fake OS.
 ff_add_test(NAME realtime_tests LABELS unit
-  SOURCES fakes.hpp slip_policy_test.cpp histogram_test.cpp setup_test.cpp
+  SOURCES fakes.hpp slip_policy_test.cpp histogram_test.cpp setup_test.cpp stack_prefault_test.cpp
+          cycle_log_failure_test.cpp
   LIBS ff_hal_realtime)
 
 # Its own binary: it replaces the allocator (as tests/unit/firmware/no_heap_test.cpp).

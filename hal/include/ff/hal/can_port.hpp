@@ -27,7 +27,7 @@ struct CanFrame {
   std::uint64_t stamp_ns = 0;  // receive time (port's clock); for sent frames, when queued
 
   [[nodiscard]] std::uint32_t can_id() const {
-    return id & ((id & kExtendedFlag) ? kExtendedMask : kStandardMask);
+    return id & ((id & kExtendedFlag) != 0 ? kExtendedMask : kStandardMask);
   }
   [[nodiscard]] bool is_fd() const { return (flags & kFdFlag) != 0; }
   [[nodiscard]] bool is_error() const { return (id & kErrorFlag) != 0; }

@@ -37,9 +37,9 @@ class Histogram {
 
   [[nodiscard]] std::uint64_t count() const { return count_; }
   [[nodiscard]] std::uint64_t overflow() const { return overflow_; }
-  [[nodiscard]] std::uint64_t min() const { return count_ ? min_ : 0; }
+  [[nodiscard]] std::uint64_t min() const { return count_ != 0 ? min_ : 0; }
   [[nodiscard]] std::uint64_t max() const { return max_; }
-  [[nodiscard]] double mean() const { return count_ ? sum_ / static_cast<double>(count_) : 0.0; }
+  [[nodiscard]] double mean() const { return count_ != 0 ? sum_ / static_cast<double>(count_) : 0.0; }
   [[nodiscard]] std::uint64_t bin_width() const { return width_; }
   [[nodiscard]] std::size_t bins() const { return bins_.size(); }
   [[nodiscard]] std::uint64_t bin(std::size_t i) const { return bins_[i]; }
@@ -84,7 +84,7 @@ struct StatsConfig {
   std::size_t log_capacity = 0;         // SPSC ring for the per-cycle log; 0: no log
 };
 
-class CycleStats final : public CycleMonitor {
+class CycleStats final : public CycleMonitor {  // NOLINT(cppcoreguidelines-virtual-class-destructor): final, and CycleMonitor's destructor is protected: never deleted through a base pointer
  public:
   CycleStats(std::vector<std::string> phase_names, const StatsConfig& config = {});
 
@@ -166,6 +166,8 @@ class CycleLogWriter {
   // Drains what is left and joins the thread.
   void stop();
   [[nodiscard]] std::uint64_t written() const { return written_.load(); }
+  // After stop(): true if a write or closing the file failed (the CSV is incomplete).
+  [[nodiscard]] bool failed() const { return failed_.load(); }
 
  private:
   void run();
@@ -174,6 +176,7 @@ class CycleLogWriter {
   std::size_t phases_ = 0;
   std::thread thread_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> failed_{false};
   std::atomic<std::uint64_t> written_{0};
 };
 

@@ -126,6 +126,8 @@ class RealtimeRuntime {
 // Touches `kib` KiB of the calling thread's stack, page by page, so that the loop takes no stack
 // page fault.
 void prefault_stack(std::size_t kib);
+// Size of the calling thread's stack in KiB (0 if unknown).
+[[nodiscard]] std::size_t stack_size_kib();
 
 // ---- the periodic loop ----
 

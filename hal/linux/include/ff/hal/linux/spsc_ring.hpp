@@ -11,7 +11,7 @@
 namespace ff::hal::rt {
 
 template <typename T>
-class SpscRing {
+class SpscRing {  // NOLINT(clang-analyzer-optin.performance.Padding): the padding is the point: head, tail and dropped on their own cache lines (no false sharing)
  public:
   // `capacity` is rounded up to a power of two (at least 2).
   explicit SpscRing(std::size_t capacity) : mask_(round_up(capacity) - 1), items_(new T[mask_ + 1]) {}

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Line and branch coverage of firmware/ from the unit and integration tests (not vcan), in its own
+# build directory (build/coverage: Debug, -Og, --coverage), measured by gcovr. Prints the per-file
+# table and the totals and fails if the line coverage of firmware/ is below FF_COVERAGE_MIN_LINES
+# (default 90 %), by tools/ci/coverage_check.py. Every file under firmware/ counts, so new folders
+# (firmware/fault/ ...) are held to the same threshold without editing this script.
+# Environment: FF_COVERAGE_BUILD (default build/coverage), FF_COVERAGE_MIN_LINES (default 90),
+# FF_JOBS (default nproc). Reports: $FF_COVERAGE_BUILD/coverage/{coverage.txt,summary.json,index.html}.
+source "$(dirname "$0")/common.sh"
+cov=${FF_COVERAGE_BUILD:-$FF_ROOT/build/coverage}
+min=${FF_COVERAGE_MIN_LINES:-90}
+jobs=${FF_JOBS:-$(nproc)}
+command -v gcovr >/dev/null || { echo "coverage.sh: error: gcovr not found (Debian package gcovr)" >&2; exit 2; }
+
+t0=$(date +%s)
+cmake -S "$FF_ROOT" -B "$cov" -G Ninja -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-Og -g" \
+  -DCMAKE_CXX_FLAGS=--coverage -DCMAKE_EXE_LINKER_FLAGS=--coverage >/dev/null
+cmake --build "$cov" -j "$jobs"
+t1=$(date +%s)
+find "$cov" -name '*.gcda' -delete  # counts from this run only
+ctest --test-dir "$cov" -L 'unit|integration' -LE vcan -j "$jobs" --output-on-failure
+t2=$(date +%s)
+report=$cov/coverage
+mkdir -p "$report"
+# Branches: the ones gcc marks unreachable and the exception edges of host code are not counted
+# (the firmware is built with -fno-exceptions and has none).
+gcovr --root "$FF_ROOT" --object-directory "$cov" --filter "$FF_ROOT/firmware/" -j "$jobs" \
+  --exclude-unreachable-branches --exclude-throw-branches \
+  --json "$report/coverage.json" --txt "$report/coverage.txt" \
+  --json-summary-pretty --json-summary "$report/summary.json" --html-details "$report/index.html"
+gcovr --root "$FF_ROOT" --add-tracefile "$report/coverage.json" --branches --txt "$report/branches.txt"
+t3=$(date +%s)
+cat "$report/coverage.txt" "$report/branches.txt"
+rc=0
+python3 "$FF_ROOT/tools/ci/coverage_check.py" "$report/summary.json" --min-lines "$min" || rc=$?
+echo "[coverage] build $((t1 - t0)) s, tests $((t2 - t1)) s, gcovr $((t3 - t2)) s"
+exit "$rc"
