@@ -21,6 +21,10 @@ def pct(covered, total):
     return 100.0 * covered / total if total else 100.0
 
 
+def cell(covered, total):
+    return f"{covered:5d}/{total:<5d}{pct(covered, total):5.1f}%" if total else f"{'-':>16s}"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("summary", help="gcovr --json-summary output")
@@ -56,20 +60,19 @@ def main():
         lines_covered += lc
         branches_total += bt
         branches_covered += bc
-        print(f"{name:52s} {lc:5d}/{lt:<5d}{pct(lc, lt):5.1f}% {bc:5d}/{bt:<5d}{pct(bc, bt):5.1f}%")
+        print(f"{name:52s} {cell(lc, lt)} {cell(bc, bt)}")
         if args.min_file_lines is not None and pct(lc, lt) < args.min_file_lines:
             below.append((name, pct(lc, lt)))
 
     line_pct = pct(lines_covered, lines_total)
     branch_pct = pct(branches_covered, branches_total)
-    print(f"{'TOTAL':52s} {lines_covered:5d}/{lines_total:<5d}{line_pct:5.1f}% "
-          f"{branches_covered:5d}/{branches_total:<5d}{branch_pct:5.1f}%")
-    print(f"coverage: lines {line_pct:.1f} % ({lines_covered} of {lines_total}), "
-          f"branches {branch_pct:.1f} % ({branches_covered} of {branches_total}); "
+    print(f"{'TOTAL':52s} {cell(lines_covered, lines_total)} {cell(branches_covered, branches_total)}")
+    print(f"coverage: lines {line_pct:.2f} % ({lines_covered} of {lines_total}), "
+          f"branches {branch_pct:.2f} % ({branches_covered} of {branches_total}); "
           f"threshold: lines >= {args.min_lines:g} %")
     status = 0
     if line_pct < args.min_lines:
-        print(f"coverage: FAILED: line coverage {line_pct:.1f} % is below {args.min_lines:g} %", file=sys.stderr)
+        print(f"coverage: FAILED: line coverage {line_pct:.2f} % is below {args.min_lines:g} %", file=sys.stderr)
         status = 1
     for name, p in below:
         print(f"coverage: FAILED: {name} has {p:.1f} % of its lines covered, below {args.min_file_lines:g} %",
