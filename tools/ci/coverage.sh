@@ -25,7 +25,7 @@ mkdir -p "$report"
 # Branches: the ones gcc marks unreachable and the exception edges of host code are not counted
 # (the firmware is built with -fno-exceptions and has none).
 gcovr --root "$FF_ROOT" --object-directory "$cov" --filter "$FF_ROOT/firmware/" -j "$jobs" \
-  --exclude-unreachable-branches --exclude-throw-branches \
+  --exclude-directories "$cov/CMakeFiles" --exclude-unreachable-branches --exclude-throw-branches \
   --json "$report/coverage.json" --txt "$report/coverage.txt" \
   --json-summary-pretty --json-summary "$report/summary.json" --html-details "$report/index.html"
 gcovr --root "$FF_ROOT" --add-tracefile "$report/coverage.json" --branches --txt "$report/branches.txt"
