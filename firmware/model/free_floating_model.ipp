@@ -95,8 +95,7 @@ inline void rotate_inertia(const Matrix3& r, const Matrix3& i, Matrix3& out) {
 }  // namespace detail
 
 template <int N>
-Model<N>::Model(const ModelParams<N>& params) : params_(params) {
-  total_mass_ = params_.base.mass;
+Model<N>::Model(const ModelParams<N>& params) : params_(params), total_mass_(params.base.mass) {
   for (int i = 0; i < N; ++i) total_mass_ += params_.link[static_cast<std::size_t>(i)].mass;
   for (std::size_t j = 0; j < static_cast<std::size_t>(N); ++j) {
     JointConstants& c = joints_[j];

@@ -2,7 +2,8 @@
 # the loop runs on a fake clock, the OS settings on a fake OS (the plant link's bounded-wait test
 # only checks that the wait lasted at least its bound).
 ff_add_test(NAME realtime_tests LABELS unit
-  SOURCES fakes.hpp slip_policy_test.cpp histogram_test.cpp setup_test.cpp
+  SOURCES fakes.hpp slip_policy_test.cpp histogram_test.cpp setup_test.cpp stack_prefault_test.cpp
+          cycle_log_failure_test.cpp
   LIBS ff_hal_realtime)
 
 # The plant thread's hand-off (PlantLink) and the direct loop with the simulator on it: a binary
