@@ -30,28 +30,28 @@ void describe(const MasterFault& f, char* out, std::size_t size) {
   const char* who = f.node == co::kNavNode ? "navigation node" : "joint drive";
   switch (f.error) {
     case MasterError::kNone:
-      std::snprintf(out, size, "no fault");
+      (void)std::snprintf(out, size, "no fault");
       return;
     case MasterError::kBootTimeout:
-      std::snprintf(out, size, "node %u (%s) %s", f.node, who, error_text(f.error));
+      (void)std::snprintf(out, size, "node %u (%s) %s", f.node, who, error_text(f.error));
       return;
     case MasterError::kEnableTimeout:
-      std::snprintf(out, size, "node %u (%s) %s 0x%04X", f.node, who, error_text(f.error), static_cast<unsigned>(f.code));
+      (void)std::snprintf(out, size, "node %u (%s) %s 0x%04X", f.node, who, error_text(f.error), static_cast<unsigned>(f.code));
       return;
     case MasterError::kSdoAbort:
-      std::snprintf(out, size, "node %u (%s) %s 0x%04X:%02X with abort code 0x%08X", f.node, who, error_text(f.error),
+      (void)std::snprintf(out, size, "node %u (%s) %s 0x%04X:%02X with abort code 0x%08X", f.node, who, error_text(f.error),
                     f.index, f.sub, static_cast<unsigned>(f.code));
       return;
     default:
-      std::snprintf(out, size, "node %u (%s) %s 0x%04X:%02X (value 0x%08X)", f.node, who, error_text(f.error), f.index,
+      (void)std::snprintf(out, size, "node %u (%s) %s 0x%04X:%02X (value 0x%08X)", f.node, who, error_text(f.error), f.index,
                     f.sub, static_cast<unsigned>(f.code));
       return;
   }
 }
 
 template <int N>
-CanopenMaster<N>::CanopenMaster(hal::CanPort& port, const MasterConfig& config) : port_(port), config_(config) {
-  node_count_ = config_.navigation_node ? kNodes : N;
+CanopenMaster<N>::CanopenMaster(hal::CanPort& port, const MasterConfig& config)
+    : port_(port), config_(config), node_count_(config.navigation_node ? kNodes : N) {
   build_configuration();
 }
 
@@ -163,15 +163,15 @@ void CanopenMaster<N>::run_startup(std::uint64_t now_ns) {
       int waiting = -1;
       for (int i = 0; i < node_count_ && waiting < 0; ++i)
         if (!nodes_[static_cast<std::size_t>(i)].booted) waiting = i;
-      if (waiting < 0) {
-        phase_ = MasterPhase::kConfigure;
-        sdo_node_ = 0;
-        phase_start_ns_ = now_ns;
-        run_startup(now_ns);
-      } else if (now_ns - phase_start_ns_ > config_.boot_timeout_ms * kMs) {
-        fail(MasterError::kBootTimeout, nodes_[static_cast<std::size_t>(waiting)].id);
+      if (waiting >= 0) {
+        if (now_ns - phase_start_ns_ > config_.boot_timeout_ms * kMs)
+          fail(MasterError::kBootTimeout, nodes_[static_cast<std::size_t>(waiting)].id);
+        return;
       }
-      return;
+      phase_ = MasterPhase::kConfigure;  // every node has booted: configure them, from now
+      sdo_node_ = 0;
+      phase_start_ns_ = now_ns;
+      [[fallthrough]];
     }
     case MasterPhase::kConfigure: {
       while (sdo_node_ < node_count_) {
@@ -333,7 +333,7 @@ void CanopenMaster<N>::handle_tpdo(int joint, int pdo, const hal::CanFrame& f, s
   JointState& j = joints_[static_cast<std::size_t>(joint)];
   const double dt = config_.cycle_period_s;
   if (pdo == 1 && f.len == co::kTpdo1Length) {
-    const double v = co::get_i32(&f.data[0]) * co::kRadPerSecondPerUnit;
+    const double v = co::get_i32(f.data.data()) * co::kRadPerSecondPerUnit;
     if (j.have_position && j.have_velocity) j.position_integral += 0.5 * (j.previous_velocity + v) * dt;
     j.previous_velocity = v;
     j.velocity = v;
@@ -345,7 +345,7 @@ void CanopenMaster<N>::handle_tpdo(int joint, int pdo, const hal::CanFrame& f, s
     ++counters_.tpdo_received;
   } else if (pdo == 2 && f.len == co::kTpdo2Length) {
     // Sampled at this cycle's SYNC, like this cycle's TPDO1: the integral restarts here.
-    j.position_sample = co::get_i32(&f.data[0]) * co::kRadPerCount;
+    j.position_sample = co::get_i32(f.data.data()) * co::kRadPerCount;
     j.position_integral = 0.0;
     j.torque = co::get_i16(&f.data[4]) * co::per_mille_unit(config_.rated_torque_mnm);
     j.have_position = true;
@@ -369,12 +369,12 @@ void CanopenMaster<N>::handle_nav(int frame, const hal::CanFrame& f, std::uint64
     case 1: nav_pose_raw_[2] = co::get_i32(d); nav_pose_raw_[3] = co::get_i32(d + 4); break;
     case 2: nav_pose_raw_[4] = co::get_i32(d); nav_pose_raw_[5] = co::get_i32(d + 4); break;
     case 3:
-      for (int i = 0; i < 3; ++i) nav_rate_raw_[static_cast<std::size_t>(i)] = co::get_i16(d + 2 * i);
+      for (std::size_t i = 0; i < 3; ++i) nav_rate_raw_[i] = co::get_i16(d + 2 * i);
       nav_counter_ = d[6];
       nav_flags_ = d[7];
       break;
     case 4:
-      for (int i = 0; i < 3; ++i) nav_rate_raw_[static_cast<std::size_t>(3 + i)] = co::get_i16(d + 2 * i);
+      for (std::size_t i = 0; i < 3; ++i) nav_rate_raw_[3 + i] = co::get_i16(d + 2 * i);
       if (d[6] != nav_counter_) return;  // frames of two different samples
       break;
     default: return;
@@ -395,7 +395,7 @@ void CanopenMaster<N>::handle_nav(int frame, const hal::CanFrame& f, std::uint64
   const double w2 = 1.0 - x * x - y * y - z * z;
   s.attitude_wxyz = {w2 > 0.0 ? std::sqrt(w2) : 0.0, x, y, z};
   s.stamp_ns = nav_sample_ns_;
-  s.health = (nav_flags_ & co::kNavFlagInvalid) ? hal::NavHealth::kInvalid : hal::NavHealth::kOk;
+  s.health = (nav_flags_ & co::kNavFlagInvalid) != 0 ? hal::NavHealth::kInvalid : hal::NavHealth::kOk;
   nav_ = s;
   ++counters_.nav_samples;
 }
@@ -455,7 +455,7 @@ bool CanopenMaster<N>::send_controlword(int joint, std::uint16_t cw) {
   hal::CanFrame f;
   f.id = co::rpdo_id(2, joint_node(joint));
   f.len = co::kRpdoControlwordLength;
-  co::put_u16(&f.data[0], cw);
+  co::put_u16(f.data.data(), cw);
   return send(f);
 }
 
@@ -562,10 +562,10 @@ hal::Status CanopenMaster<N>::write(hal::CommandMode mode, std::span<const doubl
     bool saturated = false;
     if (mode == hal::CommandMode::kVelocity) {
       f.len = co::kRpdoVelocityLength;
-      co::put_i32(&f.data[0], co::to_fixed<std::int32_t>(command[static_cast<std::size_t>(i)], co::kRadPerSecondPerUnit, saturated));
+      co::put_i32(f.data.data(), co::to_fixed<std::int32_t>(command[static_cast<std::size_t>(i)], co::kRadPerSecondPerUnit, saturated));
     } else {
       f.len = co::kRpdoTorqueLength;
-      co::put_i16(&f.data[0], co::to_fixed<std::int16_t>(command[static_cast<std::size_t>(i)],
+      co::put_i16(f.data.data(), co::to_fixed<std::int16_t>(command[static_cast<std::size_t>(i)],
                                                           co::per_mille_unit(config_.rated_torque_mnm), saturated));
     }
     if (saturated) ++counters_.command_saturated;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,8 +33,10 @@ struct Case {
   std::string name;
   FaultSpec spec;
   std::string fault;   // the fault that must be detected first ("" for kNominal)
-  double bound_ms;     // detection bound from the fault's start
+  double bound_ms;     // detection bound from the fault's start (< 0: not timed, see `edit`)
   Expect expect;
+  // Instead of an injected fault: a change to the scenario that the run runs into (a limit).
+  std::function<void(description::Scenario&)> edit = nullptr;
 };
 
 FaultSpec spec(FaultType type, FaultTarget target, int joint = 0) {
@@ -86,6 +89,12 @@ std::vector<Case> cases() {
   c.push_back({"bus_off", f, "bus_off", 1.0, Expect::kSafeState});
   f = spec(FaultType::kTxTimeout, FaultTarget::kFirmware);
   c.push_back({"tx_timeout", f, "tx_timeout", 1.0, Expect::kSafeState});
+  // Limits: the run itself crosses them (no injection; the first sample beyond is caught in its
+  // own frame, see FaultMonitor's unit tests; here: the reaction).
+  c.push_back({"position_limit", FaultSpec{}, "position_limit", -1.0, Expect::kSafeState,
+               [](description::Scenario& s) { s.robot.joints[1].position_upper = s.initial.q[1] + 0.05; }});
+  c.push_back({"velocity_limit", FaultSpec{}, "velocity_limit", -1.0, Expect::kSafeState,
+               [](description::Scenario& s) { s.robot.joints[0].velocity_limit = 0.1; }});
   return c;
 }
 
@@ -98,7 +107,11 @@ struct Outcome {
 Outcome run_case(const Case& c, Mode mode) {
   description::Scenario s = test::load_scenario_file("sim/scenarios/paper.yaml");
   s.duration = kDuration;
-  s.faults = {c.spec};
+  if (c.edit) {
+    c.edit(s);
+  } else {
+    s.faults = {c.spec};
+  }
   tools::RunOptions o;
   o.bus = tools::Bus::kVirtual;
   o.mode = mode;
@@ -131,7 +144,8 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
   EXPECT_EQ(s.telemetry_gaps, 0u);
   EXPECT_EQ(s.fault_events_lost, 0u);
   // Nothing before the fault.
-  for (const auto& d : s.detections) EXPECT_GE(d.time, kFaultAt) << d.fault << " before the fault was injected";
+  if (!c.edit)
+    for (const auto& d : s.detections) EXPECT_GE(d.time, kFaultAt) << d.fault << " before the fault was injected";
   std::string seen;
   for (const auto& d : s.detections) seen += d.fault + "@" + std::to_string(d.latency_ms) + "ms ";
   std::printf("[ fault    ] %-18s %-8s detected: %s| mode %s, end |dq| %.2e rad/s\n", c.name.c_str(),
@@ -145,8 +159,10 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
   ASSERT_FALSE(s.detections.empty()) << "no fault detected";
   const tools::RunSummary::Detection* d = c.fault.empty() ? &s.detections.front() : detection(s, c.fault);
   ASSERT_NE(d, nullptr) << c.fault << " not detected; seen: " << seen;
-  EXPECT_LE(d->latency_ms, c.bound_ms + 1e-6) << d->fault;
-  EXPECT_GE(d->latency_ms, -1e-6);
+  if (c.bound_ms >= 0.0) {
+    EXPECT_LE(d->latency_ms, c.bound_ms + 1e-6) << d->fault;
+    EXPECT_GE(d->latency_ms, -1e-6);
+  }
   if (c.expect == Expect::kDegraded) {
     EXPECT_EQ(s.final_mode, "degraded");
     EXPECT_LT(s.safe_hold_frame, 0);
@@ -156,7 +172,7 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
   }
   // The safe state: safe hold, then the drives disabled, the joints at rest.
   EXPECT_GE(s.safe_hold_frame, 0);
-  EXPECT_LE(static_cast<double>(s.safe_hold_frame) * 1e-3 - kFaultAt, 0.1) << "safe hold late";
+  if (!c.edit) EXPECT_LE(static_cast<double>(s.safe_hold_frame) * 1e-3 - kFaultAt, 0.1) << "safe hold late";
   EXPECT_EQ(s.final_mode, "disabled");
   EXPECT_LT(o.end_speed, 1e-3);
 }
