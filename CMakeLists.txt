@@ -16,9 +16,35 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
+# ---- Sanitizers and fuzzers (tools/ci/sanitizers.sh, tools/ci/fuzz.sh). All off by default. ----
+# FF_SANITIZE: sanitizers for every target of the build, e.g. "address,undefined" or "thread".
+# Every finding is fatal (-fno-sanitize-recover=all), so a UB report fails its test.
+set(FF_SANITIZE "" CACHE STRING "Sanitizers for every target (address,undefined | thread | empty: none)")
+# FF_BUILD_FUZZERS: the libFuzzer harnesses of tests/fuzz (clang only); every target is then built
+# with -fsanitize=fuzzer-no-link (coverage) besides FF_SANITIZE.
+option(FF_BUILD_FUZZERS "Build the libFuzzer harnesses in tests/fuzz (clang)" OFF)
+# FF_FUZZ_REPLAY: the same harnesses with a plain main() that runs the corpus and the regression
+# inputs of tests/fuzz/corpus as ctest tests (label fuzz); any compiler.
+option(FF_FUZZ_REPLAY "Replay the fuzz corpus through the harnesses as ctest tests" OFF)
+if(FF_SANITIZE)
+  add_compile_options(-fsanitize=${FF_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${FF_SANITIZE})
+endif()
+if(FF_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FF_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 # Warnings for every target of the project; firmware/ adds -Werror on top.
 add_library(ff_warnings INTERFACE)
 target_compile_options(ff_warnings INTERFACE -Wall -Wextra -Wpedantic -Wconversion -Wshadow)
+# The sanitizer and fuzz builds use clang, whose -Wconversion also means -Wsign-conversion (gcc's
+# does not, for C++): keep the same set of warnings as the gcc builds.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  target_compile_options(ff_warnings INTERFACE -Wno-sign-conversion)
+endif()
 
 # The rules of the control core: no exceptions, no RTTI, no Eigen heap.
 add_library(ff_firmware_rules INTERFACE)
@@ -37,4 +63,8 @@ endif()
 if(FF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(FF_BUILD_TOOLS AND (FF_BUILD_FUZZERS OR FF_FUZZ_REPLAY))
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

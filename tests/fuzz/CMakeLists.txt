@@ -1,0 +1,32 @@
+# libFuzzer harnesses for every decoder and parser of hostile input (issue 6): CAN frames into the
+# CANopen master and into a drive emulator's NMT slave and SDO server, the CANopen codec, the
+# candump log reader, the scenario YAML and URDF loaders. Each harness checks properties, not only
+# that it does not crash (see the comment at the top of each file).
+#
+#   FF_BUILD_FUZZERS=ON (clang): fuzz_<name>, a libFuzzer binary; tools/ci/fuzz.sh runs each for a
+#                               fixed time on tests/fuzz/corpus/<name>.
+#   FF_FUZZ_REPLAY=ON:           fuzz_<name>, the harness with replay_main.cpp; ctest runs the corpus
+#                               (seeds and the inputs of fixed findings) once (label fuzz).
+set(FF_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
+
+function(ff_add_fuzzer NAME)
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${NAME} ${F_SOURCES})
+  target_link_libraries(${NAME} PRIVATE ${F_LIBS} ff_warnings)
+  target_include_directories(${NAME} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(FF_BUILD_FUZZERS)
+    target_link_options(${NAME} PRIVATE -fsanitize=fuzzer)
+  else()
+    target_sources(${NAME} PRIVATE replay_main.cpp)
+  endif()
+  add_test(NAME ${NAME}.corpus COMMAND ${NAME} ${FF_FUZZ_CORPUS}/${NAME})
+  set_tests_properties(${NAME}.corpus PROPERTIES LABELS fuzz)
+endfunction()
+
+ff_add_fuzzer(fuzz_canopen_codec SOURCES fuzz_canopen_codec.cpp LIBS ff_canopen_protocol)
+ff_add_fuzzer(fuzz_canopen_master SOURCES fuzz_canopen_master.cpp LIBS ff_firmware)
+ff_add_fuzzer(fuzz_drive_slave SOURCES fuzz_drive_slave.cpp LIBS ff_emulators)
+ff_add_fuzzer(fuzz_candump SOURCES fuzz_candump.cpp LIBS ff_candump)
+ff_add_fuzzer(fuzz_scenario_loader SOURCES fuzz_scenario_loader.cpp LIBS ff_description)
+target_compile_definitions(fuzz_scenario_loader PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ff_add_fuzzer(fuzz_urdf_loader SOURCES fuzz_urdf_loader.cpp LIBS ff_description)

@@ -1,0 +1,168 @@
+#!/usr/bin/env python3
+"""Writes the seed corpus of the fuzz harnesses (tests/fuzz/corpus/<harness>/seed-*) from the
+repository's own files and from the candump log of a real run.
+
+    build/host/tools/freefloat/freefloat run sim/scenarios/paper.yaml --mode velocity \
+        --bus virtual --out out/seed-run
+    tests/fuzz/make_seeds.py out/seed-run/candump.log
+
+The log's frames become the binary inputs of the CAN harnesses (the formats are those of the
+harnesses' readers: tests/fuzz/fuzz_common.hpp read_frame(), and the op codes at the end of each
+harness); its first lines are a seed of the candump reader. The scenario and URDF seeds are copies
+of sim/scenarios, sim/robots and the description tests' data. Inputs of fixed findings
+(corpus/<harness>/regression-*) are not touched.
+"""
+import pathlib
+import re
+import shutil
+import struct
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CORPUS = ROOT / "tests" / "fuzz" / "corpus"
+LINE = re.compile(r"^\((\d+)\.(\d+)\)\s+(\S+)\s+([0-9A-Fa-f]+)#([0-9A-Fa-f]*)\s*$")
+
+
+def read_log(path, limit=None):
+    frames = []
+    for line in pathlib.Path(path).read_text().splitlines():
+        m = LINE.match(line)
+        if not m:
+            continue
+        t_us = int(m.group(1)) * 1_000_000 + int(m.group(2))
+        frames.append((t_us, int(m.group(4), 16), bytes.fromhex(m.group(5))))
+        if limit and len(frames) >= limit:
+            break
+    return frames
+
+
+def frame_bytes(can_id, data):
+    """fuzz_common.hpp read_frame(): u16 id (11 bits, no flags), length, data."""
+    return struct.pack("<HB", can_id & 0x7FF, len(data)) + data
+
+
+def from_master(can_id):
+    return can_id == 0x000 or can_id == 0x080 or 0x601 <= can_id <= 0x67F or 0x201 <= can_id <= 0x57F
+
+
+def write(harness, name, data):
+    d = CORPUS / harness
+    d.mkdir(parents=True, exist_ok=True)
+    (d / name).write_bytes(data)
+
+
+def codec_seeds(frames):
+    kinds = {}
+    for _, can_id, data in frames:  # one frame of every COB-ID and length
+        kinds.setdefault((can_id, len(data)), data)
+    out = b"".join(b"\x00" + frame_bytes(i, d) for (i, _), d in sorted(kinds.items()))
+    write("fuzz_canopen_codec", "seed-real-frames", out)
+    # The SDO/EMCY/statusword encoders (op 0x80): node, index, sub, value, size, state, extra bits.
+    enc = b""
+    for node, index, sub, value, size, state in [(1, 0x6060, 0, 9, 1, 4), (32, 0x1017, 0, 100, 2, 1),
+                                                 (3, 0x1A00, 1, 0x606C0020, 4, 7), (127, 0x1000, 0, 0x20192, 3, 0)]:
+        enc += b"\x80" + struct.pack("<BHBIBBH", node, index, sub, value, size - 1, state, 0xFF90)
+    write("fuzz_canopen_codec", "seed-encoders", enc)
+
+
+def master_seeds(frames):
+    """fuzz_canopen_master.cpp: head (bit 0 torque, bit 1 script off), snapshot, then ops."""
+    POLL, CYCLE, READ, WRITE, BEGIN = 0x06, 0x07, 0x08, 0x09, 0x0E
+    # 1. The real start-up replies, script off, from the first copy (NMT reset sent): every frame
+    #    the nodes sent, a poll at every new millisecond.
+    ops, last_ms = b"", None
+    for t_us, can_id, data in frames:
+        if from_master(can_id):
+            continue
+        if last_ms is not None and t_us // 1000 != last_ms:
+            ops += bytes([POLL, 100])
+        last_ms = t_us // 1000
+        ops += b"\x00" + frame_bytes(can_id, data)
+        if len(ops) > 3000:
+            break
+    write("fuzz_canopen_master", "seed-startup-replies", bytes([0x02, 1]) + ops + bytes([POLL, 100, READ]))
+    # 2. Operational (the last copy, measurements ready): the run's cycles as they came, each one
+    #    begin_cycle, the nodes' frames of that cycle, poll, read, write.
+    syncs = [k for k, (_, i, _) in enumerate(frames) if i == 0x080]
+    run = frames[syncs[len(syncs) // 2]:] if syncs else []
+    ops, cycles = b"", 0
+    for _, can_id, data in run:
+        if can_id == 0x080:
+            if cycles:
+                ops += bytes([POLL, 100, READ, WRITE, 0x90, 0x70, 0x81])
+            ops += bytes([BEGIN])
+            cycles += 1
+            if cycles > 24:
+                break
+        elif not from_master(can_id):
+            ops += b"\x00" + frame_bytes(can_id, data)
+    write("fuzz_canopen_master", "seed-operational-cycles", bytes([0x00, 0x00]) + ops)
+    # 3. Scripted cycles with a time jump (heartbeat loss), a disable and a stop.
+    write("fuzz_canopen_master", "seed-scripted",
+          bytes([0x00, 0x00] + [CYCLE | 0x10, READ] * 12 + [0x0A, 0x00, 0x01, CYCLE, READ, 0x0B | 0x10, 0x0B, POLL, 0]))
+    write("fuzz_canopen_master", "seed-torque-scripted", bytes([0x01, 0x00] + [CYCLE | 0x10, READ, WRITE | 0x10, 0x80, 0x81, 0x7F] * 10))
+
+
+def slave_seeds(frames):
+    """fuzz_drive_slave.cpp: head (bit 0 encoder velocity, bit 1 boot later), then ops."""
+    ops = b""
+    for _, can_id, data in frames:
+        if can_id in (0x000, 0x080, 0x601, 0x201, 0x301):
+            ops += b"\x00" + frame_bytes(can_id, data)
+        if can_id == 0x080:
+            ops += b"\x04" + struct.pack("<HHH", 785, 100, 50)  # a measurement after each SYNC
+        if len(ops) > 3500:
+            break
+    write("fuzz_drive_slave", "seed-master-frames", b"\x00" + ops + b"\x05\xE8\x03" * 3)
+    write("fuzz_drive_slave", "seed-boot-later-fault", b"\x03" + b"\x00" + frame_bytes(0x601, bytes(8)) + b"\x07" +
+          b"\x06\x10\x23" + b"\x05\x10\x27")
+
+
+def candump_seeds(log_path):
+    lines = pathlib.Path(log_path).read_text().splitlines()[:120]
+    write("fuzz_candump", "seed-real-log", ("\n".join(lines) + "\n").encode())
+    write("fuzz_candump", "seed-formats", b"".join(l.encode() + b"\n" for l in [
+        "(1436509053.249713) vcan0 123#DEADBEEF",
+        "(1436509053.249713) vcan0 12345678#00 T",
+        "(1436509053.249713) can1 701#R R",
+        "(1436509053.249713) vcan0 123#R8",
+        "(1436509053.249713) vcan0 123##1DEADBEEF",
+        "(1436509053.249713) vcan0 20000004#0004000000000000",
+        "(0000000001.000055) vcan0 080#",
+        "",
+        "(1.5) vcan0 1FFFFFFF##3A",
+        "(1436509053.249713) vcan0 123#11.22.33.44.55.66.77.88_9",
+        "(1436509053.123456789) vcan0 7FF#0102030405060708",
+    ]))
+
+
+def copy_files(harness, paths):
+    for p in paths:
+        shutil.copyfile(p, CORPUS / harness / f"seed-{p.parent.name}-{p.name}")
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    log = sys.argv[1]
+    frames = read_log(log, limit=20000)
+    if not frames:
+        sys.exit(f"{log}: no candump lines")
+    for d in CORPUS.glob("*/seed-*"):
+        d.unlink()
+    codec_seeds(frames)
+    master_seeds(frames)
+    slave_seeds(frames)
+    candump_seeds(log)
+    (CORPUS / "fuzz_scenario_loader").mkdir(parents=True, exist_ok=True)
+    copy_files("fuzz_scenario_loader", sorted((ROOT / "sim" / "scenarios").glob("*.yaml")))
+    (CORPUS / "fuzz_urdf_loader").mkdir(parents=True, exist_ok=True)
+    copy_files("fuzz_urdf_loader", sorted((ROOT / "sim" / "robots").glob("*.urdf")) +
+               sorted((ROOT / "tests" / "unit" / "description" / "data").iterdir()))
+    for h in sorted(CORPUS.iterdir()):
+        files = list(h.iterdir())
+        print(f"{h.name}: {len(files)} files, {sum(f.stat().st_size for f in files)} bytes")
+
+
+if __name__ == "__main__":
+    main()
