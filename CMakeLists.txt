@@ -29,6 +29,11 @@ option(FF_FUZZ_REPLAY "Replay the fuzz corpus through the harnesses as ctest tes
 if(FF_SANITIZE)
   add_compile_options(-fsanitize=${FF_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${FF_SANITIZE})
+  # UBSan's vptr check needs the dynamic type's RTTI, which firmware/ (-fno-rtti) does not emit:
+  # every virtual call from host code into the master or the executive would be reported.
+  if(FF_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize=vptr)
+  endif()
 endif()
 if(FF_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

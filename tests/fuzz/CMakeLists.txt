@@ -27,6 +27,10 @@ ff_add_fuzzer(fuzz_canopen_codec SOURCES fuzz_canopen_codec.cpp LIBS ff_canopen_
 ff_add_fuzzer(fuzz_canopen_master SOURCES fuzz_canopen_master.cpp LIBS ff_firmware)
 ff_add_fuzzer(fuzz_drive_slave SOURCES fuzz_drive_slave.cpp LIBS ff_emulators)
 ff_add_fuzzer(fuzz_candump SOURCES fuzz_candump.cpp LIBS ff_candump)
-ff_add_fuzzer(fuzz_scenario_loader SOURCES fuzz_scenario_loader.cpp LIBS ff_description)
+ff_add_fuzzer(fuzz_scenario_loader SOURCES fuzz_scenario_loader.cpp LIBS ff_description ff_hal)
 target_compile_definitions(fuzz_scenario_loader PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-ff_add_fuzzer(fuzz_urdf_loader SOURCES fuzz_urdf_loader.cpp LIBS ff_description)
+ff_add_fuzzer(fuzz_urdf_loader SOURCES fuzz_urdf_loader.cpp LIBS ff_description ff_hal)
+add_test(NAME fuzz_urdf_loader.deep_nesting
+  COMMAND ${CMAKE_COMMAND} -DHARNESS=$<TARGET_FILE:fuzz_urdf_loader> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/deep.urdf
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/deep_xml.cmake)
+set_tests_properties(fuzz_urdf_loader.deep_nesting PROPERTIES LABELS fuzz)

@@ -41,7 +41,7 @@ ff_install_missing
 ff_stage fuzz-build
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-cmake -S "$FF_ROOT" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
+cmake -S "$FF_ROOT" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCMAKE_CXX_COMPILER=clang++-14 \
   "${launcher[@]}" -DFF_BUILD_FUZZERS=ON -DFF_SANITIZE=address,undefined -DFF_BUILD_TESTS=OFF >/dev/null
 cmake --build "$build" -j "$jobs" --target "${harnesses[@]}"
 

@@ -41,7 +41,8 @@ configure() {  # configure DIR SANITIZERS [cmake args...]
   if command -v ccache >/dev/null; then
     launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
   fi
-  cmake -S "$FF_ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
+  # -O1 with assertions (Eigen's included): the usual sanitizer build, quicker to compile than -O2.
+  cmake -S "$FF_ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCMAKE_CXX_COMPILER=clang++-14 \
     "${launcher[@]}" -DFF_SANITIZE="$san" "$@" >/dev/null
 }
 
