@@ -387,10 +387,16 @@ void CanopenMaster<N>::handle_nav(int frame, const hal::CanFrame& f, std::uint64
   const double x = nav_pose_raw_[3] * co::kNavQuaternionPerUnit;
   const double y = nav_pose_raw_[4] * co::kNavQuaternionPerUnit;
   const double z = nav_pose_raw_[5] * co::kNavQuaternionPerUnit;
-  const double w2 = 1.0 - x * x - y * y - z * z;
-  s.attitude_wxyz = {w2 > 0.0 ? std::sqrt(w2) : 0.0, x, y, z};
+  // A unit quaternion has x² + y² + z² <= 1. Frames beyond that (by more than their quantization)
+  // do not hold a rotation: the sample is invalid. Either way the attitude handed out is a unit
+  // quaternion, as hal::BaseNavState promises.
+  const double v2 = x * x + y * y + z * z;
+  const double w2 = 1.0 - v2;
+  const double scale = w2 < 0.0 ? 1.0 / std::sqrt(v2) : 1.0;
+  const bool not_rotation = v2 > 1.0 + 1e-6;
+  s.attitude_wxyz = {w2 > 0.0 ? std::sqrt(w2) : 0.0, x * scale, y * scale, z * scale};
   s.stamp_ns = nav_sample_ns_;
-  s.health = (nav_flags_ & co::kNavFlagInvalid) ? hal::NavHealth::kInvalid : hal::NavHealth::kOk;
+  s.health = ((nav_flags_ & co::kNavFlagInvalid) || not_rotation) ? hal::NavHealth::kInvalid : hal::NavHealth::kOk;
   nav_ = s;
   ++counters_.nav_samples;
 }
