@@ -47,6 +47,12 @@ constexpr std::uint32_t kCobIdWritableBits = co::kPdoInvalidBit | 0x40000000u | 
 constexpr std::uint32_t kCobIdExtendedBit = 0x20000000u;
 
 bool pdo_valid(std::uint32_t cob_id) { return (cob_id & co::kPdoInvalidBit) == 0; }
+// CiA 301, "restricted CAN-IDs": NMT, the node-guarding/heartbeat, SDO and LSS ranges. A PDO on
+// one of them would pose as another service (a TPDO on 0x000 is an NMT command to every node).
+bool restricted_can_id(std::uint32_t id) {
+  return id <= 0x07Fu || (id >= 0x101u && id <= 0x180u) || (id >= 0x581u && id <= 0x5FFu) ||
+         (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
+}
 bool transmission_type_ok(std::uint32_t t) { return t <= 240u || t == 0xFEu || t == 0xFFu; }
 
 // The PDO number 0..1 of a communication/mapping index with the given base, or -1.
@@ -331,6 +337,7 @@ std::uint32_t Cia402Drive::pdo_write(std::uint16_t index, std::uint8_t sub, std:
         if ((value & kCobIdExtendedBit) != 0 || (value & ~kCobIdWritableBits) != 0) return co::sdo::kAbortValueRange;
         const bool becomes_valid = pdo_valid(value);
         const std::uint32_t can_id = value & hal::CanFrame::kStandardMask;
+        if (becomes_valid && restricted_can_id(can_id)) return co::sdo::kAbortValueRange;
         if (valid && becomes_valid && can_id != (*cob_id & hal::CanFrame::kStandardMask))
           return co::sdo::kAbortDeviceState;  // the CAN-id of a valid PDO cannot change
         *cob_id = value;

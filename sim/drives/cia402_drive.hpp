@@ -37,7 +37,9 @@
 // counted from the first SYNC whose counter equals the SYNC start value (0: from the first SYNC),
 // 0xFE/0xFF = on change of the mapped data (checked at every publish() and tick()).
 // Mapping changes follow CiA 301: invalidate (COB-ID bit 31), sub0 = 0, entries, sub0 = n, revalidate.
-// The COB-ID's CAN-id and the SYNC start value can only change while the PDO is invalid.
+// The COB-ID's CAN-id and the SYNC start value can only change while the PDO is invalid; a valid
+// COB-ID on a CAN-ID that CiA 301 restricts (0x000-0x07F, 0x101-0x180, SDO, 0x6E0-0x6FF, 0x701-) is
+// refused with 0x06090030.
 //
 // Power state machine (CiA 402), on every controlword write (SDO or RPDO): Not ready → Switch on
 // disabled at boot; 0x06 → Ready to switch on; 0x07 → Switched on; 0x0F → Operation enabled (one
