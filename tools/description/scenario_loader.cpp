@@ -159,8 +159,11 @@ class Reader {
 bool whole_multiple(double a, double b, long& ratio) {
   const double r = a / b;
   const double n = std::round(r);
+  // Beyond 2^53 a double has no fractional part to check (and past 9.2e18, or inf, `long` cannot
+  // hold the ratio: the conversion would be undefined).
+  if (!(n >= 1.0 && n <= 9007199254740992.0)) return false;
   ratio = static_cast<long>(n);
-  return n >= 1.0 && std::abs(r - n) <= 1e-9 * n;
+  return std::abs(r - n) <= 1e-9 * n;
 }
 
 void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path& yaml_path,

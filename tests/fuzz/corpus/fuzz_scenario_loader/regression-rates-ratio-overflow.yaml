@@ -1,0 +1,48 @@
+# The paper scenario (issue 2, "The paper scenario"): the 3-link planar robot holding a 100 kg
+# object moves the object's CoM (the point of interest, Sigma_E) in a straight line by
+# (-1.5, +1.5, 0) m in Sigma_I over 10 s with quintic time scaling, holding its orientation.
+# Torque input; `freefloat run --mode velocity` switches to velocity input (ideal drive).
+name: paper
+robot: ../robots/paper_planar.urdf   # relative to this file
+end_effector: poi                    # URDF link whose frame is Sigma_E
+
+initial:
+  base_position: [0, 0, 0]           # origin of Sigma_B in Sigma_I, m (base CoM at the origin)
+  base_attitude_wxyz: [1, 0, 0, 0]   # Sigma_B aligned with Sigma_I
+  q_deg: [45, -90, 45]
+  dq: [0, 0, 0]                      # rad/s; the base twist makes the total momentum zero
+
+path:
+  displacement: [-1.5, 1.5, 0]       # m, Sigma_I
+  duration: 10                       # t_f, s
+  orientation: hold                  # omega_Ed = 0
+
+gains:                               # Eq. (2), as in the paper
+  kp: 50000
+  ko: 50000
+  k_lv: [5000, 5000, 5000]           # diag(K_LV)
+  k_av: [5000, 5000, 5000]           # diag(K_AV)
+  alpha_l: 0.8
+  alpha_a: 0.8
+  beta_l: 0.3
+  beta_a: 0.3
+
+rates:
+  outer_period: 1e300                 # T, s (Eq. (2))
+  inner_period: 1e-300                # T1, s (Eq. (5)); T = 10 T1
+  physics_dt: 1.0e-4                 # RK4 step, s
+
+mode: torque                         # torque | velocity
+
+drives:
+  velocity_drive: ideal              # ideal | pi (used in velocity mode)
+  torque_limit: [1.0e5, 1.0e5, 1.0e5]  # N m, generous (the URDF effort limits)
+  # PI velocity loop (velocity_drive: pi, or `freefloat run --drive pi`), at the physics rate.
+  # Eq. (5) assumes the drive realises each 1 ms velocity step, so the loop's bandwidth must be
+  # about 1/T1: kp = 1000 rad/s x H*_ii at q0 (H* diag = 1441, 1204, 420 kg m^2), ki = 50 kp.
+  # Measured: at 200 rad/s the arm falls behind and diverges; at 3000 rad/s the 10 kHz discrete
+  # loop is unstable on H*'s smallest eigenvalue (109 kg m^2).
+  pi_kp: [1.441e6, 1.204e6, 4.20e5]  # N m s/rad
+  pi_ki: [7.205e7, 6.02e7, 2.10e7]   # N m/rad
+
+duration: 15                         # simulated time, s
