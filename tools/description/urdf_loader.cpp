@@ -56,6 +56,53 @@ struct Frame {
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
 };
 
+// TinyXML and urdfdom parse nested elements by recursion, one stack frame per level: a file of
+// nothing but nested tags overflows the stack. A URDF is a handful of levels deep; refuse anything
+// deeper than this before parsing.
+constexpr std::size_t kMaxXmlDepth = 100;
+
+// The deepest element nesting of an XML text, from its tags alone (comments, CDATA sections,
+// declarations and processing instructions skipped; quoted attribute values may hold '<', '>' and
+// '/'). One pass, no recursion.
+std::size_t xml_depth(const std::string& t) {
+  std::size_t depth = 0, deepest = 0;
+  const auto skip_to = [&t](std::size_t from, const char* end) {
+    const std::size_t e = t.find(end, from);
+    return e == std::string::npos ? t.size() : e + std::char_traits<char>::length(end) - 1;
+  };
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (t[i] != '<') continue;
+    if (t.compare(i, 4, "<!--") == 0) {
+      i = skip_to(i + 4, "-->");
+    } else if (t.compare(i, 9, "<![CDATA[") == 0) {
+      i = skip_to(i + 9, "]]>");
+    } else if (i + 1 < t.size() && (t[i + 1] == '!' || t[i + 1] == '?')) {
+      i = skip_to(i + 2, ">");
+    } else {
+      const bool closing = i + 1 < t.size() && t[i + 1] == '/';
+      char quote = 0;
+      std::size_t j = i + 1;
+      for (; j < t.size(); ++j) {
+        if (quote != 0) {
+          if (t[j] == quote) quote = 0;
+        } else if (t[j] == '"' || t[j] == '\'') {
+          quote = t[j];
+        } else if (t[j] == '>') {
+          break;
+        }
+      }
+      if (j >= t.size()) break;  // an unterminated tag: the parser will say so
+      if (closing) {
+        if (depth > 0) --depth;
+      } else if (t[j - 1] != '/') {
+        deepest = std::max(deepest, ++depth);
+      }
+      i = j;
+    }
+  }
+  return deepest;
+}
+
 Frame compose(const Frame& a, const Frame& b) {  // a ∘ b: b expressed in a's parent
   Frame c;
   c.R = a.R * b.R;
@@ -232,6 +279,10 @@ class Loader {
       if (first == std::string::npos) return not_urdf("the file is empty");
       if (text[first] != '<') {
         return not_urdf("not an XML document (a URDF file starts with '<')");
+      }
+      if (const std::size_t depth = xml_depth(text); depth > kMaxXmlDepth) {
+        return not_urdf("elements nested " + std::to_string(depth) + " deep (at most " +
+                        std::to_string(kMaxXmlDepth) + ")");
       }
       TiXmlDocument doc;
       doc.Parse(text.c_str());
