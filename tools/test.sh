@@ -17,4 +17,6 @@ ff_stage vcan
 bash "$FF_ROOT/tools/vcan/run_vcan_tests.sh" "$FF_BUILD"
 ff_stage targets
 FF_HOST_BUILD="$FF_BUILD" bash "$FF_ROOT/tools/targets/ci_targets.sh"
+ff_stage sanitizers; bash "$FF_ROOT/tools/ci/sanitizers.sh" asan tsan  # ASan+UBSan suite, TSan on the threads
+ff_stage fuzz; bash "$FF_ROOT/tools/ci/fuzz.sh"  # six libFuzzer harnesses, 8 s each
 ff_stage

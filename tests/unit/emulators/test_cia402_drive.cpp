@@ -190,6 +190,14 @@ TEST_F(DriveTest, PdoRemappingProcedureToTheProfileAndItsAborts) {
   // Transmission types 241..253 are not supported; an extended COB-ID neither.
   EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoTransmissionTypeSub, 241, 1), co::sdo::kAbortValueRange);
   EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoCobIdSub, 0xA0000181u, 4), co::sdo::kAbortValueRange);
+  // A valid PDO on a CiA 301 restricted CAN-ID (NMT, SDO, heartbeat ranges) is refused; invalid it
+  // may hold any (found by fuzz_drive_slave: a TPDO sent as an NMT command).
+  for (const std::uint32_t id : {0x000u, 0x07Fu, 0x101u, 0x180u, 0x581u, 0x601u, 0x6E0u, 0x701u, 0x7FFu}) {
+    EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoCobIdSub, id, 4), co::sdo::kAbortValueRange) << id;
+    EXPECT_EQ(sdo_.write(obj::kRpdoCommunication, co::kPdoCobIdSub, id, 4), co::sdo::kAbortValueRange) << id;
+    EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoCobIdSub, co::kPdoInvalidBit | id, 4), 0u) << id;
+  }
+  EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoCobIdSub, co::kPdoInvalidBit | co::tpdo_id(1, kNode), 4), 0u);
 
   // The whole procedure for all four PDOs, as the master does it.
   ASSERT_EQ(configure_profile(sdo_, kNode, kJoint, true), 0u);
