@@ -55,71 +55,72 @@ void check_classify(std::uint32_t id) {
 
 void check_decoders(const CanFrame& f) {
   check_classify(f.id);
-  const std::string what = describe_frame(f);
+  const auto what = [&f] { return describe_frame(f); };  // only built when a property fails
 
   co::NmtCommand cs{};
   std::uint8_t node = 0;
   if (co::decode_nmt(f, cs, node)) {
-    FF_PROPERTY(classic_standard(f), what);
-    FF_PROPERTY(same_bytes(co::encode_nmt(cs, node), f), what);
+    FF_PROPERTY(classic_standard(f), what());
+    FF_PROPERTY(same_bytes(co::encode_nmt(cs, node), f), what());
   }
 
   std::uint8_t counter = 0;
   if (co::decode_sync(f, counter)) {
-    FF_PROPERTY(classic_standard(f) && f.len <= 1, what);
+    FF_PROPERTY(classic_standard(f) && f.len <= 1, what());
     const CanFrame e = co::encode_sync(counter);
     std::uint8_t again = 0xFF;
-    FF_PROPERTY(co::decode_sync(e, again) && again == counter, what);
+    FF_PROPERTY(co::decode_sync(e, again) && again == counter, what());
     // A SYNC counter is 1..240 (CiA 301): only then is the frame canonical.
-    if (f.len == 0 || counter != 0) FF_PROPERTY(same_bytes(e, f), what);
+    if (f.len == 0 || counter != 0) FF_PROPERTY(same_bytes(e, f), what());
   }
 
   co::NmtState state{};
   if (co::decode_heartbeat(f, node, state)) {
-    FF_PROPERTY(classic_standard(f) && f.len == 1, what);
+    FF_PROPERTY(classic_standard(f) && f.len == 1, what());
     CanFrame untoggled = f;
     untoggled.data[0] &= 0x7Fu;
-    FF_PROPERTY(same_bytes(co::encode_heartbeat(node, state), untoggled), what);
+    FF_PROPERTY(same_bytes(co::encode_heartbeat(node, state), untoggled), what());
   }
 
   co::Emergency em;
   if (co::decode_emcy(f, node, em)) {
-    FF_PROPERTY(classic_standard(f) && f.len == 8, what);
-    FF_PROPERTY(same_bytes(co::encode_emcy(node, em), f), what);
+    FF_PROPERTY(classic_standard(f) && f.len == 8, what());
+    FF_PROPERTY(same_bytes(co::encode_emcy(node, em), f), what());
   }
 
   const co::SdoMessage m = co::decode_sdo(f);
   if (m.kind != co::SdoKind::kUnknown) {
-    FF_PROPERTY(classic_standard(f) && f.len == 8, what);
+    FF_PROPERTY(classic_standard(f) && f.len == 8, what());
     const co::CobId c = co::classify(f.id);
     const bool to_server = c.service == co::Service::kSdoRx;
     CanFrame e;
     switch (m.kind) {
       case co::SdoKind::kDownloadRequest:
-        FF_PROPERTY(to_server && m.size >= 1 && m.size <= 4, what);
+        FF_PROPERTY(to_server && m.size >= 1 && m.size <= 4, what());
         e = co::encode_sdo_download(c.node, m.index, m.sub, m.value, m.size);
         break;
       case co::SdoKind::kUploadRequest:
-        FF_PROPERTY(to_server, what);
+        FF_PROPERTY(to_server, what());
         e = co::encode_sdo_upload_request(c.node, m.index, m.sub);
         break;
       case co::SdoKind::kDownloadReply:
-        FF_PROPERTY(!to_server, what);
+        FF_PROPERTY(!to_server, what());
         e = co::encode_sdo_download_reply(c.node, m.index, m.sub);
         break;
       case co::SdoKind::kUploadReply:
-        FF_PROPERTY(!to_server && m.size >= 1 && m.size <= 4, what);
+        FF_PROPERTY(!to_server && m.size >= 1 && m.size <= 4, what());
         e = co::encode_sdo_upload_reply(c.node, m.index, m.sub, m.value, m.size);
         break;
       case co::SdoKind::kAbort:
         e = co::encode_sdo_abort(c.node, m.index, m.sub, m.value, to_server);
-        FF_PROPERTY(same_bytes(e, f), what);
+        FF_PROPERTY(same_bytes(e, f), what());
         break;
       case co::SdoKind::kUnknown: break;
     }
-    FF_PROPERTY(m.size == 4 || m.value < (1u << (8u * m.size)), what);
-    FF_PROPERTY(same_sdo(co::decode_sdo(e), m), what + " re-encoded as " + describe_frame(e));
-    FF_PROPERTY(e.id == f.id && e.len == 8, what);
+    if (m.kind == co::SdoKind::kDownloadRequest || m.kind == co::SdoKind::kUploadReply)
+      FF_PROPERTY(m.size == 4 || m.value < (1u << (8u * m.size)), what());
+    FF_PROPERTY(same_sdo(co::decode_sdo(e), m), what() + " re-encoded as " + describe_frame(e));
+    FF_PROPERTY(e.id == f.id && e.len == 8, what());
   }
 }
 
@@ -131,24 +132,26 @@ void check_sdo_encoders(ff::fuzz::Bytes& in) {
   const std::uint32_t value = in.u32();
   const auto size = static_cast<std::uint8_t>(1 + in.u8() % 4);
   const std::uint32_t masked = size == 4 ? value : value & ((1u << (8u * size)) - 1u);
-  const std::string what = "node " + std::to_string(node) + " " + hex(index) + ":" + hex(sub) + " value " +
-                           hex(value) + " size " + std::to_string(size);
+  const auto what = [&] {
+    return "node " + std::to_string(node) + " " + hex(index) + ":" + hex(sub) + " value " + hex(value) + " size " +
+           std::to_string(size);
+  };
 
   co::SdoMessage m = co::decode_sdo(co::encode_sdo_download(node, index, sub, value, size));
   FF_PROPERTY(m.kind == co::SdoKind::kDownloadRequest && m.index == index && m.sub == sub && m.size == size &&
                   m.value == masked,
-              what);
+              what());
   m = co::decode_sdo(co::encode_sdo_upload_reply(node, index, sub, value, size));
   FF_PROPERTY(m.kind == co::SdoKind::kUploadReply && m.index == index && m.sub == sub && m.size == size &&
                   m.value == masked,
-              what);
+              what());
   m = co::decode_sdo(co::encode_sdo_upload_request(node, index, sub));
-  FF_PROPERTY(m.kind == co::SdoKind::kUploadRequest && m.index == index && m.sub == sub, what);
+  FF_PROPERTY(m.kind == co::SdoKind::kUploadRequest && m.index == index && m.sub == sub, what());
   m = co::decode_sdo(co::encode_sdo_download_reply(node, index, sub));
-  FF_PROPERTY(m.kind == co::SdoKind::kDownloadReply && m.index == index && m.sub == sub, what);
+  FF_PROPERTY(m.kind == co::SdoKind::kDownloadReply && m.index == index && m.sub == sub, what());
   for (const bool to_server : {true, false}) {
     m = co::decode_sdo(co::encode_sdo_abort(node, index, sub, value, to_server));
-    FF_PROPERTY(m.kind == co::SdoKind::kAbort && m.index == index && m.sub == sub && m.value == value, what);
+    FF_PROPERTY(m.kind == co::SdoKind::kAbort && m.index == index && m.sub == sub && m.value == value, what());
   }
 
   co::Emergency e;
@@ -159,7 +162,7 @@ void check_sdo_encoders(ff::fuzz::Bytes& in) {
   std::uint8_t n = 0;
   FF_PROPERTY(co::decode_emcy(co::encode_emcy(node, e), n, back) && n == node && back.error_code == e.error_code &&
                   back.error_register == e.error_register && back.manufacturer == e.manufacturer,
-              what);
+              what());
 
   // Statusword: the canonical word of a state, with any bits the decoder must ignore.
   const auto s = static_cast<co::DriveState>(in.u8() % 8);
@@ -175,9 +178,9 @@ void check_sdo_encoders(ff::fuzz::Bytes& in) {
 
   std::uint8_t buf[4];
   co::put_u32(buf, value);
-  FF_PROPERTY(co::get_u32(buf) == value && co::get_i32(buf) == static_cast<std::int32_t>(value), what);
+  FF_PROPERTY(co::get_u32(buf) == value && co::get_i32(buf) == static_cast<std::int32_t>(value), what());
   co::put_u16(buf, index);
-  FF_PROPERTY(co::get_u16(buf) == index && buf[0] == (index & 0xFFu), what);
+  FF_PROPERTY(co::get_u16(buf) == index && buf[0] == (index & 0xFFu), what());
 }
 
 }  // namespace

@@ -90,40 +90,40 @@ struct Monitor {
   std::size_t sent = 0;
 
   void check(const CanFrame& f) const {
-    const std::string what = "sent " + describe_frame(f) + " in phase " + std::to_string(static_cast<int>(phase_before));
-    FF_PROPERTY(classic_standard(f) && f.len <= 8, what);
+    const auto what = [&] { return "sent " + describe_frame(f) + " in phase " + std::to_string(static_cast<int>(phase_before)); };
+    FF_PROPERTY(classic_standard(f) && f.len <= 8, what());
     const co::CobId c = co::classify(f.can_id());
     const bool running = phase_before == MasterPhase::kOperational || master->phase() == MasterPhase::kOperational;
     switch (c.service) {
       case co::Service::kNmt: {
         co::NmtCommand cs{};
         std::uint8_t node = 0;
-        FF_PROPERTY(co::decode_nmt(f, cs, node) && node == 0, what);
-        FF_PROPERTY(cs == co::NmtCommand::kResetCommunication || cs == co::NmtCommand::kStart || cs == co::NmtCommand::kStop, what);
+        FF_PROPERTY(co::decode_nmt(f, cs, node) && node == 0, what());
+        FF_PROPERTY(cs == co::NmtCommand::kResetCommunication || cs == co::NmtCommand::kStart || cs == co::NmtCommand::kStop, what());
         break;
       }
       case co::Service::kSync: {
         std::uint8_t counter = 0;
-        FF_PROPERTY(co::decode_sync(f, counter) && counter >= 1 && counter <= co::kSyncCounterOverflow && running, what);
+        FF_PROPERTY(co::decode_sync(f, counter) && counter >= 1 && counter <= co::kSyncCounterOverflow && running, what());
         break;
       }
       case co::Service::kSdoRx: {
         const co::SdoMessage m = co::decode_sdo(f);
-        FF_PROPERTY(m.kind == co::SdoKind::kDownloadRequest || m.kind == co::SdoKind::kUploadRequest, what);
-        FF_PROPERTY((c.node >= 1 && c.node <= N) || c.node == co::kNavNode, what + ": to a node that is not ours");
-        FF_PROPERTY(phase_before != MasterPhase::kOperational && phase_before != MasterPhase::kFailed, what);
+        FF_PROPERTY(m.kind == co::SdoKind::kDownloadRequest || m.kind == co::SdoKind::kUploadRequest, what());
+        FF_PROPERTY((c.node >= 1 && c.node <= N) || c.node == co::kNavNode, what() + ": to a node that is not ours");
+        FF_PROPERTY(phase_before != MasterPhase::kOperational && phase_before != MasterPhase::kFailed, what());
         break;
       }
       case co::Service::kRpdo: {
-        FF_PROPERTY(c.node >= 1 && c.node <= N, what);
+        FF_PROPERTY(c.node >= 1 && c.node <= N, what());
         if (c.pdo == 1) {
-          FF_PROPERTY(running && (f.len == co::kRpdoVelocityLength || f.len == co::kRpdoTorqueLength), what);
+          FF_PROPERTY(running && (f.len == co::kRpdoVelocityLength || f.len == co::kRpdoTorqueLength), what());
         } else {  // disable_drives(): a shutdown controlword, whenever it is asked for
-          FF_PROPERTY(c.pdo == 2 && f.len == co::kRpdoControlwordLength && co::get_u16(&f.data[0]) == co::controlword::kShutdown, what);
+          FF_PROPERTY(c.pdo == 2 && f.len == co::kRpdoControlwordLength && co::get_u16(&f.data[0]) == co::controlword::kShutdown, what());
         }
         break;
       }
-      default: FF_PROPERTY(false, what + ": not a frame a master sends"); break;
+      default: FF_PROPERTY(false, what() + ": not a frame a master sends"); break;
     }
   }
 };

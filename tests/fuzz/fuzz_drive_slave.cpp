@@ -92,7 +92,7 @@ class Harness {
 
     port_.push(f);
     while (drive_->process_rx(now_)) drive_->publish(sample_, now_);
-    const std::string what = describe_frame(f);
+    const auto what = [&f] { return describe_frame(f); };
     check_sent_from(before);
 
     std::size_t answers = 0, bootups = 0;
@@ -106,12 +106,12 @@ class Harness {
       if (s.can_id() == co::heartbeat_id(kNode) && s.len == 1 && s.data[0] == 0x00) ++bootups;
     }
     FF_PROPERTY(answers == (answer_expected ? 1u : 0u),
-                what + ": " + std::to_string(answers) + " SDO answers, expected " + std::to_string(answer_expected));
+                what() + ": " + std::to_string(answers) + " SDO answers, expected " + std::to_string(answer_expected));
     if (answer != nullptr) {
-      FF_PROPERTY(std::memcmp(&answer->data[1], &f.data[1], 3) == 0, what + " answered for another object: " + describe_frame(*answer));
+      FF_PROPERTY(std::memcmp(&answer->data[1], &f.data[1], 3) == 0, what() + " answered for another object: " + describe_frame(*answer));
       const co::SdoMessage a = co::decode_sdo(*answer);
       FF_PROPERTY(a.kind == co::SdoKind::kUploadReply || a.kind == co::SdoKind::kDownloadReply || a.kind == co::SdoKind::kAbort,
-                  what + " answered with " + describe_frame(*answer));
+                  what() + " answered with " + describe_frame(*answer));
       if (f.data[0] == co::sdo::kUploadRequest && a.kind == co::SdoKind::kUploadReply && a.index == co::object::kStatusword &&
           a.sub == 0) {
         FF_PROPERTY(co::decode_statusword(static_cast<std::uint16_t>(a.value)) == drive_->drive_state(),
@@ -120,14 +120,14 @@ class Harness {
     }
     if (nmt_for_us) {
       switch (cs) {
-        case co::NmtCommand::kStart: FF_PROPERTY(drive_->nmt_state() == co::NmtState::kOperational, what); break;
-        case co::NmtCommand::kStop: FF_PROPERTY(drive_->nmt_state() == co::NmtState::kStopped, what); break;
+        case co::NmtCommand::kStart: FF_PROPERTY(drive_->nmt_state() == co::NmtState::kOperational, what()); break;
+        case co::NmtCommand::kStop: FF_PROPERTY(drive_->nmt_state() == co::NmtState::kStopped, what()); break;
         case co::NmtCommand::kEnterPreOperational:
-          FF_PROPERTY(drive_->nmt_state() == co::NmtState::kPreOperational, what);
+          FF_PROPERTY(drive_->nmt_state() == co::NmtState::kPreOperational, what());
           break;
         case co::NmtCommand::kResetNode:
         case co::NmtCommand::kResetCommunication:
-          FF_PROPERTY(bootups == 1 && drive_->nmt_state() == co::NmtState::kPreOperational, what + ": no boot-up message");
+          FF_PROPERTY(bootups == 1 && drive_->nmt_state() == co::NmtState::kPreOperational, what() + ": no boot-up message");
           break;
       }
     }
@@ -163,17 +163,17 @@ class Harness {
   void check_sent_from(std::size_t from) {
     for (std::size_t i = from; i < sent_.frames.size(); ++i) {
       const CanFrame& s = sent_.frames[i];
-      const std::string what = "sent " + describe_frame(s);
-      FF_PROPERTY(drive_->booted(), what + " before boot()");
-      FF_PROPERTY(classic_standard(s) && s.len <= 8, what);
+      const auto what = [&s] { return "sent " + describe_frame(s); };
+      FF_PROPERTY(drive_->booted(), what() + " before boot()");
+      FF_PROPERTY(classic_standard(s) && s.len <= 8, what());
       const std::uint32_t id = s.can_id();
       if (id == co::heartbeat_id(kNode)) {
-        FF_PROPERTY(s.len == 1 && (s.data[0] == 0x00 || s.data[0] == 0x04 || s.data[0] == 0x05 || s.data[0] == 0x7F), what);
+        FF_PROPERTY(s.len == 1 && (s.data[0] == 0x00 || s.data[0] == 0x04 || s.data[0] == 0x05 || s.data[0] == 0x7F), what());
       } else if (id == co::emcy_id(kNode) || id == co::sdo_tx_id(kNode)) {
-        FF_PROPERTY(s.len == 8, what);
+        FF_PROPERTY(s.len == 8, what());
       } else {
-        FF_PROPERTY(drive_->operational(), what + " while not operational");
-        FF_PROPERTY(!restricted_can_id(id), what + ": process data on a restricted CAN-ID (CiA 301)");
+        FF_PROPERTY(drive_->operational(), what() + " while not operational");
+        FF_PROPERTY(!restricted_can_id(id), what() + ": process data on a restricted CAN-ID (CiA 301)");
       }
     }
     // Bounded work: a frame or a step makes a handful of frames, not a flood.
