@@ -50,7 +50,7 @@ configure() {  # configure DIR SANITIZERS [cmake args...]
 asan_targets() {
   ninja -C "$asan_build" -t targets all | sed -n 's/^\([A-Za-z0-9_+.-]*\): phony$/\1/p' |
     grep -E '(_tests|^freefloat|^fuzz_)' | grep -vE '^(freefloat-microbench|freefloat-steps|freefloat-jitter)$' |
-    grep -vE '_vcan_tests$'
+    grep -vE '_vcan_tests$' | grep -v '^cmake_'
 }
 
 run_asan() {
