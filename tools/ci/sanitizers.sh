@@ -28,7 +28,6 @@ parts=("$@")
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}
-export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$FF_ROOT/tools/ci/lsan.supp:print_suppressions=0}
 if command -v llvm-symbolizer-14 >/dev/null; then
   export ASAN_SYMBOLIZER_PATH=${ASAN_SYMBOLIZER_PATH:-$(command -v llvm-symbolizer-14)}
   export TSAN_OPTIONS="$TSAN_OPTIONS:external_symbolizer_path=$(command -v llvm-symbolizer-14)"
@@ -77,7 +76,8 @@ run_vcan() {
   ff_stage asan-vcan
   [ -x "$asan_build/tests/vcan/paper_vcan_tests" ] || cmake --build "$asan_build" -j "$jobs" \
     --target socketcan_vcan_tests paper_vcan_tests freefloat freefloat-fw freefloat-sim
-  bash "$FF_ROOT/tools/vcan/run_vcan_tests.sh" "$asan_build" --timeout 1800
+  VCAN_PASS_ENV="ASAN_OPTIONS UBSAN_OPTIONS ASAN_SYMBOLIZER_PATH" \
+    bash "$FF_ROOT/tools/vcan/run_vcan_tests.sh" "$asan_build" --timeout 1800
 }
 
 ff_stage install
