@@ -37,6 +37,9 @@ struct Case {
   Expect expect;
   // Instead of an injected fault: a change to the scenario that the run runs into (a limit).
   std::function<void(description::Scenario&)> edit = nullptr;
+  // In velocity input, if different: the fault and the reaction.
+  std::string velocity_fault = "";
+  Expect velocity_expect = Expect::kSafeState;
 };
 
 FaultSpec spec(FaultType type, FaultTarget target, int joint = 0) {
@@ -92,9 +95,15 @@ std::vector<Case> cases() {
   // Limits: the run itself crosses them (no injection; the first sample beyond is caught in its
   // own frame, see FaultMonitor's unit tests; here: the reaction).
   c.push_back({"position_limit", FaultSpec{}, "position_limit", -1.0, Expect::kSafeState,
-               [](description::Scenario& s) { s.robot.joints[1].position_upper = s.initial.q[1] + 0.05; }});
+               [](description::Scenario& s) {
+                 s.robot.joints[1].position_lower = s.initial.q[1] - 0.05;
+                 s.robot.joints[1].position_upper = s.initial.q[1] + 0.05;
+               }});
+  // In torque input the joint runs past its velocity limit: safe hold. In velocity input the limit
+  // is also the command's: the command is clamped to it and flagged, and the joint never exceeds it.
   c.push_back({"velocity_limit", FaultSpec{}, "velocity_limit", -1.0, Expect::kSafeState,
-               [](description::Scenario& s) { s.robot.joints[0].velocity_limit = 0.1; }});
+               [](description::Scenario& s) { s.robot.joints[0].velocity_limit = 0.1; }, "command_saturated",
+               Expect::kDegraded});
   return c;
 }
 
@@ -132,7 +141,11 @@ class FaultMatrix : public ::testing::TestWithParam<std::tuple<int, Mode>> {};
 
 TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
   const auto [index, mode] = GetParam();
-  const Case c = cases()[static_cast<std::size_t>(index)];
+  Case c = cases()[static_cast<std::size_t>(index)];
+  if (mode == Mode::kVelocity && !c.velocity_fault.empty()) {
+    c.fault = c.velocity_fault;
+    c.expect = c.velocity_expect;
+  }
   const Outcome o = run_case(c, mode);
   const tools::RunResult& r = o.result;
   ASSERT_TRUE(r.ok) << r.error;
@@ -166,8 +179,9 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
   if (c.expect == Expect::kDegraded) {
     EXPECT_EQ(s.final_mode, "degraded");
     EXPECT_LT(s.safe_hold_frame, 0);
-    // Control went on: the tracking error stays what it is in the nominal run (max 15.5 mm).
-    EXPECT_LT(s.max_position_error, 0.016);
+    // Control went on: the tracking error stays what it is in the nominal run (max 15.5 mm), or,
+    // with a clamped command, bounded.
+    EXPECT_LT(s.max_position_error, c.edit ? 0.5 : 0.016);
     return;
   }
   // The safe state: safe hold, then the drives disabled, the joints at rest.
