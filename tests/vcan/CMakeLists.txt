@@ -22,3 +22,12 @@ target_compile_definitions(realtime_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_
   FF_FW_EXE="$<TARGET_FILE:freefloat-fw>" FF_SIM_EXE="$<TARGET_FILE:freefloat-sim>"
   FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
 add_dependencies(realtime_vcan_tests freefloat-fw freefloat-sim)
+
+# A subset of the fault matrix over vcan0 (drive fault with EMCY in both modes, a node that dies,
+# NaN navigation), two processes, the faults injected by freefloat-sim.
+ff_add_test(NAME fault_vcan_tests LABELS vcan WHOLE
+  SOURCES fault_vcan_test.cpp
+  LIBS ff_hal)
+target_compile_definitions(fault_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FF_FREEFLOAT_EXE="$<TARGET_FILE:freefloat>" FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
+add_dependencies(fault_vcan_tests freefloat freefloat-fw freefloat-sim)

@@ -25,6 +25,7 @@
 #include "ff/hal/log/candump.hpp"
 #include "ff/joint_counts.hpp"
 #include "model/free_floating_model.hpp"
+#include "fault_telemetry.hpp"
 #include "run_log.hpp"
 #include "setup.hpp"
 
@@ -134,6 +135,15 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
   bool running = false;
   long k = 0;
   const bool faults_injected = !scenario.faults.empty();
+  double first_fault_s = -1.0;
+  for (const sim::FaultSpec& f : scenario.faults)
+    if (first_fault_s < 0.0 || f.at_s < first_fault_s) first_fault_s = f.at_s;
+  FaultTelemetry telemetry(t1, first_fault_s);
+  RunSummary fault_summary;
+  if (std::string e; !o.telemetry_dir.empty() && (mkdir(o.telemetry_dir.c_str(), 0777), !telemetry.open(o.telemetry_dir, e))) {
+    std::fprintf(stderr, "freefloat-fw: error: %s\n", e.c_str());
+    return 2;
+  }
   enum class Next { kGoOn, kDone, kFailed };
   auto one_cycle = [&](long cycle) -> Next {
     t = t_start + static_cast<std::uint64_t>(cycle) * t1_ns;
@@ -169,6 +179,7 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
     }
     if (k == frames) return Next::kDone;
     exec->step();
+    telemetry.record<N>(exec->last_record(), exec->fault_log(), fault_summary);
     ++k;
     return Next::kGoOn;
   };
@@ -224,6 +235,17 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
     if (body.next == Next::kFailed) return 1;
   }
   master->stop_nodes();
+  if (!o.telemetry_dir.empty()) {
+    telemetry.finish(exec->counters(), exec->mode(), fault_summary);
+    const std::string path = o.telemetry_dir + "/fault_summary.json";
+    if (std::FILE* f = std::fopen(path.c_str(), "w"); f != nullptr) {
+      std::fprintf(f, "%s\n", fault_json(fault_summary, "").c_str());
+      std::fclose(f);
+    } else {
+      std::fprintf(stderr, "freefloat-fw: error: %s: cannot be written\n", path.c_str());
+      return 1;
+    }
+  }
   candump.close();
   std::printf("freefloat-fw: %ld cycles on %s (%s), start-up %llu ms, %llu SDO transfers, %llu cycles incomplete%s%s\n",
               k, o.interface_name.c_str(), o.realtime ? "real time" : "lockstep",
@@ -436,7 +458,7 @@ int launch_can_run(const std::string& exe_dir, const std::string& scenario_path,
   const pid_t fw = fork();
   if (fw == 0) {
     std::vector<const char*> args{"freefloat-fw", scenario_path.c_str(), "--mode", mode, "--bus", o.interface_name.c_str(),
-                                  "--timeout", timeout.c_str()};
+                                  "--timeout", timeout.c_str(), "--telemetry", o.out_dir.c_str()};
     if (!o.candump.empty()) {
       args.push_back("--candump");
       args.push_back(o.candump.c_str());

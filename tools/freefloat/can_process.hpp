@@ -21,6 +21,7 @@ struct CanProcessOptions {
   std::string interface_name = "vcan0";
   std::string out_dir;        // simulator: log.csv, skeleton.csv, summary.json
   std::string candump;        // firmware: every frame it sends and receives, candump -L format
+  std::string telemetry_dir;  // firmware: telemetry.csv, events.csv, fault_summary.json (empty: none)
   bool realtime = false;
   // firmware, real time (hal::rt runtime): SCHED_FIFO priority (0: SCHED_OTHER), CPU (-1: any),
   // and where its timing summary.json goes (empty: printed only)

@@ -65,6 +65,8 @@ int main(int argc, char** argv) {
   app.add_option("--ready-fd", o.ready_fd, "file descriptor to write 'ready' to once listening");
 #else
   app.add_option("--candump", o.candump, "write every frame sent and received to FILE (candump -L format)");
+  app.add_option("--telemetry", o.telemetry_dir, "write the executive's telemetry.csv, events.csv and "
+                                                 "fault_summary.json (fault protection) to DIR");
   app.add_flag("--realtime", o.realtime, "SYNC at absolute 1 ms deadlines instead of lockstep");
 #endif
   try {

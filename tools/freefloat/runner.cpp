@@ -89,6 +89,28 @@ const char* to_string(Bus b) {
   return "unknown";
 }
 
+std::string fault_json(const RunSummary& s, const std::string& indent) {
+  char buf[1024];
+  const char* in = indent.c_str();
+  std::snprintf(buf, sizeof buf,
+                "{\n%s  \"final_mode\": \"%s\",\n%s  \"telemetry_records\": %llu,\n"
+                "%s  \"telemetry_gaps\": %llu,\n%s  \"fault_events\": %llu,\n%s  \"fault_events_lost\": %llu,\n"
+                "%s  \"degraded_frame\": %lld,\n%s  \"safe_hold_frame\": %lld,\n%s  \"disabled_frame\": %lld,\n"
+                "%s  \"commands_clamped\": %llu,\n%s  \"drive_requests\": %llu,\n%s  \"detections\": [",
+                in, s.final_mode.c_str(), in, s.telemetry_records, in, s.telemetry_gaps, in, s.fault_events, in,
+                s.fault_events_lost, in, s.degraded_frame, in, s.safe_hold_frame, in, s.disabled_frame, in,
+                s.commands_clamped, in, s.drive_requests, in);
+  std::string out = buf;
+  for (std::size_t i = 0; i < s.detections.size(); ++i) {
+    const RunSummary::Detection& d = s.detections[i];
+    std::snprintf(buf, sizeof buf, "%s\n%s    {\"fault\": \"%s\", \"source\": %d, \"frame\": %lld, \"t_s\": %.6f, \"latency_ms\": %.3f}",
+                  i ? "," : "", in, d.fault.c_str(), d.source, d.frame, d.time, d.latency_ms);
+    out += buf;
+  }
+  out += s.detections.empty() ? "]\n" : "\n" + indent + "  ]\n";
+  return out + indent + "}";
+}
+
 bool write_summary_json(const RunSummary& s, const std::string& path, std::string& error) {
   std::ofstream f(path);
   if (!f) {
@@ -126,21 +148,7 @@ bool write_summary_json(const RunSummary& s, const std::string& path, std::strin
                 s.linear_momentum_drift, s.angular_momentum_drift, s.wall_time, s.real_time_factor, s.frames,
                 s.outer_steps, s.measurement_missing, s.write_failures);
   f << buf;
-  std::snprintf(buf, sizeof buf,
-                "  \"fault_protection\": {\n    \"final_mode\": \"%s\",\n    \"telemetry_records\": %llu,\n"
-                "    \"telemetry_gaps\": %llu,\n    \"fault_events\": %llu,\n    \"fault_events_lost\": %llu,\n"
-                "    \"degraded_frame\": %lld,\n    \"safe_hold_frame\": %lld,\n    \"disabled_frame\": %lld,\n"
-                "    \"commands_clamped\": %llu,\n    \"drive_requests\": %llu,\n    \"detections\": [",
-                s.final_mode.c_str(), s.telemetry_records, s.telemetry_gaps, s.fault_events, s.fault_events_lost,
-                s.degraded_frame, s.safe_hold_frame, s.disabled_frame, s.commands_clamped, s.drive_requests);
-  f << buf;
-  for (std::size_t i = 0; i < s.detections.size(); ++i) {
-    const RunSummary::Detection& d = s.detections[i];
-    std::snprintf(buf, sizeof buf, "%s\n      {\"fault\": \"%s\", \"source\": %d, \"frame\": %lld, \"t_s\": %.6f, \"latency_ms\": %.3f}",
-                  i ? "," : "", d.fault.c_str(), d.source, d.frame, d.time, d.latency_ms);
-    f << buf;
-  }
-  f << (s.detections.empty() ? "]\n  }\n}\n" : "\n    ]\n  }\n}\n");
+  f << "  \"fault_protection\": " << fault_json(s, "  ") << "\n}\n";
   if (!f) {
     error = path + ": write failed";
     return false;

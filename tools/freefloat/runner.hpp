@@ -81,6 +81,9 @@ struct RunResult {
 // the firmware was built for or the output cannot be written.
 RunResult run_scenario(const description::Scenario& scenario, const RunOptions& options);
 
+// The fault-protection part of a summary as a JSON object (each line after the first indented).
+std::string fault_json(const RunSummary& s, const std::string& indent);
+
 // Writes summary.json.
 bool write_summary_json(const RunSummary& s, const std::string& path, std::string& error);
 

@@ -1,0 +1,128 @@
+// A representative subset of the fault matrix (tests/integration/fault_matrix_test.cpp) over vcan0:
+// the firmware and the simulator as two processes in lockstep, the faults injected by the emulators
+// in freefloat-sim from the scenario's `faults:` section. Each case asserts what the in-process
+// matrix asserts: detected within its bound, the safe state reached (drives disabled), no gap in
+// the firmware's telemetry, and the joints at rest at the end of the simulator's log.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+int run(const std::string& args, std::string& output) {
+  const std::string cmd = std::string(FF_FREEFLOAT_EXE) + " " + args + " 2>&1";
+  std::FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return -1;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe)) output += buf;
+  const int status = pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The paper scenario, 3.5 s, with one fault at 2 s.
+fs::path write_scenario(const fs::path& dir, const std::string& fault_yaml) {
+  std::istringstream paper(slurp(fs::path(FF_SOURCE_DIR) / "sim/scenarios/paper.yaml"));
+  std::string text, line;
+  while (std::getline(paper, line)) {
+    if (line.rfind("robot:", 0) == 0) line = "robot: " + (fs::path(FF_SOURCE_DIR) / "sim/robots/paper_planar.urdf").string();
+    if (line.rfind("duration:", 0) == 0) line = "duration: 3.5";
+    text += line + "\n";
+  }
+  text += "faults:\n" + fault_yaml;
+  fs::create_directories(dir);
+  const fs::path p = dir / "scenario.yaml";
+  std::ofstream(p) << text;
+  return p;
+}
+
+// The number after "key": in a JSON text, from `from` on.
+double number_after(const std::string& json, const std::string& key, std::size_t from = 0) {
+  const std::size_t k = json.find("\"" + key + "\":", from);
+  if (k == std::string::npos) return NAN;
+  return std::strtod(json.c_str() + k + key.size() + 3, nullptr);
+}
+
+struct VcanCase {
+  std::string name, mode, fault_yaml, expected_fault;
+  double bound_ms;
+};
+
+void run_case(const VcanCase& c) {
+  const fs::path out = fs::path(FF_VCAN_OUTPUT) / ("fault_" + c.name + "_" + c.mode);
+  fs::remove_all(out);
+  const fs::path yaml = write_scenario(out / "in", c.fault_yaml);
+  std::string text;
+  ASSERT_EQ(run("run " + yaml.string() + " --mode " + c.mode + " --bus vcan0 --out " + (out / "run").string(), text), 0)
+      << text;
+  const std::string json = slurp(out / "run/fault_summary.json");
+  ASSERT_FALSE(json.empty()) << "no fault_summary.json; output:\n" << text;
+  std::printf("[ vcan fault ] %s %s: %s\n", c.name.c_str(), c.mode.c_str(), json.c_str());
+  EXPECT_NE(json.find("\"final_mode\": \"disabled\""), std::string::npos);
+  EXPECT_EQ(number_after(json, "telemetry_records"), 3500.0);
+  EXPECT_EQ(number_after(json, "telemetry_gaps"), 0.0);
+  EXPECT_EQ(number_after(json, "fault_events_lost"), 0.0);
+  const std::size_t d = json.find("\"fault\": \"" + c.expected_fault + "\"");
+  ASSERT_NE(d, std::string::npos) << c.expected_fault << " not detected";
+  const double latency = number_after(json, "latency_ms", d);
+  EXPECT_GE(latency, 0.0);
+  EXPECT_LE(latency, c.bound_ms);
+  // The telemetry: one row per frame, sequence numbers 0, 1, 2, ... without a gap.
+  std::istringstream rows(slurp(out / "run/telemetry.csv"));
+  std::string row;
+  std::getline(rows, row);  // header
+  long expected = 0;
+  while (std::getline(rows, row)) {
+    ASSERT_EQ(std::stol(row.substr(0, row.find(','))), expected) << "telemetry gap";
+    ++expected;
+  }
+  EXPECT_EQ(expected, 3500);
+  // The simulator's truth at the end: every joint at rest (log.csv: t, ..., dq1..dqN somewhere in
+  // the header; read the columns by name).
+  std::istringstream log(slurp(out / "run/log.csv"));
+  std::string header, last;
+  std::getline(log, header);
+  while (std::getline(log, row))
+    if (!row.empty()) last = row;
+  std::vector<std::string> names, values;
+  for (std::istringstream h(header); std::getline(h, row, ',');) names.push_back(row);
+  for (std::istringstream v(last); std::getline(v, row, ',');) values.push_back(row);
+  int checked = 0;
+  for (std::size_t i = 0; i < names.size() && i < values.size(); ++i) {
+    if (names[i].rfind("dq", 0) != 0) continue;
+    EXPECT_LT(std::abs(std::stod(values[i])), 1e-3) << names[i];
+    ++checked;
+  }
+  EXPECT_EQ(checked, 3) << header;
+}
+
+TEST(FaultsOverVcan, DriveFaultWithEmcyTorque) {
+  run_case({"drive_fault", "torque", "  - {type: drive_fault, node: joint2, at: 2.0}\n", "emcy", 1.0});
+}
+TEST(FaultsOverVcan, DriveFaultWithEmcyVelocity) {
+  run_case({"drive_fault", "velocity", "  - {type: drive_fault, node: joint2, at: 2.0}\n", "emcy", 1.0});
+}
+TEST(FaultsOverVcan, NodeDeathVelocity) {
+  run_case({"node_death", "velocity", "  - {type: node_death, node: joint1, at: 2.0}\n", "tpdo_missing", 1.0});
+}
+TEST(FaultsOverVcan, NavigationNanTorque) {
+  run_case({"nav_nan", "torque", "  - {type: nav_nan, node: navigation, at: 2.0}\n", "invalid_measurement", 11.0});
+}
+
+}  // namespace
