@@ -26,17 +26,32 @@ constexpr std::array<FaultRule, kFaultCount> kRules{{
     {SafetyMode::kSafeHold, 0, "the frame after the run of slips reaches its limit (3)"},
 }};
 
-constexpr std::array<const char*, kFaultCount> kNames{
-    "tpdo_missing",        "measurement_stale", "navigation_stale", "heartbeat_lost", "emcy",
-    "drive_fault",         "left_operation",    "invalid_measurement", "encoder_mismatch",
-    "position_limit",      "velocity_limit",    "torque_limit",     "command_saturated",
-    "bus_error_warning",   "bus_error_passive", "bus_off",          "tx_timeout",
-    "slip_run"};
+
 }  // namespace
 
 const char* to_string(Fault f) {
-  const auto i = static_cast<std::size_t>(f);
-  return i < kNames.size() ? kNames[i] : "mode";
+  switch (f) {
+    case Fault::kTpdoMissing: return "tpdo_missing";
+    case Fault::kMeasurementStale: return "measurement_stale";
+    case Fault::kNavigationStale: return "navigation_stale";
+    case Fault::kHeartbeatLost: return "heartbeat_lost";
+    case Fault::kEmcy: return "emcy";
+    case Fault::kDriveFault: return "drive_fault";
+    case Fault::kLeftOperation: return "left_operation";
+    case Fault::kInvalidMeasurement: return "invalid_measurement";
+    case Fault::kEncoderMismatch: return "encoder_mismatch";
+    case Fault::kPositionLimit: return "position_limit";
+    case Fault::kVelocityLimit: return "velocity_limit";
+    case Fault::kTorqueLimit: return "torque_limit";
+    case Fault::kCommandSaturated: return "command_saturated";
+    case Fault::kBusErrorWarning: return "bus_error_warning";
+    case Fault::kBusErrorPassive: return "bus_error_passive";
+    case Fault::kBusOff: return "bus_off";
+    case Fault::kTxTimeout: return "tx_timeout";
+    case Fault::kSlipRun: return "slip_run";
+    case Fault::kCount: break;
+  }
+  return "mode";  // Fault::kCount marks a mode change in the log
 }
 
 const char* to_string(SafetyMode m) {

@@ -123,9 +123,11 @@ void FaultMonitor<N>::evaluate(const MonitorInput& in, std::span<const hal::Join
   // The link.
   if (in.link != nullptr) {
     const hal::LinkHealth& l = *in.link;
-    for (int node = 0; node <= N && node < 32; ++node) {
-      if (l.heartbeat_lost & (1u << static_cast<unsigned>(node))) faults_.raise(Fault::kHeartbeatLost, node, 0.0);
-      if (l.emcy_active & (1u << static_cast<unsigned>(node))) faults_.raise(Fault::kEmcy, node, l.last_emcy_code);
+    static_assert(N < 32, "one bit per node in LinkHealth's masks");
+    for (int node = 0; node <= N; ++node) {
+      const std::uint32_t bit = 1u << static_cast<unsigned>(node);
+      if ((l.heartbeat_lost & bit) != 0) faults_.raise(Fault::kHeartbeatLost, node, 0.0);
+      if ((l.emcy_active & bit) != 0) faults_.raise(Fault::kEmcy, node, l.last_emcy_code);
     }
     switch (l.bus_state) {
       case hal::BusState::kErrorActive: break;

@@ -144,7 +144,7 @@ void Model<N>::update_kinematics(Data<N>& d, const BaseState& base, const JointV
   d.body_com[0] = base.rotation * params_.base.com;
   // One sin/cos pair per joint (model/sin_cos.hpp: inline, one shared argument reduction), all
   // first, so that the chain below is not interleaved with them.
-  std::array<double, N> cos_q, sin_q;
+  std::array<double, N> cos_q{}, sin_q{};
   for (int i = 0; i < N; ++i) sin_cos(q(i), sin_q[static_cast<std::size_t>(i)], cos_q[static_cast<std::size_t>(i)]);
   Vector3 offset = Vector3::Zero();  // d_i = o_i − r_0, carried from joint to joint
   for (int i = 0; i < N; ++i) {

@@ -171,7 +171,7 @@ void print_summary(std::FILE* out, const TimingSummary& s) {
   if (!s.extra_counters.empty()) {
     (void)std::fprintf(out, " ");
     for (std::size_t i = 0; i < s.extra_counters.size(); ++i)
-      (void)std::fprintf(out, "%s %s %llu", i ? "," : "", s.extra_counters[i].first.c_str(),
+      (void)std::fprintf(out, "%s %s %llu", i != 0 ? "," : "", s.extra_counters[i].first.c_str(),
                    static_cast<unsigned long long>(s.extra_counters[i].second));
     (void)std::fprintf(out, "\n");
   }
@@ -221,7 +221,7 @@ bool write_summary_json(const std::string& path, const TimingSummary& s, std::st
                s.setup.memory_locked ? "true" : "false", s.setup.stack_prefaulted_kib, s.setup.cpu,
                s.setup.cpu_dma_latency_held ? "true" : "false");
   for (std::size_t i = 0; i < s.setup.warnings.size(); ++i)
-    (void)std::fprintf(f, "%s\"%s\"", i ? ", " : "", json_escape(s.setup.warnings[i]).c_str());
+    (void)std::fprintf(f, "%s\"%s\"", i != 0 ? ", " : "", json_escape(s.setup.warnings[i]).c_str());
   (void)std::fprintf(f,
                "],\n  \"cycles\": %llu,\n  \"slips\": %llu,\n  \"slips_own_compute\": %llu,\n  \"slips_latency\": %llu,\n"
                "  \"overruns\": %llu,\n  \"missed_deadlines\": %llu,\n"
@@ -267,7 +267,7 @@ bool CycleLogWriter::start(SpscRing<CycleSample>& ring, const std::vector<std::s
   ring_ = &ring;
   phases_ = phase_names.size() < kMaxPhases ? phase_names.size() : kMaxPhases;
   (void)std::fprintf(file_, "cycle,deadline_ns,latency_ns,compute_ns,own_compute_ns");
-  for (std::size_t i = 0; i < phases_; ++i) std::fprintf(file_, ",%s_ns", phase_names[i].c_str());
+  for (std::size_t i = 0; i < phases_; ++i) (void)std::fprintf(file_, ",%s_ns", phase_names[i].c_str());
   (void)std::fprintf(file_, ",slipped,slip_own_compute,missed\n");
   stop_ = false;
   failed_ = false;

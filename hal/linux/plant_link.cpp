@@ -20,12 +20,14 @@ static_assert(sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t));
 static_assert(std::atomic<std::uint32_t>::is_always_lock_free);
 
 void futex_wake(std::atomic<std::uint32_t>& word) {
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): futex(2) takes the word's address; a lock-free atomic<uint32_t> is that word (static_assert above)
   syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAKE_PRIVATE, 1, nullptr, nullptr, 0);
 }
 
 // Sleeps while `word` == `expected`, at most `timeout_ns`.
 void futex_wait(std::atomic<std::uint32_t>& word, std::uint32_t expected, std::uint64_t timeout_ns) {
   const timespec ts{static_cast<time_t>(timeout_ns / 1'000'000'000ull), static_cast<long>(timeout_ns % 1'000'000'000ull)};
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): as in futex_wake()
   syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAIT_PRIVATE, expected, &ts, nullptr, 0);
 }
 

@@ -193,8 +193,20 @@ void Plant::advance(double duration, const Eigen::VectorXd& command) {
       break;
     }
     case DriveKind::kVelocityPi: {
+      // The drive's loop period; the interval must be a whole number of them.
+      double pdt = dt;
+      long long psteps = steps;
+      if (drive.pi_period > 0.0 && drive.pi_period < dt) {
+        const double r = std::round(duration / drive.pi_period);
+        if (std::abs(r * drive.pi_period - duration) > 1e-9)
+          throw std::invalid_argument("Plant::advance: duration " + std::to_string(duration) +
+                                      " s is not a whole multiple of the PI drive's period " +
+                                      std::to_string(drive.pi_period));
+        pdt = drive.pi_period;
+        psteps = static_cast<long long>(r);
+      }
       w.tau_sum.setZero();
-      for (long long i = 0; i < steps; ++i) {
+      for (long long i = 0; i < psteps; ++i) {
         w.err = command - state_.dq;
         w.raw = drive.pi_kp.cwiseProduct(w.err) + drive.pi_ki.cwiseProduct(pi_integral_);
         w.tau = w.raw;
@@ -202,12 +214,12 @@ void Plant::advance(double duration, const Eigen::VectorXd& command) {
         for (Eigen::Index j = 0; j < n; ++j) {
           const bool saturated = w.tau(j) != w.raw(j);
           // Conditional integration: freeze while saturated, unless the error unwinds the integral.
-          if (!saturated || w.err(j) * w.raw(j) < 0.0) pi_integral_(j) += w.err(j) * dt;
+          if (!saturated || w.err(j) * w.raw(j) < 0.0) pi_integral_(j) += w.err(j) * pdt;
         }
-        rk4_step(dt, torque_rhs);
+        rk4_step(pdt, torque_rhs);
         w.tau_sum += w.tau;
       }
-      applied_torque_ = w.tau_sum / static_cast<double>(steps);
+      applied_torque_ = w.tau_sum / static_cast<double>(psteps);
       break;
     }
   }

@@ -21,6 +21,10 @@ struct DriveConfig {
   Eigen::VectorXd torque_limit;  // N·m per joint, > 0
   Eigen::VectorXd pi_kp;         // N·m/(rad/s), PI drive only
   Eigen::VectorXd pi_ki;         // N·m/rad, PI drive only
+  // The PI drive's own loop period, s: a servo's velocity loop runs at its own rate (10 kHz), not
+  // at the integrator's; the PI drive integrates in steps of this (each a whole divisor of the
+  // interval advanced), whatever physics_dt is. <= 0: physics_dt.
+  double pi_period = 1e-4;
 };
 
 struct PlantConfig {

@@ -30,7 +30,7 @@ gains:                               # Eq. (2), as in the paper
 rates:
   outer_period: 0.01                 # T, s (Eq. (2))
   inner_period: 0.001                # T1, s (Eq. (5)); T = 10 T1
-  physics_dt: 1.0e-4                 # RK4 step, s
+  physics_dt: 5.0e-4                 # RK4 step, s (the PI drive runs its own 10 kHz loop inside)
 
 mode: torque                         # torque | velocity
 

@@ -92,7 +92,7 @@ TEST(PaperScenario, LoadsAsWritten) {
   EXPECT_DOUBLE_EQ(s.gains.beta_a, 0.3);
   EXPECT_DOUBLE_EQ(s.rates.outer_period, 0.01);
   EXPECT_DOUBLE_EQ(s.rates.inner_period, 0.001);
-  EXPECT_DOUBLE_EQ(s.rates.physics_dt, 1e-4);
+  EXPECT_DOUBLE_EQ(s.rates.physics_dt, 5e-4);
   EXPECT_EQ(s.mode, fd::Mode::kTorque);
   EXPECT_EQ(s.drives.velocity_drive, fd::VelocityDrive::kIdeal);
   EXPECT_EQ(s.drives.torque_limit, std::vector<double>(3, 1e5));
@@ -204,9 +204,9 @@ TEST(ScenarioBadInput, ValidationNamesTheField) {
       {"kp_text.yaml", "kp: 50000", "kp: lots", "'gains.kp' must be a number, got 'lots'"},
       {"rates_t.yaml", "outer_period: 0.01 ", "outer_period: 0.0105",
        "'rates.outer_period' (0.0105 s) must be a whole multiple of 'rates.inner_period'"},
-      {"rates_t1.yaml", "physics_dt: 1.0e-4", "physics_dt: 3.0e-4",
+      {"rates_t1.yaml", "physics_dt: 5.0e-4", "physics_dt: 3.0e-4",
        "'rates.inner_period' (0.001 s) must be a whole multiple of 'rates.physics_dt'"},
-      {"neg_dt.yaml", "physics_dt: 1.0e-4", "physics_dt: -1.0e-4",
+      {"neg_dt.yaml", "physics_dt: 5.0e-4", "physics_dt: -1.0e-4",
        "'rates.physics_dt' is -0.0001, must be > 0"},
       {"mode.yaml", "mode: torque ", "mode: current ",
        "field 'mode' is 'current', must be 'torque' or 'velocity'"},

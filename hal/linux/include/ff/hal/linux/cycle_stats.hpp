@@ -104,7 +104,7 @@ class CycleStats final : public CycleMonitor {  // NOLINT(cppcoreguidelines-virt
   [[nodiscard]] std::uint64_t phase_sum_ns(std::uint32_t mask = 0xffffffffu) const {
     std::uint64_t sum = 0;
     for (std::size_t i = 0; i < phases_.size(); ++i)
-      if ((current_.phases_ran & mask) & (1u << i)) sum += current_.phase_ns[i];
+      if (((current_.phases_ran & mask) & (1u << i)) != 0) sum += current_.phase_ns[i];
     return sum;
   }
   // Closes the current cycle: histograms, history, log ring.

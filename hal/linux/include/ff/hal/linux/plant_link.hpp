@@ -91,6 +91,7 @@ struct PlantLinkCounters {
   std::uint64_t wakes = 0;          // FUTEX_WAKE calls (the plant thread was asleep)
 };
 
+// NOLINTNEXTLINE(clang-analyzer-optin.performance.Padding): the padding is on purpose, alignas(64) keeps the words each thread writes (bell_, sleeping_, the rings) on their own cache lines
 class PlantLink {
  public:
   explicit PlantLink(const PlantLinkConfig& config = {});
