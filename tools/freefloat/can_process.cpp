@@ -212,7 +212,7 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
     // Own computation: the CPU time the thread used in the cycle (CLOCK_THREAD_CPUTIME_ID), so
     // that neither the wait for the drives' frames nor a preemption counts as its own.
     struct Body final : rt::CycleBody {
-      explicit Body(decltype(one_cycle)& f) : f_(f) {}
+      Body(decltype(one_cycle)& f, executive::Executive<N>& e, std::uint64_t period) : f_(f), exec_(e), period_(period) {}
       static std::uint64_t cpu_ns() {
         timespec ts{};
         clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -220,14 +220,23 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
       }
       bool cycle(const rt::CycleTiming& ct) override {
         cpu0_ = cpu_ns();
+        // The run of consecutive slips goes to the fault monitor (fault slip_run at its limit): the
+        // previous cycle slipped if this deadline is more than a period after its own.
+        slips_ = ct.index > 0 && ct.deadline_ns - previous_deadline_ > period_ ? slips_ + 1 : 0;
+        previous_deadline_ = ct.deadline_ns;
+        exec_.report_slips(slips_);
         next = f_(static_cast<long>(ct.index));
         return next == Next::kGoOn;
       }
       std::uint64_t own_compute_ns() const override { return cpu_ns() - cpu0_; }
       decltype(one_cycle)& f_;
+      executive::Executive<N>& exec_;
+      std::uint64_t period_;
+      std::uint64_t previous_deadline_ = 0;
+      int slips_ = 0;
       std::uint64_t cpu0_ = 0;
       Next next = Next::kGoOn;
-    } body(one_cycle);
+    } body(one_cycle, *exec, t1_ns);
     rt::MonotonicClock mono;
     rt::PeriodicTask task(mono, t1_ns);
     run_status = task.run(body, 0, stats.get());

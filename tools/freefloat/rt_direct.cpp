@@ -173,7 +173,11 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   void on_cycle(const rt::CycleTiming& t) override {
     stats_.on_cycle(t);
     if (extra_ != nullptr) extra_->on_cycle(t);
+    // The run of consecutive slips goes to the fault monitor (fault slip_run at its limit).
+    slips_ = t.slipped ? slips_ + 1 : 0;
+    exec_->report_slips(slips_);
   }
+  int slips_ = 0;
   // Every phase this body measures is its own work: the executive's phases, the port's I/O and,
   // inline, the plant.
   std::uint64_t own_compute_ns() const override { return stats_.phase_sum_ns(); }
