@@ -156,13 +156,7 @@ bool BusPlant::poll(std::uint64_t now_ns) {
 void BusPlant::advance_unsynchronised(std::uint64_t now_ns) {
   if (!first_sync_done_) return;
   advance();
-  const PlantState& st = plant_.state();
-  const Eigen::VectorXd& tau = plant_.applied_torque();
-  for (std::size_t i = 0; i < drives_.size(); ++i) {
-    if (!drives_[i]->booted()) continue;
-    const auto k = static_cast<Eigen::Index>(i);
-    drives_[i]->publish(JointSample{st.q(k), st.dq(k), tau.size() == st.q.size() ? tau(k) : 0.0}, now_ns);
-  }
+  publish_drives(now_ns);
   ++stats_.unsynchronised_cycles;
 }
 
@@ -268,7 +262,7 @@ void BusPlant::advance() {
   ++stats_.advances;
 }
 
-void BusPlant::publish(std::uint64_t now_ns) {
+void BusPlant::publish_drives(std::uint64_t now_ns) {
   const PlantState& st = plant_.state();
   const Eigen::VectorXd& tau = plant_.applied_torque();
   for (std::size_t i = 0; i < drives_.size(); ++i) {
@@ -276,6 +270,11 @@ void BusPlant::publish(std::uint64_t now_ns) {
     const auto k = static_cast<Eigen::Index>(i);
     drives_[i]->publish(JointSample{st.q(k), st.dq(k), tau.size() == st.q.size() ? tau(k) : 0.0}, now_ns);
   }
+}
+
+void BusPlant::publish(std::uint64_t now_ns) {
+  publish_drives(now_ns);
+  const PlantState& st = plant_.state();
   if (nav_->booted()) {
     hal::BaseNavState nav = nav_state(st, now_ns);
     if (nav_nan_active()) {  // the nav_nan fault: the solution is NaN, the node encodes what it has

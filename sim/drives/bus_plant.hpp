@@ -131,6 +131,7 @@ class BusPlant {
  private:
   void advance();
   void publish(std::uint64_t now_ns);
+  void publish_drives(std::uint64_t now_ns);  // every drive measures its joint (and sends what is due)
   void tick(std::uint64_t now_ns);
   void apply_faults(std::uint64_t now_ns);
   void end_cycles();

@@ -4,6 +4,8 @@
 // test's output and its path printed.
 #include <gtest/gtest.h>
 
+#include "vcan_support.hpp"
+
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -16,21 +18,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using ff::vcan_test::slurp;
 
 int run(const std::string& args, std::string& output) {
-  const std::string cmd = std::string(FF_FREEFLOAT_EXE) + " " + args + " 2>&1";
-  std::FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return -1;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, pipe)) output += buf;
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return ff::vcan_test::run_program(FF_FREEFLOAT_EXE, args, output);
 }
 
 void compare_buses(const std::string& mode) {

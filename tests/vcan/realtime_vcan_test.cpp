@@ -7,6 +7,8 @@
 // about the timing is asserted.
 #include <gtest/gtest.h>
 
+#include "vcan_support.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <sched.h>
@@ -25,12 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using ff::vcan_test::slurp;
 
 // The integer value of "key": N in a flat JSON file; -1 if absent.
 long long json_int(const std::string& text, const std::string& key) {
@@ -97,13 +94,7 @@ int finish_sim(Sim& sim, std::string& output) {
 }
 
 int run_fw(const std::string& args, std::string& output) {
-  const std::string cmd = std::string(FF_FW_EXE) + " " + args + " 2>&1";
-  std::FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return -1;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, pipe)) output += buf;
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return ff::vcan_test::run_program(FF_FW_EXE, args, output);
 }
 
 void realtime_run(const std::string& mode) {

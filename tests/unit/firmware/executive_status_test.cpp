@@ -8,23 +8,13 @@
 
 #include "executive/executive.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
+#include "paper_executive_config.hpp"
 #include "test_robots.hpp"
 
 namespace ff::executive {
 namespace {
 
-ExecutiveConfig paper_config(InputMode mode) {
-  ExecutiveConfig c;
-  c.mode = mode;
-  c.gains.kp = c.gains.ko = 50000;
-  c.gains.k_lv = 5000 * Eigen::Matrix3d::Identity();
-  c.gains.k_av = 5000 * Eigen::Matrix3d::Identity();
-  c.gains.alpha_l = c.gains.alpha_a = 0.8;
-  c.gains.beta_l = c.gains.beta_a = 0.3;
-  c.path.displacement = Eigen::Vector3d(-1.5, 1.5, 0);
-  c.path.duration = 10.0;
-  return c;
-}
+ExecutiveConfig paper_config(InputMode mode) { return test::paper_executive_config(mode); }
 
 void publish_rest_state(hal::sim::LockstepPort& port) {
   const double q[3] = {0.78, -1.57, 0.78};

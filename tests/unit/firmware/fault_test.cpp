@@ -9,6 +9,7 @@
 #include "fault/fault.hpp"
 #include "fault/fault_monitor.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
+#include "paper_executive_config.hpp"
 #include "test_robots.hpp"
 
 namespace ff::fault {
@@ -298,15 +299,7 @@ class FakeDrives final : public hal::DriveControl {
 };
 
 executive::ExecutiveConfig config(executive::InputMode mode, FakeDrives* drives) {
-  executive::ExecutiveConfig c;
-  c.mode = mode;
-  c.gains.kp = c.gains.ko = 50000;
-  c.gains.k_lv = 5000 * Eigen::Matrix3d::Identity();
-  c.gains.k_av = 5000 * Eigen::Matrix3d::Identity();
-  c.gains.alpha_l = c.gains.alpha_a = 0.8;
-  c.gains.beta_l = c.gains.beta_a = 0.3;
-  c.path.displacement = Eigen::Vector3d(-1.5, 1.5, 0);
-  c.path.duration = 10.0;
+  executive::ExecutiveConfig c = test::paper_executive_config(mode);
   c.drive_control = drives;
   return c;
 }
