@@ -57,7 +57,16 @@ add_library(ff_firmware_rules INTERFACE)
 # the Cortex-M7 have FMA, x86-64 without -march has not), so the firmware's doubles are rounded the
 # same way everywhere and a target replays a host run bit for bit (tools/targets/).
 target_compile_options(ff_firmware_rules INTERFACE -fno-exceptions -fno-rtti -ffp-contract=off -Werror)
-target_compile_definitions(ff_firmware_rules INTERFACE EIGEN_NO_MALLOC)
+# EIGEN_NO_MALLOC: any heap allocation by Eigen in the firmware is an error. In a build with
+# assertions it is a runtime assert inside an inline Eigen function, and the linker keeps one copy of
+# that function for a whole binary (ODR): in binaries that also link the simulator (which allocates,
+# legitimately) the firmware's copy can end up guarding the simulator's allocations. The Debug
+# instrumentation builds (coverage, sanitizers) therefore turn it off; the no-heap guarantee does not
+# rest on it (no_heap_tests count every allocation, the target image links no allocator).
+option(FF_EIGEN_NO_MALLOC "compile the firmware with EIGEN_NO_MALLOC" ON)
+if(FF_EIGEN_NO_MALLOC)
+  target_compile_definitions(ff_firmware_rules INTERFACE EIGEN_NO_MALLOC)
+endif()
 
 add_subdirectory(hal)
 add_subdirectory(firmware)

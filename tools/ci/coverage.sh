@@ -14,7 +14,7 @@ command -v gcovr >/dev/null || { echo "coverage.sh: error: gcovr not found (Debi
 
 t0=$(date +%s)
 cmake -S "$FF_ROOT" -B "$cov" -G Ninja -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-Og -g" \
-  -DCMAKE_CXX_FLAGS=--coverage -DCMAKE_EXE_LINKER_FLAGS=--coverage >/dev/null
+  -DFF_EIGEN_NO_MALLOC=OFF -DCMAKE_CXX_FLAGS=--coverage -DCMAKE_EXE_LINKER_FLAGS=--coverage >/dev/null
 cmake --build "$cov" -j "$jobs"
 t1=$(date +%s)
 find "$cov" -name '*.gcda' -delete  # counts from this run only

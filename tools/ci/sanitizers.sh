@@ -42,7 +42,7 @@ configure() {  # configure DIR SANITIZERS [cmake args...]
   fi
   # -O1 with assertions (Eigen's included): the usual sanitizer build, quicker to compile than -O2.
   cmake -S "$FF_ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCMAKE_CXX_COMPILER=clang++-14 \
-    "${launcher[@]}" -DFF_SANITIZE="$san" "$@" >/dev/null
+    "${launcher[@]}" -DFF_SANITIZE="$san" -DFF_EIGEN_NO_MALLOC=OFF "$@" >/dev/null
 }
 
 # Every executable the `ctest -LE vcan` run needs: all but the benchmarks and the cross tools.
