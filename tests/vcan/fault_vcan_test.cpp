@@ -27,13 +27,13 @@ int run(const std::string& args, std::string& output) {
   return ff::vcan_test::run_program(FF_FREEFLOAT_EXE, args, output);
 }
 
-// The paper scenario, 3.5 s, with one fault at 2 s.
+// The paper scenario, 2.6 s, with one fault at 2 s (the heartbeat loss comes at ~2.25 s).
 fs::path write_scenario(const fs::path& dir, const std::string& fault_yaml) {
   std::istringstream paper(slurp(fs::path(FF_SOURCE_DIR) / "sim/scenarios/paper.yaml"));
   std::string text, line;
   while (std::getline(paper, line)) {
     if (line.rfind("robot:", 0) == 0) line = "robot: " + (fs::path(FF_SOURCE_DIR) / "sim/robots/paper_planar.urdf").string();
-    if (line.rfind("duration:", 0) == 0) line = "duration: 3.5";
+    if (line.rfind("duration:", 0) == 0) line = "duration: 2.6";
     text += line + "\n";
   }
   text += "faults:\n" + fault_yaml;
@@ -66,7 +66,7 @@ void run_case(const VcanCase& c) {
   ASSERT_FALSE(json.empty()) << "no fault_summary.json; output:\n" << text;
   std::printf("[ vcan fault ] %s %s: %s\n", c.name.c_str(), c.mode.c_str(), json.c_str());
   EXPECT_NE(json.find("\"final_mode\": \"disabled\""), std::string::npos);
-  EXPECT_EQ(number_after(json, "telemetry_records"), 3500.0);
+  EXPECT_EQ(number_after(json, "telemetry_records"), 2600.0);
   EXPECT_EQ(number_after(json, "telemetry_gaps"), 0.0);
   EXPECT_EQ(number_after(json, "fault_events_lost"), 0.0);
   const std::size_t d = json.find("\"fault\": \"" + c.expected_fault + "\"");
@@ -83,7 +83,7 @@ void run_case(const VcanCase& c) {
     ASSERT_EQ(std::stol(row.substr(0, row.find(','))), expected) << "telemetry gap";
     ++expected;
   }
-  EXPECT_EQ(expected, 3500);
+  EXPECT_EQ(expected, 2600);
   // The simulator's truth at the end: every joint at rest (log.csv: t, ..., dq1..dqN somewhere in
   // the header; read the columns by name).
   std::istringstream log(slurp(out / "run/log.csv"));
