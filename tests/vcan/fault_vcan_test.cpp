@@ -69,6 +69,9 @@ void run_case(const VcanCase& c) {
   EXPECT_EQ(number_after(json, "telemetry_records"), 2600.0);
   EXPECT_EQ(number_after(json, "telemetry_gaps"), 0.0);
   EXPECT_EQ(number_after(json, "fault_events_lost"), 0.0);
+  // Nothing before the fault (frame 2000): every detection's frame is at or after it.
+  for (std::size_t at = json.find("\"frame\":"); at != std::string::npos; at = json.find("\"frame\":", at + 1))
+    EXPECT_GE(std::strtod(json.c_str() + at + 8, nullptr), 2000.0) << "a fault detected before it was injected";
   const std::size_t d = json.find("\"fault\": \"" + c.expected_fault + "\"");
   ASSERT_NE(d, std::string::npos) << c.expected_fault << " not detected";
   const double latency = number_after(json, "latency_ms", d);

@@ -149,10 +149,10 @@ int firmware_process(const description::Scenario& scenario, const CanProcessOpti
     t = t_start + static_cast<std::uint64_t>(cycle) * t1_ns;
     clock.set(t);
     master->begin_cycle(t);
-    // With injected faults a frame may never come: lockstep then waits a bounded 30 ms (wall
-    // time; the simulator answers a SYNC within a few ms, ~2.5 ms inside user-mode Linux) and the
-    // master sees the frame missing.
-    const std::uint64_t lockstep_wait = faults_injected ? 30'000'000ull
+    // With injected faults a frame may never come: lockstep then waits a bounded 100 ms (wall
+    // time; the simulator answers a SYNC within a few ms, ~2.5 ms inside user-mode Linux; 30 ms
+    // was seen to be too short on a loaded machine) and the master sees the frame missing.
+    const std::uint64_t lockstep_wait = faults_injected ? 100'000'000ull
                                                         : static_cast<std::uint64_t>(o.timeout_s) * 1'000'000'000ull;
     const std::uint64_t wait_until = monotonic_ns() + (o.realtime ? 600'000ull : lockstep_wait);
     master->poll(t);
