@@ -103,6 +103,46 @@ std::size_t xml_depth(const std::string& t) {
   return deepest;
 }
 
+// urdfdom links each child into its parent's list by shared_ptr before it looks for the root: a
+// joint whose child is its own parent, or any loop of joints, is a reference cycle it never frees
+// (a leak per rejected file). Checks the joint graph of the <robot> element first, from the XML:
+// every joint names a parent and a child link, no link is the child of two joints and no chain of
+// joints comes back to where it started. Returns what is wrong, or an empty string.
+std::string joint_graph_error(const TiXmlElement& robot) {
+  std::map<std::string, std::pair<std::string, std::string>> parent_of;  // child -> (parent, joint)
+  for (const TiXmlElement* j = robot.FirstChildElement("joint"); j != nullptr;
+       j = j->NextSiblingElement("joint")) {
+    const char* name_attr = j->Attribute("name");
+    const std::string name = name_attr != nullptr ? name_attr : "";
+    const TiXmlElement* pe = j->FirstChildElement("parent");
+    const TiXmlElement* ce = j->FirstChildElement("child");
+    const char* parent = pe != nullptr ? pe->Attribute("link") : nullptr;
+    const char* child = ce != nullptr ? ce->Attribute("link") : nullptr;
+    if (parent == nullptr || child == nullptr) continue;  // urdfdom names what is missing
+    if (std::string(parent) == child) {
+      return "joint '" + name + "' has link '" + child + "' as both its parent and its child";
+    }
+    const auto [it, fresh] = parent_of.emplace(child, std::make_pair(parent, name));
+    if (!fresh) {
+      return "link '" + std::string(child) + "' is the child of two joints, '" + it->second.second +
+             "' and '" + name + "'";
+    }
+  }
+  // Each link has at most one parent now: walk up from each, at most as many steps as joints.
+  for (const auto& [start, first] : parent_of) {
+    std::string link = first.first;
+    for (std::size_t steps = 0; steps <= parent_of.size(); ++steps) {
+      if (link == start) {
+        return "the joints form a loop through link '" + start + "' (a URDF is a tree)";
+      }
+      const auto up = parent_of.find(link);
+      if (up == parent_of.end()) break;
+      link = up->second.first;
+    }
+  }
+  return {};
+}
+
 Frame compose(const Frame& a, const Frame& b) {  // a ∘ b: b expressed in a's parent
   Frame c;
   c.R = a.R * b.R;
@@ -295,6 +335,9 @@ class Loader {
       if (root == nullptr) return not_urdf("no XML element in the file");
       if (std::string(root->Value()) != "robot") {
         return not_urdf(std::string("the root element is <") + root->Value() + ">, not <robot>");
+      }
+      if (const std::string why = joint_graph_error(*root); !why.empty()) {
+        return fail("is not valid URDF: " + why);
       }
     }
 

@@ -229,6 +229,22 @@ TEST(UrdfBadInput, ZeroAxis) {
   expect_fail(kData + "/zero_axis.urdf", {"zero_axis.urdf", "joint 'joint2'", "zero axis"});
 }
 
+// Joint graphs that are not trees are refused before urdfdom sees them (urdfdom would link the
+// cycle by shared_ptr and never free it).
+TEST(UrdfBadInput, JointWithItsParentAsChild) {
+  expect_fail(kData + "/self_joint.urdf",
+              {"self_joint.urdf", "joint 'joint2'", "'link1' as both its parent and its child"});
+}
+
+TEST(UrdfBadInput, LinkWithTwoParents) {
+  expect_fail(kData + "/two_parents.urdf",
+              {"two_parents.urdf", "link 'link2' is the child of two joints", "'joint1'", "'joint2'"});
+}
+
+TEST(UrdfBadInput, LoopOfJoints) {
+  expect_fail(kData + "/joint_loop.urdf", {"joint_loop.urdf", "the joints form a loop", "link '"});
+}
+
 TEST(UrdfBadInput, MissingFile) {
   expect_fail(kData + "/does_not_exist.urdf", {"does_not_exist.urdf", "cannot open"});
 }
