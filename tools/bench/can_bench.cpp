@@ -120,7 +120,7 @@ struct CycleFrames {
         co::put_i32(&f.data[0], 1000000 * (j + 1) * ((j % 2) ? -1 : 1));  // 0.01·(j+1) rad/s
         co::put_u16(&f.data[4], co::statusword_for(co::DriveState::kOperationEnabled));
         set[n++] = f;
-        if (c == co::kTpdo2FirstCounter + j) {
+        if (c == co::tpdo2_counter(j)) {  // the master's schedule, wrapped into 1..10
           hal::CanFrame p;
           p.id = co::tpdo_id(2, node);
           p.len = co::kTpdo2Length;

@@ -347,12 +347,10 @@ def main():
         for ln in canlines:
             m = re.search(r"N=(\d+):.*; (\d+) of (\d+) joints healthy", ln)
             if m and int(m.group(2)) < int(m.group(3)):
-                w(f"**Finding (N = {m.group(1)}):** only {m.group(2)} of {m.group(3)} joints ever report healthy. "
-                  "Joint i's TPDO2 (its position) is configured and expected at SYNC counter `kTpdo2FirstCounter + i` "
-                  "= 6 + i (`hal/canopen/include/ff/hal/canopen/profile.hpp`, `CanopenMaster::begin_cycle`), but the "
-                  "counter runs 1..10 (`kSyncCounterOverflow`), so for i ≥ 5 (joints 6 and 7) it never comes: their "
-                  "positions never arrive and `read()` reports them `kNoData`. The 7-joint arm cannot run over CAN "
-                  "until the schedule is changed; the cycle's cost above is that of the frames the schedule has.")
+                w(f"**Finding (N = {m.group(1)}):** only {m.group(2)} of {m.group(3)} joints report healthy "
+                  "after the scripted cycle: the frames the benchmark queues do not match what the master expects "
+                  "(`co::tpdo2_counter`, `CanopenMaster::begin_cycle`), so the cycle's cost above is not that of a "
+                  "healthy bus.")
                 w("")
 
     # ---- KDL ----
