@@ -378,6 +378,9 @@ std::uint32_t Cia402Drive::pdo_write(std::uint16_t index, std::uint8_t sub, std:
         const bool becomes_valid = pdo_valid(value);
         const std::uint32_t can_id = value & hal::CanFrame::kStandardMask;
         if (becomes_valid && restricted_can_id(can_id)) return co::sdo::kAbortValueRange;
+        // Nor on SYNC or on this node's own EMCY: its frames would pose as the one or the other.
+        if (becomes_valid && (can_id == co::kSyncId || can_id == co::emcy_id(node_id())))
+          return co::sdo::kAbortValueRange;
         if (valid && becomes_valid && can_id != (*cob_id & hal::CanFrame::kStandardMask))
           return co::sdo::kAbortDeviceState;  // the CAN-id of a valid PDO cannot change
         *cob_id = value;

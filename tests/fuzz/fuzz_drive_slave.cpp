@@ -174,6 +174,7 @@ class Harness {
       } else {
         FF_PROPERTY(drive_->operational(), what() + " while not operational");
         FF_PROPERTY(!restricted_can_id(id), what() + ": process data on a restricted CAN-ID (CiA 301)");
+        FF_PROPERTY(id != co::kSyncId, what() + ": process data on the SYNC CAN-ID");
       }
     }
     // Bounded work: a frame or a step makes a handful of frames, not a flood.

@@ -197,6 +197,13 @@ TEST_F(DriveTest, PdoRemappingProcedureToTheProfileAndItsAborts) {
     EXPECT_EQ(sdo_.write(obj::kRpdoCommunication, co::kPdoCobIdSub, id, 4), co::sdo::kAbortValueRange) << id;
     EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoCobIdSub, co::kPdoInvalidBit | id, 4), 0u) << id;
   }
+  // Nor on SYNC or on the node's own EMCY (found by fuzz_drive_slave: a 6-byte TPDO on 0x081);
+  // another node's EMCY identifier is not restricted.
+  for (const std::uint32_t id : {co::kSyncId, co::emcy_id(kNode)}) {
+    EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoCobIdSub, id, 4), co::sdo::kAbortValueRange) << id;
+    EXPECT_EQ(sdo_.write(obj::kRpdoCommunication, co::kPdoCobIdSub, id, 4), co::sdo::kAbortValueRange) << id;
+  }
+  EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoCobIdSub, co::emcy_id(static_cast<std::uint8_t>(kNode + 1)), 4), 0u);
   EXPECT_EQ(sdo_.write(obj::kTpdoCommunication, co::kPdoCobIdSub, co::kPdoInvalidBit | co::tpdo_id(1, kNode), 4), 0u);
 
   // The whole procedure for all four PDOs, as the master does it.
