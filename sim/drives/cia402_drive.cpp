@@ -1,5 +1,6 @@
 #include "drives/cia402_drive.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <initializer_list>
 
@@ -571,7 +572,6 @@ void Cia402Drive::publish(const JointSample& sample, std::uint64_t now_ns) {
     stuck_latch_ = false;
   }
   if (stuck_) position_counts_ = stuck_counts_;
-  last_velocity_ = sample.velocity;
   if (config_.velocity_feedback == VelocityFeedback::kEncoderDifference) {
     double v = 0.0;
     if (have_previous_sample_ && now_ns > previous_sample_ns_) {
@@ -583,6 +583,10 @@ void Cia402Drive::publish(const JointSample& sample, std::uint64_t now_ns) {
     velocity_actual_ = co::to_fixed<std::int32_t>(sample.velocity, co::kRadPerSecondPerUnit, saturated);
   }
   torque_actual_ = co::to_fixed<std::int16_t>(sample.torque, co::per_mille_unit(rated_torque_mnm_), saturated);
+  // The brake damps the joint's velocity; a non-finite sample must not reach the plant as a brake
+  // torque (found by fuzz_drive_slave): then it damps what the drive reports (finite, saturated).
+  last_velocity_ = std::isfinite(sample.velocity) ? sample.velocity
+                                                  : static_cast<double>(velocity_actual_) * co::kRadPerSecondPerUnit;
   if (saturated) ++saturations_;
   have_previous_sample_ = true;
   previous_counts_ = position_counts_;

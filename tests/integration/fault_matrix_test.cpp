@@ -157,8 +157,11 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
   EXPECT_EQ(s.telemetry_gaps, 0u);
   EXPECT_EQ(s.fault_events_lost, 0u);
   // Nothing before the fault.
-  if (!c.edit)
-    for (const auto& d : s.detections) EXPECT_GE(d.time, kFaultAt) << d.fault << " before the fault was injected";
+  if (!c.edit) {
+    for (const auto& d : s.detections) {
+      EXPECT_GE(d.time, kFaultAt) << d.fault << " before the fault was injected";
+    }
+  }
   std::string seen;
   for (const auto& d : s.detections) seen += d.fault + "@" + std::to_string(d.latency_ms) + "ms ";
   std::printf("[ fault    ] %-18s %-8s detected: %s| mode %s, end |dq| %.2e rad/s\n", c.name.c_str(),
@@ -186,7 +189,9 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
   }
   // The safe state: safe hold, then the drives disabled, the joints at rest.
   EXPECT_GE(s.safe_hold_frame, 0);
-  if (!c.edit) EXPECT_LE(static_cast<double>(s.safe_hold_frame) * 1e-3 - kFaultAt, 0.1) << "safe hold late";
+  if (!c.edit) {
+    EXPECT_LE(static_cast<double>(s.safe_hold_frame) * 1e-3 - kFaultAt, 0.1) << "safe hold late";
+  }
   EXPECT_EQ(s.final_mode, "disabled");
   EXPECT_LT(o.end_speed, 1e-3);
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "drives/cia402_drive.hpp"
@@ -517,6 +518,21 @@ TEST_F(DriveTest, FaultInCstBrakesWithTheDampingTorqueOfTheLastSample) {
   controlword(co::controlword::kFaultReset);
   EXPECT_EQ(drive_.drive_state(), co::DriveState::kSwitchOnDisabled);
   EXPECT_EQ(drive_.demand().kind, JointDemandKind::kOff);
+}
+
+TEST_F(DriveTest, BrakeTorqueStaysFiniteOnANonFiniteSample) {
+  // Found by fuzz_drive_slave: a NaN or infinite velocity sample became a NaN or infinite brake
+  // torque. The brake then damps the drive's own (saturated) velocity actual value instead.
+  bring_up(false);
+  drive_.inject_fault(co::emcy::kCurrent);
+  for (const double v : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                         -std::numeric_limits<double>::infinity()}) {
+    cycle(1, JointSample{0.1, v, 0.0});
+    ASSERT_EQ(drive_.demand().kind, JointDemandKind::kTorque);
+    EXPECT_TRUE(std::isfinite(drive_.demand().value)) << v;
+  }
+  cycle(2, JointSample{0.1, -0.004, 0.0});
+  EXPECT_DOUBLE_EQ(drive_.demand().value, 5e4 * 0.004);  // a finite sample is used as it is
 }
 
 TEST_F(DriveTest, BrakeDampingIsConfigurable) {

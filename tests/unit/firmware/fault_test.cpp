@@ -231,7 +231,9 @@ TEST(FaultMonitor, StuckEncoderIsCaughtByTheVelocityIntegral) {
     j[0].velocity_rad_s = 0.2;
     j[0].position_rad = k < 20 ? q_true : 0.2 * 19e-3;
     m.evaluate(input_at(t), j, nav_at(t));
-    if (k < 20) EXPECT_FALSE(m.faults().has(Fault::kEncoderMismatch)) << k;
+    if (k < 20) {
+      EXPECT_FALSE(m.faults().has(Fault::kEncoderMismatch)) << k;
+    }
     if (detected_at < 0 && m.faults().has(Fault::kEncoderMismatch)) detected_at = k;
     q_true += 0.2e-3;
   }

@@ -111,7 +111,9 @@ void one_measurement_per_command(std::uint64_t poll_ns) {
   EXPECT_EQ(link.counters().stale, 0u);
   EXPECT_EQ(link.counters().commands_sent, 500u);
   EXPECT_EQ(link.counters().commands_dropped, 0u);
-  if (poll_ns > 0) EXPECT_EQ(link.counters().wakes, 0u);  // polling: no system call on the real-time side
+  if (poll_ns > 0) {
+    EXPECT_EQ(link.counters().wakes, 0u);  // polling: no system call on the real-time side
+  }
 }
 
 TEST(PlantLink, OneMeasurementPerCommandInOrderPolling) { one_measurement_per_command(20'000); }
