@@ -91,8 +91,14 @@ class Model {
   void update_kinematics(Data<N>& d, const BaseState& base, const JointVector<N>& q) const;
   // Each body's inertia in Σ_I axes (part of update_inertia; the bias needs it too).
   void update_body_inertias(Data<N>& d) const;
-  // H_b, H_bm, H_m by the composite-rigid-body algorithm, and H_b⁻¹ H_bm.
+  // H_b, H_bm, H_m by the composite-rigid-body algorithm, and H_b⁻¹ H_bm: update_body_inertias,
+  // update_composite_inertia and update_base_elimination in turn.
   void update_inertia(Data<N>& d) const;
+  // Its parts, each timed apart by the benchmarks. The composite-rigid-body pass (needs
+  // update_body_inertias): H_m, H_bm, H_b, the system's mass and CoM.
+  void update_composite_inertia(Data<N>& d) const;
+  // I_c⁻¹ and H_b⁻¹ H_bm in closed form (needs update_composite_inertia).
+  void update_base_elimination(Data<N>& d) const;
   // H_b⁻¹ b for any b (needs update_inertia).
   [[nodiscard]] Vector6 solve_base(const Data<N>& d, const Vector6& b) const;
   // J_m, J_b and J* (needs update_inertia).

@@ -205,9 +205,15 @@ void Model<N>::update_body_inertias(Data<N>& d) const {
 
 template <int N>
 void Model<N>::update_inertia(Data<N>& d) const {
+  update_body_inertias(d);
+  update_composite_inertia(d);
+  update_base_elimination(d);
+}
+
+template <int N>
+void Model<N>::update_composite_inertia(Data<N>& d) const {
   // Composite rigid bodies about r_0: mass m, first moment h = Σ m c, rotational inertia about r_0.
   // Its spatial inertia is [[m E, −h̃], [h̃, I_0]]; joint i's motion subspace is s_i = [d_i × k_i; k_i].
-  update_body_inertias(d);
   double m = 0.0;
   Vector3 h = Vector3::Zero();
   detail::Sym3 inertia;
@@ -249,10 +255,22 @@ void Model<N>::update_inertia(Data<N>& d) const {
   inertia.store(inertia_full);
   d.h_b.template bottomRightCorner<3, 3>() = inertia_full;
   d.system_mass = m;
-  const Vector3 com = h / m;
-  d.system_com = com;
-  // I_c = I_0 − m (|c|² E − c cᵀ), symmetric; its inverse by cofactors.
-  detail::Sym3 ic = inertia;
+  d.system_com = h / m;
+}
+
+template <int N>
+void Model<N>::update_base_elimination(Data<N>& d) const {
+  const double m = d.system_mass;
+  const Vector3 com = d.system_com;
+  // I_c = I_0 − m (|c|² E − c cᵀ), symmetric (I_0: the lower right block of H_b); its inverse by
+  // cofactors.
+  detail::Sym3 ic;
+  ic.xx = d.h_b(3, 3);
+  ic.yy = d.h_b(4, 4);
+  ic.zz = d.h_b(5, 5);
+  ic.xy = d.h_b(3, 4);
+  ic.xz = d.h_b(3, 5);
+  ic.yz = d.h_b(4, 5);
   ic.add_point_mass(-m * com, com);
   const double c00 = ic.yy * ic.zz - ic.yz * ic.yz, c01 = ic.xz * ic.yz - ic.xy * ic.zz,
                c02 = ic.xy * ic.yz - ic.xz * ic.yy, c11 = ic.xx * ic.zz - ic.xz * ic.xz,

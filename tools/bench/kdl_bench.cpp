@@ -14,7 +14,9 @@
 // each to 1e-9 relative to the largest entry; the program exits with a message if any is off.
 //
 // Each pair is timed from the joint state, and the project's side always does at least KDL's work:
-//   mass:      update_kinematics + update_inertia (which also builds H_b, H_bm and H_b⁻¹ H_bm)
+//   mass:      update_kinematics + update_body_inertias + update_composite_inertia: the composite-
+//              rigid-body pass, which builds H_b and H_bm with H_m (the base elimination H_b⁻¹ H_bm
+//              that update_inertia adds is no part of H_m; it is timed apart, model/base_elimination)
 //   coriolis:  update_kinematics + update_body_inertias + update_bias (which also gives c_b)
 //   fk:        update_kinematics (poses, CoMs and axes of every link and Σ_E)
 //   jacobian:  update_kinematics + update_generalized_jacobian (which also gives J_b and J*)
@@ -32,6 +34,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 
 #include "bench_common.hpp"
@@ -119,6 +122,11 @@ std::array<double, 4> check(KdlFixture& f) {
     f.model.update_inertia(f.d);
     f.model.update_generalized_jacobian(f.d);
     f.model.update_bias(f.d, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), dq);
+    auto timed = std::make_unique<model::Data<kN>>();  // H_m by the timed path alone
+    f.model.update_kinematics(*timed, f.base, q);
+    f.model.update_body_inertias(*timed);
+    f.model.update_composite_inertia(*timed);
+    if (timed->h_m != f.d.h_m) die("H_m of the composite-rigid-body pass differs from update_inertia's");
     if (f.dyn.JntToMass(f.q, f.mass) < 0 || f.dyn.JntToCoriolis(f.q, f.dq, f.coriolis) < 0 ||
         f.fk.JntToCart(f.q, f.tip) < 0 || f.jac_solver.JntToJac(f.q, f.jac) < 0)
       die("a KDL solver returned an error");
@@ -189,7 +197,8 @@ void register_kdl_benchmarks() {
   add_piece("vs_kdl/mass/freefloat", [p] {
     touch(p->ff_q);
     p->model.update_kinematics(p->d, p->base, p->ff_q);
-    p->model.update_inertia(p->d);
+    p->model.update_body_inertias(p->d);
+    p->model.update_composite_inertia(p->d);
     touch(p->d);
   });
   add_piece("vs_kdl/coriolis/kdl", [p] {

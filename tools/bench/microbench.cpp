@@ -1,6 +1,8 @@
 // freefloat-microbench: Google Benchmark of the firmware's pieces, for N = 3 (the paper robot) and
 // N = 7 (the arm on its satellite), both loaded from their URDFs as the CLI loads them:
-//   model/...      forward kinematics, the inertia (CRBA), J*, H*, C* (firmware/model);
+//   model/...      forward kinematics, the inertia (CRBA), J*, H*, C* (firmware/model), and the parts
+//                  of the first two (the joints' sin/cos, the world-frame inertias, the CRBA pass, the
+//                  base elimination) so that the profile can say what each one costs;
 //   executive/...  one whole 100 Hz outer frame and one whole 1 kHz inner frame of Executive<N>::step()
 //                  on a lockstep port holding a fixed measurement, in both input modes;
 //   canopen/...    the master's encode and decode of one cycle (can_bench.cpp);
@@ -10,6 +12,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -22,6 +25,7 @@
 #include "bench_common.hpp"
 #include "bench_registry.hpp"
 #include "executive/executive.hpp"
+#include "model/sin_cos.hpp"
 #include "setup.hpp"
 
 namespace ff::bench {
@@ -75,6 +79,27 @@ void register_model() {
   });
   add_piece(name("model", "inertia", N), [f] {
     f->model.update_inertia(f->d);
+    touch(f->d);
+  });
+  // The parts of fk and inertia, each alone.
+  add_piece(name("model", "sincos", N), [f] {
+    touch(f->q);
+    std::array<double, N> s{}, c{};
+    for (int i = 0; i < N; ++i)
+      model::sin_cos(f->q(i), s[static_cast<std::size_t>(i)], c[static_cast<std::size_t>(i)]);
+    touch(s);
+    touch(c);
+  });
+  add_piece(name("model", "body_inertias", N), [f] {
+    f->model.update_body_inertias(f->d);
+    touch(f->d);
+  });
+  add_piece(name("model", "composite_inertia", N), [f] {
+    f->model.update_composite_inertia(f->d);
+    touch(f->d);
+  });
+  add_piece(name("model", "base_elimination", N), [f] {
+    f->model.update_base_elimination(f->d);
     touch(f->d);
   });
   add_piece(name("model", "jstar", N), [f] {

@@ -280,8 +280,12 @@ def main():
     w("| piece | what it computes | N = 3 CPU | N = 3 wall (min) | N = 3 instr. | N = 7 CPU | N = 7 wall (min) | N = 7 instr. |")
     w("|---|---|---:|---:|---:|---:|---:|---:|")
     what = {
-        "fk": "FK: `update_kinematics` (link poses, Σ_E, every inertia in Σ_I)",
-        "inertia": "`update_inertia`: world inertias, CRBA H_b, H_bm, H_m, closed-form H_b⁻¹H_bm",
+        "fk": "FK: `update_kinematics` (link poses, CoMs, joint origins and axes, Σ_E)",
+        "sincos": "&nbsp;&nbsp;part of fk: the N sin/cos pairs alone (`model/sin_cos.hpp`)",
+        "inertia": "`update_inertia`: the next three in turn",
+        "body_inertias": "&nbsp;&nbsp;`update_body_inertias`: every body's inertia in Σ_I (R I Rᵀ)",
+        "composite_inertia": "&nbsp;&nbsp;`update_composite_inertia`: CRBA H_m, H_bm, H_b",
+        "base_elimination": "&nbsp;&nbsp;`update_base_elimination`: I_c⁻¹, H_b⁻¹H_bm in closed form",
         "jstar": "J* from the kinematics: `update_inertia` + `update_generalized_jacobian`",
         "jstar_given_inertia": "J* alone: `update_generalized_jacobian` (J_m, J_b, J*)",
         "hstar_given_inertia": "H*: `update_reduced_inertia`",
@@ -369,10 +373,11 @@ def main():
         w(f"| {label} | {context.get(key, '–')} |")
     w("")
     w("Each pair starts from the joint state, and the project's side is the firmware's own functions, so it does at "
-      "least KDL's work: for H_m `update_kinematics` + `update_inertia` (which also builds H_b and H_bm, factors "
-      "H_b and solves H_b⁻¹H_bm); for c_m `update_kinematics` + `update_bias` (also c_b and C*); for FK "
-      "`update_kinematics` (also every link's inertia rotated into Σ_I); for J_m `update_kinematics` + "
-      "`update_generalized_jacobian` (also J_b and J*).")
+      "least KDL's work: for H_m `update_kinematics` + `update_body_inertias` + `update_composite_inertia` (the "
+      "composite-rigid-body pass, which builds H_b and H_bm with H_m; the base elimination H_b⁻¹H_bm that "
+      "`update_inertia` adds is no part of H_m and is timed apart below); for c_m `update_kinematics` + "
+      "`update_body_inertias` + `update_bias` (also c_b and C*); for FK `update_kinematics` (also the CoM, origin "
+      "and axis of every link); for J_m `update_kinematics` + `update_generalized_jacobian` (also J_b and J*).")
     w("")
     w("| computation | KDL CPU | freefloat CPU | **KDL / freefloat** (CPU) | wall ratio | KDL instr. | freefloat instr. | instr. ratio |")
     w("|---|---:|---:|---:|---:|---:|---:|---:|")
@@ -403,24 +408,48 @@ def main():
             w("")
             w("</details>")
             w("")
-        inertia = pieces.get("model/inertia/N=7")
-        fk = pieces.get("model/fk/N=7")
-        if inertia and fk:
-            calls = inertia["calls"]
-            crba = sum(c for n, c in inertia["profile"] if "update_inertia" in n) / calls
-            rest = inertia["per_call"] - crba
-            fk_calls = fk["calls"]
-            trig = sum(c for n, c in fk["profile"] if "sincos" in n or "AngleAxis" in n) / fk_calls
-            w(f"Of `update_inertia`'s {inertia['per_call']:,.0f} instructions (N = 7), the composite-rigid-body "
-              f"recursion itself (the self cost of `update_inertia`) is {crba:,.0f}; the other {rest:,.0f} "
-              f"({100 * rest / inertia['per_call']:.0f} %) are the world-frame link inertias (R I Rᵀ per body) and "
-              "the base elimination H_b⁻¹ H_bm (closed form: one 3×3 inverse and a cross product per column), "
-              "which a floating-base model needs and KDL's fixed-base `JntToMass` does not do. Of "
-              f"`update_kinematics`' {fk['per_call']:,.0f} (N = 7), {trig:,.0f} ({100 * trig / fk['per_call']:.0f} %) "
-              "are `sincos` and the AngleAxis → matrix conversion; the rest composes the frames and also gives the "
-              "CoM and axis of every link, which KDL's FK does not. The remaining levers are in firmware/model: "
-              "the recursion's 3×3 products (skew-matrix products written out, symmetric blocks), and a "
-              "Rodrigues formula for the axis-aligned joints of real arms.")
+        # What bounds each missed ratio, from the parts timed and counted alone (section 1's pieces).
+        part = {k: (t(mb, f"model/{k}/N=7"), ir(f"model/{k}/N=7"))
+                for k in ("fk", "sincos", "body_inertias", "composite_inertia", "base_elimination", "cstar")}
+        if all(v[0] and v[1] for v in part.values()):
+            def cost(*keys):
+                return sum(part[k][0] for k in keys), sum(part[k][1] for k in keys)
+            w("What each missed ratio is bounded by, from the parts of the project's side timed and counted alone "
+              "(N = 7, same run; `model/…` rows of section 1):")
+            w("")
+            w("| computation | 5× allows (CPU) | the project's side, part by part (CPU, instructions) | what is left to cut |")
+            w("|---|---:|---|---|")
+            parts_of = {
+                "mass": ("fk", "body_inertias", "composite_inertia"),
+                "coriolis": ("fk", "body_inertias", "cstar"),
+                "fk": ("fk",),
+            }
+            names = {"fk": "kinematics", "sincos": "of which the 7 sin/cos pairs", "body_inertias": "world-frame inertias R I Rᵀ",
+                     "composite_inertia": "composite-rigid-body pass", "base_elimination": "base elimination",
+                     "cstar": "Newton-Euler bias (+ C*)"}
+            for r in kdl_rows:
+                if r["key"] not in parts_of or r["ratio"] is None or r["ratio"] >= KDL_GOAL:
+                    continue
+                budget = r["k_cpu"] / KDL_GOAL
+                keys = parts_of[r["key"]]
+                desc = []
+                for k in keys:
+                    desc.append(f"{names[k]} {fmt_ns(part[k][0])} ({fmt_int(part[k][1])})")
+                    if k == "fk":
+                        desc.append(f"{names['sincos']} {fmt_ns(part['sincos'][0])} ({fmt_int(part['sincos'][1])})")
+                total, _ = cost(*keys)
+                floor_keys = ("sincos",) if r["key"] == "fk" else ("fk", "body_inertias")
+                floor, _ = cost(*floor_keys)
+                floor_what = ("the sin/cos pairs alone" if r["key"] == "fk"
+                              else "the kinematics and the world-frame inertias alone (what every dynamics pass needs first)")
+                verdict = (f"{floor_what} take {fmt_ns(floor)}, {100 * floor / budget:.0f} % of the budget: "
+                           f"the rest would have to cost {fmt_ns(max(budget - floor, 0))}, against {fmt_ns(total - floor)} now")
+                w(f"| {r['label']} | {fmt_ns(budget)} | " + "; ".join(desc) + f"; sum {fmt_ns(total)} | {verdict} |")
+            w("")
+            w("The parts are each timed alone with their inputs in cache, so their sum is close to, not equal to, the "
+              "pair's own time. The sin/cos pairs are fdlibm's kernels inline (about 90 instructions a pair; the C "
+              "library's `sincos` costs more); KDL's FK does 7 frame products on the tip frame alone, while the "
+              "project's also gives every link's CoM, origin and axis, which J*, H* and C* need in the same cycle.")
             w("")
 
     # ---- instruction counts per step ----
