@@ -69,18 +69,26 @@ void touch(T& x) {
   benchmark::ClobberMemory();
 }
 
+// A piece that is one update of the model on the fixture's data (a direct call: the member is a
+// template argument).
+template <int N, void (model::Model<N>::*Update)(model::Data<N>&) const>
+void add_update(const char* what, ModelFixture<N>* f) {
+  add_piece(name("model", what, N), [f] {
+    (f->model.*Update)(f->d);
+    touch(f->d);
+  });
+}
+
 template <int N>
 void register_model() {
+  using M = model::Model<N>;
   ModelFixture<N>* f = &model_fixture<N>();
   add_piece(name("model", "fk", N), [f] {
     touch(f->q);
     f->model.update_kinematics(f->d, f->base, f->q);
     touch(f->d);
   });
-  add_piece(name("model", "inertia", N), [f] {
-    f->model.update_inertia(f->d);
-    touch(f->d);
-  });
+  add_update<N, &M::update_inertia>("inertia", f);
   // The parts of fk and inertia, each alone.
   add_piece(name("model", "sincos", N), [f] {
     touch(f->q);
@@ -90,31 +98,16 @@ void register_model() {
     touch(s);
     touch(c);
   });
-  add_piece(name("model", "body_inertias", N), [f] {
-    f->model.update_body_inertias(f->d);
-    touch(f->d);
-  });
-  add_piece(name("model", "composite_inertia", N), [f] {
-    f->model.update_composite_inertia(f->d);
-    touch(f->d);
-  });
-  add_piece(name("model", "base_elimination", N), [f] {
-    f->model.update_base_elimination(f->d);
-    touch(f->d);
-  });
+  add_update<N, &M::update_body_inertias>("body_inertias", f);
+  add_update<N, &M::update_composite_inertia>("composite_inertia", f);
+  add_update<N, &M::update_base_elimination>("base_elimination", f);
   add_piece(name("model", "jstar", N), [f] {
     f->model.update_inertia(f->d);
     f->model.update_generalized_jacobian(f->d);
     touch(f->d);
   });
-  add_piece(name("model", "jstar_given_inertia", N), [f] {
-    f->model.update_generalized_jacobian(f->d);
-    touch(f->d);
-  });
-  add_piece(name("model", "hstar_given_inertia", N), [f] {
-    f->model.update_reduced_inertia(f->d);
-    touch(f->d);
-  });
+  add_update<N, &M::update_generalized_jacobian>("jstar_given_inertia", f);
+  add_update<N, &M::update_reduced_inertia>("hstar_given_inertia", f);
   add_piece(name("model", "cstar", N), [f] {
     touch(f->dq);
     f->model.update_bias(f->d, f->base.velocity, f->base.angular_velocity, f->dq);
