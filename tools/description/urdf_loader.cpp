@@ -61,6 +61,9 @@ struct Frame {
 // deeper than this before parsing.
 constexpr std::size_t kMaxXmlDepth = 100;
 
+// NUL bytes after the text given to TinyXML: more than its longest UTF-8 step (4 bytes).
+constexpr std::size_t kXmlPadding = 8;
+
 // The deepest element nesting of an XML text, from its tags alone (comments, CDATA sections,
 // declarations and processing instructions skipped; quoted attribute values may hold '<', '>' and
 // '/'). One pass, no recursion.
@@ -306,7 +309,12 @@ class Loader {
     if (!in) return fail("cannot open the file");
     std::stringstream ss;
     ss << in.rdbuf();
-    const std::string text = ss.str();
+    // TinyXML (2.6.2, Debian's, under urdfdom too) steps over a UTF-8 sequence by the length its
+    // first byte announces, also past the end of the text when the file ends inside one (found by
+    // fuzz_urdf_loader: a heap read overflow). Both parsers get the text followed by kXmlPadding
+    // NUL bytes, where any such step stops; they read it up to the first NUL.
+    const std::string file = ss.str();
+    const std::string text = file + std::string(kXmlPadding, '\0');
 
     // Is it XML with a <robot> root at all? (A clearer message than urdfdom's.)
     {
@@ -314,13 +322,17 @@ class Loader {
         error_ = path_ + " is not URDF: " + why;
         return false;
       };
-      const std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // UTF-8 BOM
-      const auto first = text.find_first_not_of(" \t\r\n", start);
+      const std::size_t start = file.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // UTF-8 BOM
+      const auto first = file.find_first_not_of(" \t\r\n", start);
       if (first == std::string::npos) return not_urdf("the file is empty");
-      if (text[first] != '<') {
+      if (file[first] != '<') {
         return not_urdf("not an XML document (a URDF file starts with '<')");
       }
-      if (const std::size_t depth = xml_depth(text); depth > kMaxXmlDepth) {
+      // The parsers would stop at a NUL and read what comes before it as the whole file.
+      if (const std::size_t nul = file.find('\0'); nul != std::string::npos) {
+        return not_urdf("a NUL byte at offset " + std::to_string(nul) + " (XML text has none)");
+      }
+      if (const std::size_t depth = xml_depth(file); depth > kMaxXmlDepth) {
         return not_urdf("elements nested " + std::to_string(depth) + " deep (at most " +
                         std::to_string(kMaxXmlDepth) + ")");
       }

@@ -245,6 +245,16 @@ TEST(UrdfBadInput, LoopOfJoints) {
   expect_fail(kData + "/joint_loop.urdf", {"joint_loop.urdf", "the joints form a loop", "link '"});
 }
 
+TEST(UrdfBadInput, FileEndingInsideAUtf8Sequence) {
+  // TinyXML steps over a UTF-8 sequence by its announced length, past the end of the text (found by
+  // fuzz_urdf_loader under ASan): the loader pads the text, and the file is reported as malformed.
+  expect_fail(kData + "/truncated_utf8.urdf", {"truncated_utf8.urdf is not URDF: not well-formed XML"});
+}
+
+TEST(UrdfBadInput, NulByte) {
+  expect_fail(kData + "/nul_byte.urdf", {"nul_byte.urdf is not URDF: a NUL byte at offset "});
+}
+
 TEST(UrdfBadInput, MissingFile) {
   expect_fail(kData + "/does_not_exist.urdf", {"does_not_exist.urdf", "cannot open"});
 }
