@@ -533,11 +533,24 @@ def main():
         bus, mode = tag.split("-")
         allr = ", ".join(f"{r:.1f}×" for r, _ in sim[tag])
         w(f"| {bus} | {mode} | **{best[tag][0]:.1f}×** | {best[tag][1]:.2f} s | {allr} |")
+    uml = [(bus, mode) for mode in ("torque", "velocity") for bus in ("vcan", "virtual") if f"uml-{bus}-{mode}" in sim]
+    for bus, mode in uml:
+        tag = f"uml-{bus}-{mode}"
+        label = ("vcan0 (two processes over SocketCAN, lockstep), inside user-mode Linux" if bus == "vcan"
+                 else "virtual CAN bus, one process, inside the same user-mode Linux")
+        w(f"| {label} | {mode} | **{best[tag][0]:.2f}×** | {best[tag][1]:.2f} s | one run (`paper_vcan_tests`) |")
     vc = read(os.path.join(out, "sim", "vcan0.txt")).strip()
-    if vc:
-        w(f"| vcan0 (two processes over SocketCAN, lockstep) | torque | not measured here: no CAN in this kernel | | |")
+    if vc and not uml:
+        w(f"| vcan0 (two processes over SocketCAN, lockstep) | torque | not measured here: {vc} | | |")
     w("")
-    if any(best.get(tag, (RTF_GOAL,))[0] < RTF_GOAL for tag in best):
+    if uml:
+        w("This kernel has no CAN, so the vcan0 lockstep run is measured where CI runs it: inside Debian's user-mode "
+          "Linux kernel (`tools/vcan/run_vcan_tests.sh`), whose every system call is a trap into a host process. "
+          "The virtual-bus run in the same guest shows what the guest itself costs; the difference between the two "
+          "rows is the SocketCAN round trips of the lockstep (two processes, a SYNC-to-RPDO exchange every 1 ms).")
+        w("")
+    in_process = ("direct-torque", "direct-velocity", "virtual-torque", "virtual-velocity", "vcan0-torque")
+    if any(best[tag][0] < RTF_GOAL for tag in in_process if tag in best):
         w("**Goal missed** (≥ 100×). What bounds it: callgrind over the same scenario shortened to 1 s (1 000 frames), "
           "instructions of each call the run's loop makes:")
         w("")

@@ -5,7 +5,8 @@
 #   callgrind   instructions per call of each piece, per step over the whole paper run (both inputs:
 #               freefloat-steps record + replay under callgrind), and where a whole run spends them;
 #   simspeed    real-time factor of the paper scenario in one process, direct port and virtual CAN
-#               bus, both inputs, best of 3 (freefloat run); vcan0 if this kernel has one;
+#               bus, both inputs, best of 3 (freefloat run); over vcan0 (lockstep, two processes)
+#               natively if this kernel has CAN, else inside user-mode Linux (paper_vcan_tests);
 #   jitter      freefloat-jitter --duration JITTER_S beside cyclictest, if that program is built, and
 #               again with --plant inline (the simulator on the real-time thread) unless JITTER_INLINE=0;
 #   report      docs/benchmarks.md from all of the above (tools/bench/report.py).
@@ -104,7 +105,25 @@ if ip link show vcan0 >/dev/null 2>&1; then
       | grep -o 'wall [^(]*([^)]*)')"
   done
 else
-  echo "no vcan0 in this kernel: the vcan lockstep run is not measured here" | tee "$out/sim/vcan0.txt"
+  # No CAN in this kernel: the lockstep run where CI runs it, inside user-mode Linux. paper_vcan_tests
+  # runs the paper scenario over vcan0 and over the virtual bus, both inputs, in the guest, and keeps
+  # each run's summary.json.
+  vcan_out=$FF_BUILD/vcan-output
+  rm -rf "$vcan_out/paper_torque" "$vcan_out/paper_velocity"
+  if cmake --build "$FF_BUILD" -j "$(nproc)" --target paper_vcan_tests >/dev/null &&
+    "$FF_ROOT/tools/vcan/run_vcan_tests.sh" "$FF_BUILD" -- -R '^paper_vcan_tests$' >"$out/sim/uml.log" 2>&1; then
+    for mode in torque velocity; do
+      for bus in vcan virtual; do
+        if [ -f "$vcan_out/paper_$mode/$bus/summary.json" ]; then
+          mkdir -p "$out/sim/uml-$bus-$mode-1"
+          cp "$vcan_out/paper_$mode/$bus/summary.json" "$out/sim/uml-$bus-$mode-1/"
+        fi
+      done
+    done
+    grep -h 'wall [^(]*(' "$out/sim/uml.log" || true
+  else
+    echo "no CAN in this kernel, and user-mode Linux did not run it (see $out/sim/uml.log)" | tee "$out/sim/vcan0.txt"
+  fi
 fi
 
 stage jitter
