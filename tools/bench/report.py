@@ -117,6 +117,16 @@ def fmt_ns(v):
     return f"{v:.0f} ns"
 
 
+def physics_step_text():
+    """The RK4 step of sim/scenarios/paper.yaml, as text ("0.5 ms"), read from the file."""
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "sim", "scenarios", "paper.yaml")
+    m = re.search(r"^\s*physics_dt:\s*([0-9.eE+-]+)", read(path), re.M)
+    if not m:
+        return "the scenario's physics_dt"
+    dt = float(m.group(1))
+    return f"{dt * 1e3:g} ms"
+
+
 def fmt_int(v):
     return "–" if v is None else f"{v:,.0f}"
 
@@ -522,7 +532,7 @@ def main():
     # ---- simulation speed ----
     w("## 4. Simulation speed (`freefloat run`)")
     w("")
-    w("The paper scenario (15 s simulated, RK4 at 10 kHz, log.csv every 1 ms) in one process; the wall time is "
+    w(f"The paper scenario (15 s simulated, RK4 at {physics_step_text()}, log.csv every 1 ms) in one process; the wall time is "
       "the CLI's own (`summary.json`: `wall_time_s`, `real_time_factor`).")
     w("")
     w("| port | input | best real-time factor | its wall time | all runs |")
@@ -573,9 +583,16 @@ def main():
             if plant and log and step:
                 w(f"The firmware's share (`Executive::step`: {step[0]:,.0f} instructions per frame, "
                   f"{100.0 * step[1] / r['total']:.1f} % of the direct run) does not bound the factor: the simulator "
-                  f"does (`Plant::advance`, the floating-base dynamics integrated by RK4 at 10 kHz: {plant[0]:,.0f} "
+                  f"does (`Plant::advance`, the floating-base dynamics integrated by RK4 at {physics_step_text()}: {plant[0]:,.0f} "
                   f"instructions per 1 ms frame, {100.0 * plant[1] / r['total']:.0f} %), then the CSV log "
                   f"(`RunLog::record`, printf of every row: {log[0]:,.0f} per frame, {100.0 * log[1] / r['total']:.0f} %).")
+                rv = runs.get("virtual")
+                if rv and rv["callees"]:
+                    name, n, c = rv["callees"][0]
+                    w(f"On the virtual CAN bus the largest callee is `{name}` ({100.0 * c / rv['total']:.0f} % of that "
+                      f"run: the CiA 402 drive emulators and the plant behind them), and the bus itself "
+                      f"(`VirtualCanBus`) adds its arbitration and timing of every frame; the run costs "
+                      f"{rv['total'] / r['total']:.2f}× the direct run's instructions.")
                 w("")
 
     # ---- jitter ----
