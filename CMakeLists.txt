@@ -70,6 +70,10 @@ endif()
 
 add_subdirectory(hal)
 add_subdirectory(firmware)
+# The bare-metal images (hal/baremetal is their port; the images themselves are not part of hal/).
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  add_subdirectory(tools/targets/images)
+endif()
 if(FF_BUILD_TOOLS)
   add_subdirectory(sim)
   add_subdirectory(tools)

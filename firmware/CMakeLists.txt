@@ -21,6 +21,8 @@ add_library(ff_firmware STATIC
   fault/fault.cpp
   fault/fault_monitor.cpp
   canopen/master.cpp
+  app/controller.cpp
+  app/stored_config.cpp
 )
 target_include_directories(ff_firmware PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}

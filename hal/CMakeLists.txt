@@ -10,6 +10,13 @@ target_link_libraries(ff_hal_sim INTERFACE ff_hal)
 
 add_subdirectory(canopen)
 
+# The serial-line CAN codec (slcan / Lawicel ASCII): encoder and incremental decoder. Built for
+# every target: the bare-metal image reaches its bus through a UART speaking it, the host through
+# ff_hal_slcan below.
+add_library(ff_slcan STATIC slcan/slcan.cpp)
+target_include_directories(ff_slcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/slcan/include)
+target_link_libraries(ff_slcan PUBLIC ff_hal PRIVATE ff_warnings ff_firmware_rules)
+
 # A bare-metal target (toolchain/cortex-m7.cmake) has no operating system: its port is
 # hal/baremetal (start-up code, linker script, semihosting, timer), and none of the host ports
 # below (SocketCAN, threads, files) exist there.
@@ -30,6 +37,12 @@ target_link_libraries(ff_hal_virtual_can PUBLIC ff_hal ff_canopen_protocol PRIVA
 add_library(ff_hal_socketcan STATIC linux/socketcan_port.cpp)
 target_include_directories(ff_hal_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
 target_link_libraries(ff_hal_socketcan PUBLIC ff_hal PRIVATE ff_warnings)
+
+# The slcan port: a CanPort over a serial line (tty, pty) or a Unix-domain stream socket (qemu's
+# UART of the bare-metal image), with ff_slcan's codec. Host code.
+add_library(ff_hal_slcan STATIC linux/slcan_port.cpp)
+target_include_directories(ff_hal_slcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
+target_link_libraries(ff_hal_slcan PUBLIC ff_hal ff_slcan PRIVATE ff_warnings)
 
 # candump -L log writer/reader and the logging port decorator. Host code.
 add_library(ff_candump STATIC log/candump.cpp)

@@ -195,7 +195,6 @@ void CanopenMaster<N>::run_startup(std::uint64_t now_ns) {
       for (int i = 0; i < node_count_; ++i) nodes_[static_cast<std::size_t>(i)].nmt = co::NmtState::kOperational;
       phase_ = MasterPhase::kEnable;
       enable_joint_ = 0;
-      enable_stage_ = 0;
       phase_start_ns_ = now_ns;
       sdo_node_ = 0;
       issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(0), now_ns);
@@ -215,32 +214,26 @@ void CanopenMaster<N>::run_startup(std::uint64_t now_ns) {
   }
 }
 
-// The CiA 402 walk of joint enable_joint_, one SDO at a time: after each statusword read decide
-// the next controlword; after each controlword write read the statusword again.
+// The CiA 402 walk of joint enable_joint_, one SDO at a time: after each statusword read write the
+// next controlword (co::next_controlword); after each controlword write read the statusword again.
 template <int N>
 void CanopenMaster<N>::enable_next(std::uint64_t now_ns, std::uint32_t statusword) {
-  const std::uint8_t node = joint_node(enable_joint_);
-  joints_[static_cast<std::size_t>(enable_joint_)].statusword = static_cast<std::uint16_t>(statusword);
-  const co::DriveState state = co::decode_statusword(static_cast<std::uint16_t>(statusword));
-  std::uint16_t command = 0xFFFF;
-  switch (state) {
-    case co::DriveState::kFault: command = co::controlword::kFaultReset; break;
-    case co::DriveState::kSwitchOnDisabled: command = co::controlword::kShutdown; break;
-    case co::DriveState::kReadyToSwitchOn: command = co::controlword::kSwitchOn; break;
-    case co::DriveState::kSwitchedOn: command = co::controlword::kEnableOperation; break;
-    case co::DriveState::kOperationEnabled: {
-      ++enable_joint_;
-      phase_start_ns_ = now_ns;
-      if (enable_joint_ >= N) {
-        phase_ = MasterPhase::kOperational;
-        return;
-      }
-      issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(enable_joint_), now_ns);
+  JointState& j = joints_[static_cast<std::size_t>(enable_joint_)];
+  j.statusword = static_cast<std::uint16_t>(statusword);
+  if (co::decode_statusword(j.statusword) == co::DriveState::kOperationEnabled) {
+    ++enable_joint_;
+    phase_start_ns_ = now_ns;
+    if (enable_joint_ >= N) {
+      phase_ = MasterPhase::kOperational;
       return;
     }
-    default: return;  // transient (not ready, fault reaction, quick stop): read again next cycle
+    issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(enable_joint_), now_ns);
+    return;
   }
-  issue_sdo(SdoStep{co::object::kControlword, 0, 2, command, 0}, node, now_ns);
+  const std::uint16_t command = co::next_controlword(j.statusword, j.controlword);
+  if (command == co::kNoControlword) return;  // a state the drive leaves by itself: read again next cycle
+  j.controlword = command;
+  issue_sdo(SdoStep{co::object::kControlword, 0, 2, command, 0}, joint_node(enable_joint_), now_ns);
 }
 
 template <int N>
@@ -316,12 +309,12 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
       if (phase_ != MasterPhase::kOperational) return;
       for (int frame = 0; frame < co::kNavFrames; ++frame) {
         if (config_.navigation_node && f.can_id() == co::nav_frame_id(frame)) {
-          handle_nav(frame, f, now_ns);
+          handle_nav(frame, f);
           return;
         }
       }
       const int joint = c.node - co::kFirstJointNode;
-      if (joint >= 0 && joint < N) handle_tpdo(joint, c.pdo, f, now_ns);
+      if (joint >= 0 && joint < N) handle_tpdo(joint, c.pdo, f);
       return;
     }
     default: return;
@@ -329,7 +322,7 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
 }
 
 template <int N>
-void CanopenMaster<N>::handle_tpdo(int joint, int pdo, const hal::CanFrame& f, std::uint64_t now_ns) {
+void CanopenMaster<N>::handle_tpdo(int joint, int pdo, const hal::CanFrame& f) {
   JointState& j = joints_[static_cast<std::size_t>(joint)];
   const double dt = config_.cycle_period_s;
   if (pdo == 1 && f.len == co::kTpdo1Length) {
@@ -352,12 +345,10 @@ void CanopenMaster<N>::handle_tpdo(int joint, int pdo, const hal::CanFrame& f, s
     received_ |= 1u << (N + joint);
     ++counters_.tpdo_received;
   }
-  (void)now_ns;
 }
 
 template <int N>
-void CanopenMaster<N>::handle_nav(int frame, const hal::CanFrame& f, std::uint64_t now_ns) {
-  (void)now_ns;
+void CanopenMaster<N>::handle_nav(int frame, const hal::CanFrame& f) {
   if (f.len != co::kNavFrameLength[frame]) return;
   if (frame == 0) {
     nav_frames_seen_ = 0;
@@ -462,25 +453,22 @@ bool CanopenMaster<N>::send_controlword(int joint, std::uint16_t cw) {
   f.id = co::rpdo_id(2, joint_node(joint));
   f.len = co::kRpdoControlwordLength;
   co::put_u16(f.data.data(), cw);
-  return send(f);
+  if (!send(f)) return false;
+  joints_[static_cast<std::size_t>(joint)].controlword = cw;
+  return true;
 }
 
+// The same walk over RPDO2, every drive at once, one controlword per drive and cycle from the
+// statusword of its last TPDO1, until every drive is in Operation enabled.
 template <int N>
 void CanopenMaster<N>::reenable_step() {
   bool all_enabled = true;
   for (int i = 0; i < N; ++i) {
-    std::uint16_t cw = 0xFFFF;
-    switch (co::decode_statusword(joints_[static_cast<std::size_t>(i)].statusword)) {
-      case co::DriveState::kOperationEnabled: continue;
-      case co::DriveState::kFault: cw = co::controlword::kFaultReset; break;
-      case co::DriveState::kSwitchOnDisabled: cw = co::controlword::kShutdown; break;
-      case co::DriveState::kReadyToSwitchOn: cw = co::controlword::kSwitchOn; break;
-      case co::DriveState::kSwitchedOn: cw = co::controlword::kEnableOperation; break;
-      case co::DriveState::kQuickStopActive: cw = co::controlword::kDisableVoltage; break;
-      default: break;  // transient: look again next cycle
-    }
+    const JointState& j = joints_[static_cast<std::size_t>(i)];
+    if (co::decode_statusword(j.statusword) == co::DriveState::kOperationEnabled) continue;
     all_enabled = false;
-    if (cw != 0xFFFF) send_controlword(i, cw);
+    const std::uint16_t cw = co::next_controlword(j.statusword, j.controlword);
+    if (cw != co::kNoControlword) send_controlword(i, cw);
   }
   reenable_ = !all_enabled;
 }

@@ -9,7 +9,8 @@
 //   2. per node, a table of expedited SDO transfers: check 0x1000, set 0x6060 (CSV 9 / CST 10),
 //      0x6076, 0x1017, and remap TPDO1/2, RPDO1/2 to freefloat's profile (hal/canopen/profile.hpp);
 //   3. NMT start all;
-//   4. per joint, walk 0x6040/0x6041: (fault reset) → shutdown → switch on → enable operation.
+//   4. per joint, walk 0x6040/0x6041 one CiA 402 transition at a time (co::next_controlword):
+//      (fault reset | disable voltage) → shutdown → switch on → enable operation.
 // Every cycle afterwards:
 //   begin_cycle(): SYNC with counter 1..10 (counter 1 is the outer-law frame);
 //   poll(): decode TPDOs (velocity + statusword every cycle, position + torque every 10th), the
@@ -122,12 +123,11 @@ class CanopenMaster final : public hal::JointIo,
   hal::Status read(hal::BaseNavState& out) override;
   // hal::DriveControl: controlwords over RPDO2 to every joint drive (operational only). Quick stop
   // 0x0002, disable operation 0x0007, fault reset 0x0080 (also clears the EMCY flags); enable walks
-  // each drive from its statusword (TPDO1) one transition per cycle, at begin_cycle(), until all
-  // are in Operation enabled.
+  // each drive from its statusword (TPDO1) one transition per cycle, at begin_cycle(), as the
+  // start-up walk does (co::next_controlword), until all are in Operation enabled.
   hal::Status request(hal::DriveRequest r) override;
   // hal::LinkMonitor: the port's controller state and counters, heartbeat losses, active EMCYs.
   void link_health(hal::LinkHealth& out) const override;
-  [[nodiscard]] bool enabling() const { return reenable_; }
 
  private:
   struct SdoStep {
@@ -158,6 +158,7 @@ class CanopenMaster final : public hal::JointIo,
     bool have_position = false;
     bool have_velocity = false;
     std::uint16_t statusword = 0;
+    std::uint16_t controlword = 0;     // the last one written (SDO or RPDO2); 0 at the drive's reset
     std::uint64_t velocity_cycle = 0;  // cycle of the last TPDO1
     std::uint64_t stamp_ns = 0;
     bool emcy_fault = false;
@@ -169,8 +170,8 @@ class CanopenMaster final : public hal::JointIo,
   void add_pdo_steps(NodeState& n, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id, std::uint8_t type,
                      std::uint8_t sync_start, std::span<const std::uint32_t> entries);
   void handle(const hal::CanFrame& f, std::uint64_t now_ns);
-  void handle_tpdo(int joint, int pdo, const hal::CanFrame& f, std::uint64_t now_ns);
-  void handle_nav(int frame, const hal::CanFrame& f, std::uint64_t now_ns);
+  void handle_tpdo(int joint, int pdo, const hal::CanFrame& f);
+  void handle_nav(int frame, const hal::CanFrame& f);
   void handle_sdo_reply(const hal::CanFrame& f, std::uint64_t now_ns);
   void run_startup(std::uint64_t now_ns);
   bool send(const hal::CanFrame& f);
@@ -199,9 +200,8 @@ class CanopenMaster final : public hal::JointIo,
   std::uint64_t sdo_sent_ns_ = 0;
   SdoStep sdo_current_{};
 
-  // CiA 402 walk.
+  // CiA 402 walk at start-up: the joint being enabled.
   int enable_joint_ = 0;
-  int enable_stage_ = 0;
 
   // Cyclic.
   std::uint8_t sync_counter_ = 0;

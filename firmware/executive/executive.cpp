@@ -36,13 +36,11 @@ bool positive_definite(const Eigen::Matrix3d& m) {
 }  // namespace
 
 template <int N>
-Executive<N>::Executive(const model::Model<N>& model, const ExecutiveConfig& config, hal::JointIo& joints,
-                        hal::Navigation& navigation, const hal::Clock& clock, const fault::FaultConfig<N>& faults)
+Executive<N>::Executive(const model::Model<N>& model, const ExecutiveConfig& config, const Ports& ports,
+                        const fault::FaultConfig<N>& faults)
     : model_(model),
       config_(config),
-      joints_(joints),
-      navigation_(navigation),
-      clock_(clock),
+      ports_(ports),
       law_(config.gains),
       monitor_(faults),
       safety_(faults.safety) {}
@@ -50,7 +48,8 @@ Executive<N>::Executive(const model::Model<N>& model, const ExecutiveConfig& con
 template <int N>
 ExecutiveStatus Executive<N>::init() {
   initialised_ = false;
-  if (joints_.joint_count() != static_cast<std::size_t>(N)) return ExecutiveStatus::kJointCountMismatch;
+  if (ports_.joints == nullptr || ports_.navigation == nullptr || ports_.clock == nullptr) return ExecutiveStatus::kBadConfig;
+  if (ports_.joints->joint_count() != static_cast<std::size_t>(N)) return ExecutiveStatus::kJointCountMismatch;
   const control::TrackingGains& g = config_.gains;
   const bool gains_ok = g.kp > 0.0 && g.ko > 0.0 && positive_definite(g.k_lv) && positive_definite(g.k_av) &&
                         g.alpha_l >= 0.0 && g.alpha_a >= 0.0 && g.beta_l >= 0.0 && g.beta_l <= 1.0 &&
@@ -74,9 +73,9 @@ ExecutiveStatus Executive<N>::init() {
 
 template <int N>
 void Executive<N>::read_measurements() {
-  joint_status_ = joints_.read(std::span<hal::JointMeasurement>(joint_samples_));
-  nav_status_ = navigation_.read(nav_sample_);
-  if (config_.link != nullptr) config_.link->link_health(link_health_);
+  joint_status_ = ports_.joints->read(std::span<hal::JointMeasurement>(joint_samples_));
+  nav_status_ = ports_.navigation->read(nav_sample_);
+  if (ports_.link != nullptr) ports_.link->link_health(link_health_);
 }
 
 template <int N>
@@ -206,11 +205,11 @@ template <int N>
 void Executive<N>::drive_actions() {
   const fault::SafetyManager::Action a = safety_.take_action();
   if (a != fault::SafetyManager::Action::kNone) pending_action_ = a;
-  if (pending_action_ == fault::SafetyManager::Action::kNone || config_.drive_control == nullptr) return;
+  if (pending_action_ == fault::SafetyManager::Action::kNone || ports_.drive_control == nullptr) return;
   const hal::DriveRequest r = pending_action_ == fault::SafetyManager::Action::kQuickStop
                                   ? hal::DriveRequest::kQuickStop
                                   : hal::DriveRequest::kDisableOperation;
-  if (config_.drive_control->request(r) == hal::Status::kOk) {
+  if (ports_.drive_control->request(r) == hal::Status::kOk) {
     ++counters_.drive_requests;
     pending_action_ = fault::SafetyManager::Action::kNone;
   } else {
@@ -220,16 +219,16 @@ void Executive<N>::drive_actions() {
 
 template <int N>
 bool Executive<N>::request_recovery() {
-  if (safety_.mode() != fault::SafetyMode::kDisabled || config_.drive_control == nullptr || recovery_stage_ != 0)
+  if (safety_.mode() != fault::SafetyMode::kDisabled || ports_.drive_control == nullptr || recovery_ != Recovery::kNone)
     return false;
   constexpr std::uint32_t kResettable = (1u << static_cast<unsigned>(fault::Fault::kEmcy)) |
                                         (1u << static_cast<unsigned>(fault::Fault::kDriveFault)) |
                                         (1u << static_cast<unsigned>(fault::Fault::kLeftOperation));
   if ((monitor_.faults().mask & ~kResettable) != 0) return false;
-  if (config_.drive_control->request(hal::DriveRequest::kFaultReset) != hal::Status::kOk) return false;
+  if (ports_.drive_control->request(hal::DriveRequest::kFaultReset) != hal::Status::kOk) return false;
   ++counters_.drive_requests;
   pending_action_ = fault::SafetyManager::Action::kNone;
-  recovery_stage_ = 1;
+  recovery_ = Recovery::kFaultResetSent;
   return true;
 }
 
@@ -237,12 +236,12 @@ template <int N>
 ExecutiveStatus Executive<N>::step() {
   if (!initialised_) return ExecutiveStatus::kBadConfig;
   record_.sequence = frame_;
-  record_.time_ns = clock_.now_ns();
+  record_.time_ns = ports_.clock->now_ns();
   record_.outer_step = false;
   ExecutiveStatus status = ExecutiveStatus::kOk;
   const bool is_outer = (frame_ % static_cast<std::uint64_t>(config_.minor_frames_per_outer)) == 0;
   const bool velocity_mode = config_.mode == InputMode::kVelocity;
-  if (config_.phase_observer != nullptr) config_.phase_observer->frame_begin();
+  if (ports_.phase_observer != nullptr) ports_.phase_observer->frame_begin();
 
   read_measurements();
   fault::MonitorInput in;
@@ -250,8 +249,8 @@ ExecutiveStatus Executive<N>::step() {
   in.nav_status = nav_status_;
   in.now_ns = record_.time_ns;
   in.frame_period_s = config_.inner_period;
-  in.drives_should_be_enabled = safety_.mode() != fault::SafetyMode::kDisabled || recovery_stage_ == 2;
-  in.link = config_.link != nullptr ? &link_health_ : nullptr;
+  in.drives_should_be_enabled = safety_.mode() != fault::SafetyMode::kDisabled || recovery_ == Recovery::kEnableRequested;
+  in.link = ports_.link != nullptr ? &link_health_ : nullptr;
   in.slip_run = slip_run_;
   monitor_.evaluate(in, std::span<const hal::JointMeasurement>(joint_samples_), nav_sample_);
   for (int i = 0; i < N; ++i) {
@@ -286,18 +285,18 @@ ExecutiveStatus Executive<N>::step() {
   } else if (mode == fault::SafetyMode::kDisabled) {
     // Nothing is commanded, except zero targets while the drives are walked back to Operation
     // enabled (so that a re-enabled drive starts from rest).
-    send = recovery_stage_ != 0;
+    send = recovery_ != Recovery::kNone;
     if (send) command_.setZero();
     status = ExecutiveStatus::kDisabled;
   }
   drive_actions();
-  if (recovery_stage_ == 1 && config_.drive_control != nullptr &&
-      config_.drive_control->request(hal::DriveRequest::kEnableOperation) == hal::Status::kOk) {
+  if (recovery_ == Recovery::kFaultResetSent && ports_.drive_control != nullptr &&
+      ports_.drive_control->request(hal::DriveRequest::kEnableOperation) == hal::Status::kOk) {
     ++counters_.drive_requests;
-    recovery_stage_ = 2;
-  } else if (recovery_stage_ == 2 && monitor_.usable() && monitor_.faults().empty() && safety_.recover()) {
+    recovery_ = Recovery::kEnableRequested;
+  } else if (recovery_ == Recovery::kEnableRequested && monitor_.usable() && monitor_.faults().empty() && safety_.recover()) {
     // Back to nominal: hold the pose the arm has now (a path of zero displacement from here).
-    recovery_stage_ = 0;
+    recovery_ = Recovery::kNone;
     monitor_.reanchor();
     control::PathSpec hold = config_.path;
     hold.displacement.setZero();
@@ -311,7 +310,7 @@ ExecutiveStatus Executive<N>::step() {
 
   if (send) {
     const hal::CommandMode cmode = velocity_mode ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
-    if (joints_.write(cmode, std::span<const double>(command_.data(), N)) != hal::Status::kOk) {
+    if (ports_.joints->write(cmode, std::span<const double>(command_.data(), N)) != hal::Status::kOk) {
       ++counters_.write_failures;
       if (status == ExecutiveStatus::kOk) status = ExecutiveStatus::kWriteFailed;
     }

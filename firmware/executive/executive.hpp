@@ -32,12 +32,21 @@ struct ExecutiveConfig {
   int minor_frames_per_outer = 10;  // n = T / T1
   control::TrackingGains gains;
   control::PathSpec path;
-  // Optional per-phase timing hook (issue 4); not owned, must outlive the executive. Null: none.
-  PhaseObserver* phase_observer = nullptr;
-  // Fault protection's reach into the world (issue 6); not owned. Null: the port has no drives to
-  // switch (the in-process lockstep port) or no link to report on.
+};
+
+// Everything the executive reaches the world through; none of it owned, all of it must outlive the
+// executive. joints, navigation and clock are required; the others are optional (null):
+//   drive_control  fault protection's requests to the drives (none: a port without drives to
+//                  switch, such as the in-process lockstep port);
+//   link           the link's health for the fault monitor (none: nothing to report);
+//   phase_observer a per-phase timing hook (none: one null test per phase).
+struct Ports {
+  hal::JointIo* joints = nullptr;
+  hal::Navigation* navigation = nullptr;
+  const hal::Clock* clock = nullptr;
   hal::DriveControl* drive_control = nullptr;
   const hal::LinkMonitor* link = nullptr;
+  PhaseObserver* phase_observer = nullptr;
 };
 
 enum class ExecutiveStatus : std::uint8_t {
@@ -86,11 +95,11 @@ struct ExecutiveCounters {
 template <int N>
 class Executive {
  public:
-  Executive(const model::Model<N>& model, const ExecutiveConfig& config, hal::JointIo& joints,
-            hal::Navigation& navigation, const hal::Clock& clock,
+  Executive(const model::Model<N>& model, const ExecutiveConfig& config, const Ports& ports,
             const fault::FaultConfig<N>& faults = fault::FaultConfig<N>{});
 
-  // Checks the configuration and the ports; call once before the first step().
+  // Checks the configuration and the ports (kBadConfig if a required port is missing); call once
+  // before the first step().
   [[nodiscard]] ExecutiveStatus init();
   // One minor frame: read, fault detection, (outer law), (inner loop), write.
   ExecutiveStatus step();
@@ -104,7 +113,7 @@ class Executive {
   // the pose it has then (the path is not resumed). False if not disabled, if a fault other than
   // a drive's own (EMCY, fault bit, not operational) is present, or without drive control.
   bool request_recovery();
-  [[nodiscard]] bool recovering() const { return recovery_stage_ != 0; }
+  [[nodiscard]] bool recovering() const { return recovery_ != Recovery::kNone; }
 
   [[nodiscard]] fault::SafetyMode mode() const { return safety_.mode(); }
   [[nodiscard]] const fault::FaultLog& fault_log() const { return safety_.log(); }
@@ -123,14 +132,12 @@ class Executive {
   void outer_step(const model::BaseState& base);
   void estimate_momentum();
   void mark(Phase p) {
-    if (config_.phase_observer != nullptr) config_.phase_observer->phase_end(p);
+    if (ports_.phase_observer != nullptr) ports_.phase_observer->phase_end(p);
   }
 
   const model::Model<N>& model_;
   ExecutiveConfig config_;
-  hal::JointIo& joints_;
-  hal::Navigation& navigation_;
-  const hal::Clock& clock_;
+  Ports ports_;
 
   model::Data<N> data_;
   control::TrackingLaw<N> law_;
@@ -169,7 +176,10 @@ class Executive {
   hal::Status nav_status_ = hal::Status::kNotReady;
   int slip_run_ = 0;
   fault::SafetyManager::Action pending_action_ = fault::SafetyManager::Action::kNone;
-  int recovery_stage_ = 0;          // 0 none, 1 fault reset sent, 2 enable requested
+  // The operator's recovery from disabled: fault reset sent, then the drives' re-enable requested,
+  // then back to nominal once every drive is enabled and nothing is faulty.
+  enum class Recovery : std::uint8_t { kNone, kFaultResetSent, kEnableRequested };
+  Recovery recovery_ = Recovery::kNone;
   std::uint64_t path_start_frame_ = 0;  // frame at which the trajectory's time is 0
 
   CycleRecord<N> record_{};

@@ -3,55 +3,27 @@
 namespace ff::fault {
 
 namespace {
-// Indexed by Fault. The bounds are those the detectors in fault_monitor.hpp implement with the
-// default FaultConfig, at T1 = 1 ms.
+// What each fault does when it is detected, from FF_FAULTS, indexed by Fault.
+struct FaultRule {
+  SafetyMode reaction;  // kDegraded or kSafeHold
+  int escalate_frames;  // kDegraded faults: present this many consecutive frames → kSafeHold (0: never)
+};
 constexpr std::array<FaultRule, kFaultCount> kRules{{
-    {SafetyMode::kDegraded, 3, "1 frame (the frame of the SYNC it belongs to); safe hold after 3 consecutive frames"},
-    {SafetyMode::kSafeHold, 0, "3 ms after the sample was taken"},
-    {SafetyMode::kSafeHold, 0, "25 ms after the last sample (2.5 navigation periods)"},
-    {SafetyMode::kSafeHold, 0, "heartbeat consumer time (300 ms) + 1 frame"},
-    {SafetyMode::kSafeHold, 0, "1 frame after the EMCY"},
-    {SafetyMode::kSafeHold, 0, "1 frame after the statusword"},
-    {SafetyMode::kSafeHold, 0, "1 frame after the statusword"},
-    {SafetyMode::kDegraded, 3, "1 frame; safe hold after 3 consecutive frames"},
-    {SafetyMode::kSafeHold, 0, "once the position has moved 1 mrad more (or less) than its velocity explains (+ <= 10 ms to the next position sample)"},
-    {SafetyMode::kSafeHold, 0, "1 frame"},
-    {SafetyMode::kSafeHold, 0, "1 frame"},
-    {SafetyMode::kSafeHold, 0, "1 frame"},
-    {SafetyMode::kDegraded, 0, "1 frame (the command is clamped to the limit, never wrapped)"},
-    {SafetyMode::kDegraded, 0, "1 frame after the controller reports it"},
-    {SafetyMode::kDegraded, 0, "1 frame after the controller reports it"},
-    {SafetyMode::kSafeHold, 0, "1 frame after the controller reports it"},
-    {SafetyMode::kDegraded, 3, "1 frame; safe hold after 3 consecutive frames"},
-    {SafetyMode::kSafeHold, 0, "the frame after the run of slips reaches its limit (3)"},
+#define FF_FAULT_RULE(id, name, reaction, escalate_frames, reset_clears) {SafetyMode::reaction, escalate_frames},
+    FF_FAULTS(FF_FAULT_RULE)
+#undef FF_FAULT_RULE
 }};
 
-
+constexpr std::array<const char*, kFaultCount> kNames{{
+#define FF_FAULT_NAME(id, name, reaction, escalate_frames, reset_clears) name,
+    FF_FAULTS(FF_FAULT_NAME)
+#undef FF_FAULT_NAME
+}};
 }  // namespace
 
 const char* to_string(Fault f) {
-  switch (f) {
-    case Fault::kTpdoMissing: return "tpdo_missing";
-    case Fault::kMeasurementStale: return "measurement_stale";
-    case Fault::kNavigationStale: return "navigation_stale";
-    case Fault::kHeartbeatLost: return "heartbeat_lost";
-    case Fault::kEmcy: return "emcy";
-    case Fault::kDriveFault: return "drive_fault";
-    case Fault::kLeftOperation: return "left_operation";
-    case Fault::kInvalidMeasurement: return "invalid_measurement";
-    case Fault::kEncoderMismatch: return "encoder_mismatch";
-    case Fault::kPositionLimit: return "position_limit";
-    case Fault::kVelocityLimit: return "velocity_limit";
-    case Fault::kTorqueLimit: return "torque_limit";
-    case Fault::kCommandSaturated: return "command_saturated";
-    case Fault::kBusErrorWarning: return "bus_error_warning";
-    case Fault::kBusErrorPassive: return "bus_error_passive";
-    case Fault::kBusOff: return "bus_off";
-    case Fault::kTxTimeout: return "tx_timeout";
-    case Fault::kSlipRun: return "slip_run";
-    case Fault::kCount: break;
-  }
-  return "mode";  // Fault::kCount marks a mode change in the log
+  const auto i = static_cast<std::size_t>(f);
+  return i < kNames.size() ? kNames[i] : "mode";  // Fault::kCount marks a mode change in the log
 }
 
 const char* to_string(SafetyMode m) {
@@ -63,8 +35,6 @@ const char* to_string(SafetyMode m) {
   }
   return "unknown";
 }
-
-const FaultRule& rule(Fault f) { return kRules[static_cast<std::size_t>(f)]; }
 
 void FaultLog::push(const FaultEvent& e) {
   FaultEvent& slot = ring_[static_cast<std::size_t>(total_ % kCapacity)];
@@ -83,15 +53,8 @@ const FaultEvent* FaultLog::find(std::uint64_t sequence) const {
   return &ring_[static_cast<std::size_t>(sequence % kCapacity)];
 }
 
-void FaultLog::clear() {
-  total_ = 0;
-  counts_ = {};
-  first_frame_ = make_first();
-}
-
 void SafetyManager::enter(SafetyMode m, std::uint64_t frame, std::uint64_t time_ns) {
   mode_ = m;
-  mode_frame_ = frame;
   mode_time_ns_ = time_ns;
   FaultEvent e;
   e.frame = frame;

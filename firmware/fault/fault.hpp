@@ -12,51 +12,89 @@
 //   kDisabled: nothing is commanded; measurements and telemetry go on.
 // Recovery is never automatic: acknowledge() takes kDegraded back to kNominal, and recover()
 // (fault reset, then re-enable) takes kDisabled back to kNominal, each only while no fault is
-// present. A fault that reacts with kDegraded escalates to kSafeHold when it persists (see the
-// table in fault.cpp and the README's fault table for each fault's detection bound).
+// present. A fault that reacts with kDegraded escalates to kSafeHold when it persists (FF_FAULTS
+// below; fault_monitor.hpp and the README's fault table give each fault's detection bound).
 #include <array>
 #include <cstddef>
 #include <cstdint>
 
 namespace ff::fault {
 
+enum class SafetyMode : std::uint8_t { kNominal = 0, kDegraded, kSafeHold, kDisabled };
+
+// Every fault the firmware knows, one line each: X(enumerator, name, reaction, escalate_frames,
+// reset_clears). The order is the enum's, and so each fault's bit in the telemetry's fault mask:
+// add a fault at the end.
+//   name             as telemetry.csv, events.csv and summary.json print it
+//   reaction         kDegraded (control goes on, the fault is logged) or kSafeHold
+//   escalate_frames  a kDegraded fault present this many consecutive frames → kSafeHold (0: never)
+//   reset_clears     a drive's own fault, which a CiA 402 fault reset clears: recovery may be
+//                    asked for while it is present (and only while no other fault is)
+// The comment before each says what it is and its detection bound (default FaultConfig, T1 = 1 ms).
+#define FF_FAULTS(X)                                                                                             \
+  /* a joint's cyclic PDO missing or late in its cycle (JointHealth::kNoData); 1 frame (the frame of */         \
+  /* the SYNC it belongs to) */                                                                                  \
+  X(kTpdoMissing, "tpdo_missing", kDegraded, 3, false)                                                          \
+  /* a joint sample older than its bound (JointHealth::kStale, or its stamp); 3 ms after it was taken */        \
+  X(kMeasurementStale, "measurement_stale", kSafeHold, 0, false)                                                \
+  /* no new navigation sample within its bound (dropout); 25 ms (2.5 navigation periods) */                     \
+  X(kNavigationStale, "navigation_stale", kSafeHold, 0, false)                                                  \
+  /* a node's heartbeat not seen within the consumer time; 300 ms + 1 frame */                                  \
+  X(kHeartbeatLost, "heartbeat_lost", kSafeHold, 0, false)                                                      \
+  /* an EMCY with an error code; 1 frame after the EMCY */                                                      \
+  X(kEmcy, "emcy", kSafeHold, 0, true)                                                                          \
+  /* statusword fault bit (JointHealth::kDriveFault); 1 frame after the statusword */                           \
+  X(kDriveFault, "drive_fault", kSafeHold, 0, true)                                                             \
+  /* a drive left Operation enabled unasked (JointHealth::kNotOperational); 1 frame after the statusword */     \
+  X(kLeftOperation, "left_operation", kSafeHold, 0, true)                                                       \
+  /* NaN, infinity or a physically impossible value in a measurement; 1 frame */                                \
+  X(kInvalidMeasurement, "invalid_measurement", kDegraded, 3, false)                                            \
+  /* a joint position disagrees with the integral of its velocity; once the position has moved 1 mrad */        \
+  /* more (or less) than its velocity explains (+ <= 10 ms to the next position sample) */                      \
+  X(kEncoderMismatch, "encoder_mismatch", kSafeHold, 0, false)                                                  \
+  /* joint position beyond its limit; 1 frame */                                                                \
+  X(kPositionLimit, "position_limit", kSafeHold, 0, false)                                                      \
+  /* joint velocity beyond its limit; 1 frame */                                                                \
+  X(kVelocityLimit, "velocity_limit", kSafeHold, 0, false)                                                      \
+  /* joint torque (as the drive reports it) beyond its limit; 1 frame */                                        \
+  X(kTorqueLimit, "torque_limit", kSafeHold, 0, false)                                                          \
+  /* the law asked more than the drive's limit: clamped to the limit (never wrapped), flagged; 1 frame */       \
+  X(kCommandSaturated, "command_saturated", kDegraded, 0, false)                                                \
+  /* CAN controller error-warning; 1 frame after the controller reports it */                                   \
+  X(kBusErrorWarning, "bus_error_warning", kDegraded, 0, false)                                                 \
+  /* CAN controller error-passive; 1 frame after the controller reports it */                                   \
+  X(kBusErrorPassive, "bus_error_passive", kDegraded, 0, false)                                                 \
+  /* CAN controller bus-off; 1 frame after the controller reports it */                                         \
+  X(kBusOff, "bus_off", kSafeHold, 0, false)                                                                    \
+  /* frames that timed out in the controller, or refused sends; 1 frame */                                      \
+  X(kTxTimeout, "tx_timeout", kDegraded, 3, false)                                                              \
+  /* a run of consecutive cycle slips (reported by the runtime); the frame the run reaches its limit (3) */     \
+  X(kSlipRun, "slip_run", kSafeHold, 0, false)
+
 enum class Fault : std::uint8_t {
-  kTpdoMissing = 0,     // a joint's cyclic PDO missing or late in its cycle (JointHealth::kNoData)
-  kMeasurementStale,    // a joint sample older than its bound (JointHealth::kStale, or its stamp)
-  kNavigationStale,     // no new navigation sample within its bound (dropout)
-  kHeartbeatLost,       // a node's heartbeat not seen within the consumer time
-  kEmcy,                // an EMCY with an error code
-  kDriveFault,          // statusword fault bit (JointHealth::kDriveFault)
-  kLeftOperation,       // a drive left Operation enabled unasked (JointHealth::kNotOperational)
-  kInvalidMeasurement,  // NaN, infinity or a physically impossible value in a measurement
-  kEncoderMismatch,     // a joint position disagrees with the integral of its velocity
-  kPositionLimit,       // joint position beyond its limit
-  kVelocityLimit,       // joint velocity beyond its limit
-  kTorqueLimit,         // joint torque (as the drive reports it) beyond its limit
-  kCommandSaturated,    // the law asked more than the drive's limit: saturated, flagged
-  kBusErrorWarning,     // CAN controller error-warning
-  kBusErrorPassive,     // CAN controller error-passive
-  kBusOff,              // CAN controller bus-off
-  kTxTimeout,           // frames that timed out in the controller, or refused sends
-  kSlipRun,             // a run of consecutive cycle slips (reported by the runtime)
-  kCount
+#define FF_FAULT_ENUMERATOR(id, name, reaction, escalate_frames, reset_clears) id,
+  FF_FAULTS(FF_FAULT_ENUMERATOR)
+#undef FF_FAULT_ENUMERATOR
+  kCount  // not a fault: marks a mode change in the log
 };
 inline constexpr int kFaultCount = static_cast<int>(Fault::kCount);
 static_assert(kFaultCount <= 32, "FaultSet is a 32-bit mask");
 
-enum class SafetyMode : std::uint8_t { kNominal = 0, kDegraded, kSafeHold, kDisabled };
+// The fault's bit in FaultSet::mask (and in the telemetry's fault mask).
+constexpr std::uint32_t bit(Fault f) { return 1u << static_cast<unsigned>(f); }
 
-[[nodiscard]] const char* to_string(Fault f);
+// The faults a CiA 402 fault reset clears (reset_clears in FF_FAULTS).
+inline constexpr std::uint32_t kResettableFaults = [] {
+  std::uint32_t mask = 0;
+#define FF_FAULT_RESETTABLE(id, name, reaction, escalate_frames, reset_clears) \
+  mask |= (reset_clears) ? bit(Fault::id) : 0u;
+  FF_FAULTS(FF_FAULT_RESETTABLE)
+#undef FF_FAULT_RESETTABLE
+  return mask;
+}();
+
+[[nodiscard]] const char* to_string(Fault f);  // "mode" for Fault::kCount
 [[nodiscard]] const char* to_string(SafetyMode m);
-
-// What a fault does when it is detected.
-struct FaultRule {
-  SafetyMode reaction;     // kDegraded or kSafeHold
-  int escalate_frames;     // kDegraded faults: present this many consecutive frames → kSafeHold
-                           // (0: never escalates)
-  const char* bound;       // the detection bound, in words, for reports
-};
-[[nodiscard]] const FaultRule& rule(Fault f);
 
 // The faults present in one frame, with the first source (joint 0..N-1, node, or -1) and a value
 // of each, for the log.
@@ -67,13 +105,13 @@ struct FaultSet {
 
   void raise(Fault f, int src, double v) {
     const auto i = static_cast<std::size_t>(f);
-    if ((mask & (1u << i)) == 0) {
+    if ((mask & bit(f)) == 0) {
       source[i] = static_cast<std::int8_t>(src);
       value[i] = v;
     }
-    mask |= 1u << i;
+    mask |= bit(f);
   }
-  [[nodiscard]] bool has(Fault f) const { return (mask & (1u << static_cast<unsigned>(f))) != 0; }
+  [[nodiscard]] bool has(Fault f) const { return (mask & bit(f)) != 0; }
   [[nodiscard]] bool empty() const { return mask == 0; }
 };
 
@@ -102,7 +140,6 @@ class FaultLog {
   [[nodiscard]] std::uint64_t count(Fault f) const { return counts_[static_cast<std::size_t>(f)]; }
   // Frame of the first event of this fault; UINT64_MAX if it never happened.
   [[nodiscard]] std::uint64_t first_frame(Fault f) const { return first_frame_[static_cast<std::size_t>(f)]; }
-  void clear();
 
  private:
   std::array<FaultEvent, kCapacity> ring_{};
@@ -150,15 +187,12 @@ class SafetyManager {
 
   [[nodiscard]] SafetyMode mode() const { return mode_; }
   [[nodiscard]] const FaultLog& log() const { return log_; }
-  // Frame at which the mode was entered.
-  [[nodiscard]] std::uint64_t mode_since_frame() const { return mode_frame_; }
 
  private:
   void enter(SafetyMode m, std::uint64_t frame, std::uint64_t time_ns);
 
   SafetyConfig config_;
   SafetyMode mode_ = SafetyMode::kNominal;
-  std::uint64_t mode_frame_ = 0;
   std::uint64_t mode_time_ns_ = 0;
   std::uint32_t previous_mask_ = 0;
   std::array<int, kFaultCount> persistence_{};

@@ -16,10 +16,24 @@ template <int N>
 void FaultMonitor<N>::evaluate(const MonitorInput& in, std::span<const hal::JointMeasurement> joints,
                                const hal::BaseNavState& nav) {
   faults_ = FaultSet{};
-  const FaultConfig<N>& c = config_;
-  const bool joints_read = in.joint_status == hal::Status::kOk && joints.size() == static_cast<std::size_t>(N);
-  if (!joints_read) faults_.raise(Fault::kTpdoMissing, -1, static_cast<double>(in.joint_status));
+  const bool all_joints = check_joints(in, joints);
+  check_encoders(joints);
+  move_encoder_anchor(joints, all_joints);
+  const bool nav_ok = check_navigation_age(in, nav) && check_navigation_values(nav);
+  if (in.link != nullptr) {
+    check_nodes(*in.link);
+    check_bus_state(*in.link);
+    check_tx_timeouts(*in.link);
+  }
+  check_slip_run(in);
+  usable_ = all_joints && nav_ok;
+}
 
+// Every joint's sample through its checks, each only while the sample has passed the ones before;
+// sets joint_usable_ and at_rest_. True if every joint is usable.
+template <int N>
+bool FaultMonitor<N>::check_joints(const MonitorInput& in, std::span<const hal::JointMeasurement> joints) {
+  const bool joints_read = check_joint_read(in, joints);
   bool all_joints = joints_read;
   bool rest = true;
   int usable_joints = 0;
@@ -28,44 +42,81 @@ void FaultMonitor<N>::evaluate(const MonitorInput& in, std::span<const hal::Join
     joint_usable_[u] = false;
     if (!joints_read) continue;
     const hal::JointMeasurement& m = joints[u];
-    bool ok = true;
-    switch (m.health) {
-      case hal::JointHealth::kOk: break;
-      case hal::JointHealth::kNoData: faults_.raise(Fault::kTpdoMissing, i, 0.0); ok = false; break;
-      case hal::JointHealth::kStale: faults_.raise(Fault::kMeasurementStale, i, 0.0); ok = false; break;
-      case hal::JointHealth::kDriveFault: faults_.raise(Fault::kDriveFault, i, 0.0); ok = false; break;
-      case hal::JointHealth::kNotOperational:
-        if (in.drives_should_be_enabled) faults_.raise(Fault::kLeftOperation, i, 0.0);
-        ok = false;
-        break;
-    }
-    if (ok && in.now_ns > m.stamp_ns && in.now_ns - m.stamp_ns > c.joint_stale_ns) {
-      faults_.raise(Fault::kMeasurementStale, i, static_cast<double>(in.now_ns - m.stamp_ns) * 1e-9);
-      ok = false;
-    }
-    if (ok && (!std::isfinite(m.position_rad) || !std::isfinite(m.velocity_rad_s) || !std::isfinite(m.torque_nm) ||
-               std::abs(m.velocity_rad_s) > c.implausible_joint_rate)) {
-      faults_.raise(Fault::kInvalidMeasurement, i, m.velocity_rad_s);
-      ok = false;
-    }
+    const bool ok = check_joint_health(in, i, m) && check_joint_age(in, i, m) && check_joint_values(i, m);
     if (ok) {
-      if (m.position_rad < c.position_min(i) || m.position_rad > c.position_max(i))
-        faults_.raise(Fault::kPositionLimit, i, m.position_rad);
-      if (std::abs(m.velocity_rad_s) > c.velocity_max(i)) faults_.raise(Fault::kVelocityLimit, i, m.velocity_rad_s);
-      if (std::abs(m.torque_nm) > c.torque_max(i)) faults_.raise(Fault::kTorqueLimit, i, m.torque_nm);
-      if (std::abs(m.velocity_rad_s) >= c.rest_velocity_rad_s) rest = false;
+      check_joint_limits(i, m);
+      if (std::abs(m.velocity_rad_s) >= config_.rest_velocity_rad_s) rest = false;
       ++usable_joints;
     }
     joint_usable_[u] = ok;
     all_joints = all_joints && ok;
   }
+  at_rest_ = usable_joints > 0 && rest;
+  return all_joints;
+}
 
-  // Encoder check: each usable joint's position against the integral of its velocity.
-  for (int i = 0; i < N && joints_read; ++i) {
+// tpdo_missing for the read as a whole (source -1): the HAL's read failed or gave another number
+// of joints. True if there are N samples to check.
+template <int N>
+bool FaultMonitor<N>::check_joint_read(const MonitorInput& in, std::span<const hal::JointMeasurement> joints) {
+  const bool read = in.joint_status == hal::Status::kOk && joints.size() == static_cast<std::size_t>(N);
+  if (!read) faults_.raise(Fault::kTpdoMissing, -1, static_cast<double>(in.joint_status));
+  return read;
+}
+
+// The HAL's health flag of the sample: tpdo_missing, measurement_stale, drive_fault, and
+// left_operation unless the drives are disabled on purpose (the sample is unusable either way).
+template <int N>
+bool FaultMonitor<N>::check_joint_health(const MonitorInput& in, int i, const hal::JointMeasurement& m) {
+  switch (m.health) {
+    case hal::JointHealth::kOk: return true;
+    case hal::JointHealth::kNoData: faults_.raise(Fault::kTpdoMissing, i, 0.0); return false;
+    case hal::JointHealth::kStale: faults_.raise(Fault::kMeasurementStale, i, 0.0); return false;
+    case hal::JointHealth::kDriveFault: faults_.raise(Fault::kDriveFault, i, 0.0); return false;
+    case hal::JointHealth::kNotOperational:
+      if (in.drives_should_be_enabled) faults_.raise(Fault::kLeftOperation, i, 0.0);
+      return false;
+  }
+  return true;  // no JointHealth value gets here
+}
+
+// measurement_stale: the sample's stamp more than joint_stale_ns before now (value: its age, s).
+template <int N>
+bool FaultMonitor<N>::check_joint_age(const MonitorInput& in, int i, const hal::JointMeasurement& m) {
+  if (!(in.now_ns > m.stamp_ns && in.now_ns - m.stamp_ns > config_.joint_stale_ns)) return true;
+  faults_.raise(Fault::kMeasurementStale, i, static_cast<double>(in.now_ns - m.stamp_ns) * 1e-9);
+  return false;
+}
+
+// invalid_measurement: a NaN or infinity in the sample, or a joint rate no joint of this class has.
+template <int N>
+bool FaultMonitor<N>::check_joint_values(int i, const hal::JointMeasurement& m) {
+  const bool invalid = !std::isfinite(m.position_rad) || !std::isfinite(m.velocity_rad_s) || !std::isfinite(m.torque_nm) ||
+                       std::abs(m.velocity_rad_s) > config_.implausible_joint_rate;
+  if (!invalid) return true;
+  faults_.raise(Fault::kInvalidMeasurement, i, m.velocity_rad_s);
+  return false;
+}
+
+// position_limit, velocity_limit, torque_limit: a usable sample beyond its limit.
+template <int N>
+void FaultMonitor<N>::check_joint_limits(int i, const hal::JointMeasurement& m) {
+  const FaultConfig<N>& c = config_;
+  if (m.position_rad < c.position_min(i) || m.position_rad > c.position_max(i))
+    faults_.raise(Fault::kPositionLimit, i, m.position_rad);
+  if (std::abs(m.velocity_rad_s) > c.velocity_max(i)) faults_.raise(Fault::kVelocityLimit, i, m.velocity_rad_s);
+  if (std::abs(m.torque_nm) > c.torque_max(i)) faults_.raise(Fault::kTorqueLimit, i, m.torque_nm);
+}
+
+// encoder_mismatch: each usable joint's position against the integral of its velocity since the
+// anchor (see fault_monitor.hpp).
+template <int N>
+void FaultMonitor<N>::check_encoders(std::span<const hal::JointMeasurement> joints) {
+  if (!anchored_) return;
+  for (int i = 0; i < N; ++i) {
     const auto u = static_cast<std::size_t>(i);
+    if (!joint_usable_[u]) continue;  // never true unless the read gave N samples
     const hal::JointMeasurement& m = joints[u];
-    if (!joint_usable_[u]) continue;
-    if (!anchored_) continue;
     const double dt = m.stamp_ns > prev_stamp_ns_ ? static_cast<double>(m.stamp_ns - prev_stamp_ns_) * 1e-9 : 0.0;
     // Over a frame, with the velocity monotonic between its two samples (or a step at either end,
     // as an ideal velocity drive makes it), the position moves by between dt·min and dt·max of the
@@ -75,76 +126,106 @@ void FaultMonitor<N>::evaluate(const MonitorInput& in, std::span<const hal::Join
     const double hi = dt * std::max(dq_prev_[u], m.velocity_rad_s);
     residual_[u] += dq - std::clamp(dq, lo, hi);
     const double residual = residual_[u];
-    if (std::abs(residual) > c.encoder_tolerance_rad) {
+    if (std::abs(residual) > config_.encoder_tolerance_rad) {
       faults_.raise(Fault::kEncoderMismatch, i, residual);
-    } else if (++anchor_age_[u] >= kReanchorFrames && std::abs(residual) <= 0.25 * c.encoder_tolerance_rad) {
+    } else if (++anchor_age_[u] >= kReanchorFrames && std::abs(residual) <= 0.25 * config_.encoder_tolerance_rad) {
       // Agreeing: start again from here, so that small differences (position quantization,
       // round-off) never add up to the tolerance over a long run.
       residual_[u] = 0.0;
       anchor_age_[u] = 0;
     }
   }
-  if (all_joints) {
-    if (!anchored_) {
-      residual_ = {};
-      anchor_age_ = {};
-      anchored_ = true;
-    }
-    for (int i = 0; i < N; ++i) {
-      dq_prev_[static_cast<std::size_t>(i)] = joints[static_cast<std::size_t>(i)].velocity_rad_s;
-      q_prev_[static_cast<std::size_t>(i)] = joints[static_cast<std::size_t>(i)].position_rad;
-    }
-    prev_stamp_ns_ = joints[0].stamp_ns;
-  } else {
-    anchored_ = false;  // a gap in the velocities: start the integral again at the next full frame
-  }
+}
 
-  // Navigation.
-  bool nav_ok = in.nav_status == hal::Status::kOk;
-  if (!nav_ok || nav.health == hal::NavHealth::kNoData || nav.health == hal::NavHealth::kStale ||
-      (in.now_ns > nav.stamp_ns && in.now_ns - nav.stamp_ns > c.nav_stale_ns)) {
-    const double age = nav_ok && in.now_ns > nav.stamp_ns ? static_cast<double>(in.now_ns - nav.stamp_ns) * 1e-9 : -1.0;
-    faults_.raise(Fault::kNavigationStale, -1, age);
-    nav_ok = false;
+// The encoder check's memory of this frame: the samples the next frame's integral starts from, or,
+// after a frame in which a joint was not usable (a gap in the velocities), a new anchor at the next
+// frame in which every joint is.
+template <int N>
+void FaultMonitor<N>::move_encoder_anchor(std::span<const hal::JointMeasurement> joints, bool all_joints) {
+  if (!all_joints) {
+    anchored_ = false;
+    return;
   }
-  if (nav_ok) {
-    const double qn = std::sqrt(nav.attitude_wxyz[0] * nav.attitude_wxyz[0] + nav.attitude_wxyz[1] * nav.attitude_wxyz[1] +
-                                nav.attitude_wxyz[2] * nav.attitude_wxyz[2] + nav.attitude_wxyz[3] * nav.attitude_wxyz[3]);
-    const bool finite = finite3(nav.position_m) && finite3(nav.velocity_m_s) && finite3(nav.angular_velocity_rad_s) &&
-                        std::isfinite(qn);
-    if (nav.health == hal::NavHealth::kInvalid || !finite || std::abs(qn - 1.0) > 1e-2 ||
-        norm3(nav.position_m) > c.nav_position_limit_m || norm3(nav.velocity_m_s) > c.implausible_base_speed ||
-        norm3(nav.angular_velocity_rad_s) > c.implausible_base_rate) {
-      faults_.raise(Fault::kInvalidMeasurement, N, finite ? qn : std::nan(""));
-      nav_ok = false;
-    }
+  if (!anchored_) {
+    residual_ = {};
+    anchor_age_ = {};
+    anchored_ = true;
   }
+  for (int i = 0; i < N; ++i) {
+    dq_prev_[static_cast<std::size_t>(i)] = joints[static_cast<std::size_t>(i)].velocity_rad_s;
+    q_prev_[static_cast<std::size_t>(i)] = joints[static_cast<std::size_t>(i)].position_rad;
+  }
+  prev_stamp_ns_ = joints[0].stamp_ns;
+}
 
-  // The link.
-  if (in.link != nullptr) {
-    const hal::LinkHealth& l = *in.link;
-    static_assert(N < 32, "one bit per node in LinkHealth's masks");
-    for (int node = 0; node <= N; ++node) {
-      const std::uint32_t bit = 1u << static_cast<unsigned>(node);
-      if ((l.heartbeat_lost & bit) != 0) faults_.raise(Fault::kHeartbeatLost, node, 0.0);
-      if ((l.emcy_active & bit) != 0) faults_.raise(Fault::kEmcy, node, l.last_emcy_code);
-    }
-    switch (l.bus_state) {
-      case hal::BusState::kErrorActive: break;
-      case hal::BusState::kErrorWarning: faults_.raise(Fault::kBusErrorWarning, -1, 0.0); break;
-      case hal::BusState::kErrorPassive: faults_.raise(Fault::kBusErrorPassive, -1, 0.0); break;
-      case hal::BusState::kBusOff: faults_.raise(Fault::kBusOff, -1, 0.0); break;
-    }
-    if (link_seen_ && (l.tx_timeouts > tx_timeouts_ || l.send_failures > send_failures_))
-      faults_.raise(Fault::kTxTimeout, -1, static_cast<double>((l.tx_timeouts - tx_timeouts_) + (l.send_failures - send_failures_)));
-    tx_timeouts_ = l.tx_timeouts;
-    send_failures_ = l.send_failures;
-    link_seen_ = true;
-  }
-  if (in.slip_run >= c.slip_run_limit) faults_.raise(Fault::kSlipRun, -1, in.slip_run);
+// navigation_stale: no sample, one the HAL flags missing or stale, or one stamped more than
+// nav_stale_ns before now (value: its age in s, or -1 without a sample).
+template <int N>
+bool FaultMonitor<N>::check_navigation_age(const MonitorInput& in, const hal::BaseNavState& nav) {
+  const bool read = in.nav_status == hal::Status::kOk;
+  const bool stale = !read || nav.health == hal::NavHealth::kNoData || nav.health == hal::NavHealth::kStale ||
+                     (in.now_ns > nav.stamp_ns && in.now_ns - nav.stamp_ns > config_.nav_stale_ns);
+  if (!stale) return true;
+  const double age = read && in.now_ns > nav.stamp_ns ? static_cast<double>(in.now_ns - nav.stamp_ns) * 1e-9 : -1.0;
+  faults_.raise(Fault::kNavigationStale, -1, age);
+  return false;
+}
 
-  usable_ = all_joints && nav_ok;
-  at_rest_ = usable_joints > 0 && rest;
+// invalid_measurement (source N, the navigation node): a sample the node flags invalid, a NaN or
+// infinity, an attitude quaternion whose norm is off by more than 1e-2, or a base position, speed
+// or rate beyond what is physically possible (value: the quaternion's norm, NaN if not finite).
+template <int N>
+bool FaultMonitor<N>::check_navigation_values(const hal::BaseNavState& nav) {
+  const FaultConfig<N>& c = config_;
+  const double qn = std::sqrt(nav.attitude_wxyz[0] * nav.attitude_wxyz[0] + nav.attitude_wxyz[1] * nav.attitude_wxyz[1] +
+                              nav.attitude_wxyz[2] * nav.attitude_wxyz[2] + nav.attitude_wxyz[3] * nav.attitude_wxyz[3]);
+  const bool finite = finite3(nav.position_m) && finite3(nav.velocity_m_s) && finite3(nav.angular_velocity_rad_s) &&
+                      std::isfinite(qn);
+  const bool invalid = nav.health == hal::NavHealth::kInvalid || !finite || std::abs(qn - 1.0) > 1e-2 ||
+                       norm3(nav.position_m) > c.nav_position_limit_m || norm3(nav.velocity_m_s) > c.implausible_base_speed ||
+                       norm3(nav.angular_velocity_rad_s) > c.implausible_base_rate;
+  if (!invalid) return true;
+  faults_.raise(Fault::kInvalidMeasurement, N, finite ? qn : std::nan(""));
+  return false;
+}
+
+// heartbeat_lost and emcy, per node (the joints' drives 0..N-1, then the navigation node N).
+template <int N>
+void FaultMonitor<N>::check_nodes(const hal::LinkHealth& l) {
+  static_assert(N < 32, "one bit per node in LinkHealth's masks");
+  for (int node = 0; node <= N; ++node) {
+    const std::uint32_t node_bit = 1u << static_cast<unsigned>(node);
+    if ((l.heartbeat_lost & node_bit) != 0) faults_.raise(Fault::kHeartbeatLost, node, 0.0);
+    if ((l.emcy_active & node_bit) != 0) faults_.raise(Fault::kEmcy, node, l.last_emcy_code);
+  }
+}
+
+// bus_error_warning, bus_error_passive, bus_off: the CAN controller's state.
+template <int N>
+void FaultMonitor<N>::check_bus_state(const hal::LinkHealth& l) {
+  switch (l.bus_state) {
+    case hal::BusState::kErrorActive: break;
+    case hal::BusState::kErrorWarning: faults_.raise(Fault::kBusErrorWarning, -1, 0.0); break;
+    case hal::BusState::kErrorPassive: faults_.raise(Fault::kBusErrorPassive, -1, 0.0); break;
+    case hal::BusState::kBusOff: faults_.raise(Fault::kBusOff, -1, 0.0); break;
+  }
+}
+
+// tx_timeout: the controller's TX timeouts or the refused sends grew since the last frame (value:
+// by how many).
+template <int N>
+void FaultMonitor<N>::check_tx_timeouts(const hal::LinkHealth& l) {
+  if (link_seen_ && (l.tx_timeouts > tx_timeouts_ || l.send_failures > send_failures_))
+    faults_.raise(Fault::kTxTimeout, -1, static_cast<double>((l.tx_timeouts - tx_timeouts_) + (l.send_failures - send_failures_)));
+  tx_timeouts_ = l.tx_timeouts;
+  send_failures_ = l.send_failures;
+  link_seen_ = true;
+}
+
+// slip_run: the runtime reported a run of at least slip_run_limit consecutive slips.
+template <int N>
+void FaultMonitor<N>::check_slip_run(const MonitorInput& in) {
+  if (in.slip_run >= config_.slip_run_limit) faults_.raise(Fault::kSlipRun, -1, in.slip_run);
 }
 
 template <int N>

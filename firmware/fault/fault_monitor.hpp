@@ -91,6 +91,24 @@ class FaultMonitor {
   [[nodiscard]] const FaultConfig<N>& config() const { return config_; }
 
  private:
+  // The detectors, in the order evaluate() runs them: the order matters, as FaultSet keeps the
+  // first source and value of a fault raised twice in a frame. Each raises the faults it names;
+  // those returning bool return true if the sample passed (and the next check of it may run).
+  bool check_joints(const MonitorInput& in, std::span<const hal::JointMeasurement> joints);  // all of a joint's
+  bool check_joint_read(const MonitorInput& in, std::span<const hal::JointMeasurement> joints);  // tpdo_missing
+  bool check_joint_health(const MonitorInput& in, int i, const hal::JointMeasurement& m);  // its health flag
+  bool check_joint_age(const MonitorInput& in, int i, const hal::JointMeasurement& m);  // measurement_stale
+  bool check_joint_values(int i, const hal::JointMeasurement& m);  // invalid_measurement
+  void check_joint_limits(int i, const hal::JointMeasurement& m);  // position/velocity/torque_limit
+  void check_encoders(std::span<const hal::JointMeasurement> joints);  // encoder_mismatch
+  void move_encoder_anchor(std::span<const hal::JointMeasurement> joints, bool all_joints);
+  bool check_navigation_age(const MonitorInput& in, const hal::BaseNavState& nav);  // navigation_stale
+  bool check_navigation_values(const hal::BaseNavState& nav);  // invalid_measurement
+  void check_nodes(const hal::LinkHealth& l);  // heartbeat_lost, emcy
+  void check_bus_state(const hal::LinkHealth& l);  // bus_error_warning/passive, bus_off
+  void check_tx_timeouts(const hal::LinkHealth& l);  // tx_timeout
+  void check_slip_run(const MonitorInput& in);  // slip_run
+
   FaultConfig<N> config_;
   FaultSet faults_{};
   bool usable_ = false;

@@ -1,20 +1,18 @@
-# The bare-metal port (Cortex-M7, toolchain/cortex-m7.cmake) and the replay image.
+# The bare-metal port (Cortex-M7, toolchain/cortex-m7.cmake): interfaces and drivers only; the
+# images that use it are in tools/targets/images/.
 #
-# ff_hal_baremetal: start-up code and vector table, the C++ runtime traps (no heap, no unwinder),
+# ff_hal_baremetal: start-up code and vector table, the C++ runtime stubs (no heap, no unwinder),
 # semihosting I/O, the CMSDK timer and a hal::Clock on it. An OBJECT library: the vector table and
 # the runtime definitions must be linked whether or not something references them.
 add_library(ff_hal_baremetal OBJECT startup.cpp runtime.cpp semihosting.cpp cmsdk_timer.cpp)
 target_include_directories(ff_hal_baremetal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ff_hal_baremetal PUBLIC ff_hal PRIVATE ff_warnings ff_firmware_rules)
 
-set(FF_BAREMETAL_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an500.ld)
+# ff_hal_baremetal_slcan: the CMSDK APB UART driver (polled) and a hal::CanPort speaking slcan over
+# it (ff_slcan's codec).
+add_library(ff_hal_baremetal_slcan STATIC cmsdk_uart.cpp uart_slcan_port.cpp)
+target_include_directories(ff_hal_baremetal_slcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ff_hal_baremetal_slcan PUBLIC ff_hal ff_slcan PRIVATE ff_warnings ff_firmware_rules)
 
-# freefloat-replay.elf (N = 3): the firmware core, the CANopen master and the executive on the
-# recorded frames of a host run (tests/replay/replay_engine.hpp), for qemu-system-arm -M mps2-an500.
-add_executable(freefloat-replay replay_main.cpp)
-set_target_properties(freefloat-replay PROPERTIES SUFFIX .elf)
-target_include_directories(freefloat-replay PRIVATE ${PROJECT_SOURCE_DIR}/tests/replay)
-target_link_libraries(freefloat-replay PRIVATE ff_hal_baremetal ff_firmware ff_canopen_protocol ff_warnings ff_firmware_rules)
-target_link_options(freefloat-replay PRIVATE -T${FF_BAREMETAL_LINKER_SCRIPT}
-  -Wl,-Map=$<TARGET_FILE_DIR:freefloat-replay>/freefloat-replay.map -Wl,--print-memory-usage)
-set_target_properties(freefloat-replay PROPERTIES LINK_DEPENDS ${FF_BAREMETAL_LINKER_SCRIPT})
+# The memory map and the budgets (regions) of every image.
+set(FF_BAREMETAL_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an500.ld CACHE INTERNAL "")

@@ -222,6 +222,21 @@ std::uint16_t statusword_for(DriveState s) {
   return 0x00;
 }
 
+std::uint16_t next_controlword(std::uint16_t statusword, std::uint16_t last_controlword) {
+  switch (decode_statusword(statusword)) {
+    case DriveState::kSwitchOnDisabled: return controlword::kShutdown;
+    case DriveState::kReadyToSwitchOn: return controlword::kSwitchOn;
+    case DriveState::kSwitchedOn: return controlword::kEnableOperation;
+    case DriveState::kQuickStopActive: return controlword::kDisableVoltage;
+    case DriveState::kFault:
+      return (last_controlword & controlword::kFaultReset) != 0 ? controlword::kDisableVoltage : controlword::kFaultReset;
+    case DriveState::kOperationEnabled:
+    case DriveState::kNotReadyToSwitchOn:
+    case DriveState::kFaultReactionActive: return kNoControlword;
+  }
+  return kNoControlword;
+}
+
 const char* to_string(DriveState s) {
   switch (s) {
     case DriveState::kNotReadyToSwitchOn: return "not ready to switch on";

@@ -33,3 +33,9 @@ ff_add_test(NAME fault_matrix_tests LABELS integration
   SOURCES fault_matrix_test.cpp
   LIBS ff_description ff_runner)
 target_compile_definitions(fault_matrix_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The project's fixed point: the five paper runs of tools/paper.sh, their log.csv and candump.log
+# byte for byte equal to the runs recorded when they were first landed (tests/data/paper-logs.sha256).
+add_test(NAME paper_logs_unchanged
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/ci/paper_logs.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paper-logs)
+set_tests_properties(paper_logs_unchanged PROPERTIES LABELS integration)

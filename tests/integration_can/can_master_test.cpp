@@ -2,7 +2,8 @@
 // (sim/drives) on the in-process virtual CAN bus, in lockstep, as `freefloat run --bus virtual`
 // runs them (tools/freefloat/bus_run.cpp), but with a fixture of its own: boot, configure, enable,
 // run, disable and stop in CSV and CST; an SDO abort and a drive that never boots at start-up; a
-// drive fault in the run; the in-cycle timeline of the bus model.
+// drive fault in the run; the in-cycle timeline of the bus model; the CiA 402 walk back to
+// Operation enabled from Fault and Quick stop active, at start-up and in the run.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -82,9 +83,10 @@ class Rig {
   }
 
   // Start-up, one master poll per ms, the emulators answering in the same ms. Returns the number of
-  // ms polled until kOperational / kFailed (or kStartupLimitMs).
-  int startup() {
-    plant_->boot(t_);
+  // ms polled until kOperational / kFailed (or kStartupLimitMs). Without `boot_plant` the drives
+  // keep the state they are in (a master that starts while they run).
+  int startup(bool boot_plant = true) {
+    if (boot_plant) plant_->boot(t_);
     int ms = 0;
     for (; ms < kStartupLimitMs; ++ms, t_ += kMs) {
       bus_.advance_to(t_);
@@ -675,6 +677,141 @@ TEST(CanMaster, InCycleTimelineOfAVelocityModeCycle) {
   for (std::size_t c = 1; c <= 10; ++c) std::printf(" %llu", static_cast<unsigned long long>(last_tpdo_by_counter[c] / kUs));
   std::printf("; worst last RPDO %llu us\n", static_cast<unsigned long long>(worst_rpdo / kUs));
   EXPECT_LT(worst_rpdo, kMs);
+}
+
+// ------------------------------------------------------------------------------------------------
+// 7. The CiA 402 walk back to Operation enabled: from Fault and Quick stop active, in the run
+//    (request(kEnableOperation), over RPDO2) and at start-up (over SDO).
+
+// The controlwords the master sent to `node` over RPDO2, in order.
+std::vector<std::uint16_t> rpdo2_controlwords(const std::vector<Seen>& frames, std::uint8_t node) {
+  std::vector<std::uint16_t> cw;
+  for (const Seen& s : frames)
+    if (s.frame.can_id() == co::rpdo_id(2, node) && s.frame.len == co::kRpdoControlwordLength)
+      cw.push_back(co::get_u16(s.frame.data.data()));
+  return cw;
+}
+// The controlwords the master wrote to `node` by SDO, in order.
+std::vector<std::uint16_t> sdo_controlwords(const std::vector<Seen>& frames, std::uint8_t node) {
+  std::vector<std::uint16_t> cw;
+  for (const Seen& s : frames) {
+    if (s.frame.can_id() != co::sdo_rx_id(node)) continue;
+    const co::SdoMessage m = co::decode_sdo(s.frame);
+    if (m.kind == co::SdoKind::kDownloadRequest && m.index == co::object::kControlword)
+      cw.push_back(static_cast<std::uint16_t>(m.value));
+  }
+  return cw;
+}
+// Repeats removed (the run's walk may send a step twice: it reads the statusword of the TPDO1 sent
+// at this cycle's SYNC, before the last controlword had arrived).
+std::vector<std::uint16_t> steps(std::vector<std::uint16_t> cw) {
+  cw.erase(std::unique(cw.begin(), cw.end()), cw.end());
+  return cw;
+}
+
+TEST(CanMaster, ReenableResetsAPersistentFaultWithARisingEdgeOnceItClears) {
+  canopen::MasterConfig mc;
+  Rig rig(mc);
+  ASSERT_LT(rig.startup(), kStartupLimitMs);
+  ASSERT_EQ(rig.master_->phase(), canopen::MasterPhase::kOperational);
+  const std::array<double, kJoints> hold{0.0, 0.0, 0.0};
+  std::array<hal::JointMeasurement, kJoints> m{};
+  for (int k = 0; k < 20; ++k) rig.cycle(hold, &m);
+  const auto state = [&](int i) { return rig.plant_->drive(i).drive_state(); };
+
+  // Joint 1 (node 2) faults, and the cause persists: the fault reset does not take.
+  rig.plant_->drive(1).inject_fault(0x2310, true);
+  for (int k = 0; k < 3; ++k) rig.cycle(hold, &m);
+  EXPECT_EQ(m[1].health, JointHealth::kDriveFault);
+  ASSERT_EQ(rig.master_->request(hal::DriveRequest::kFaultReset), hal::Status::kOk);
+  for (int k = 0; k < 3; ++k) rig.cycle(hold, &m);
+  EXPECT_EQ(state(1), co::DriveState::kFault);
+
+  // The walk cannot pass Fault while the cause persists; the other drives are left alone.
+  rig.rec_.frames.clear();
+  ASSERT_EQ(rig.master_->request(hal::DriveRequest::kEnableOperation), hal::Status::kOk);
+  for (int k = 0; k < 10; ++k) rig.cycle(hold, &m);
+  EXPECT_EQ(state(1), co::DriveState::kFault);
+  EXPECT_EQ(m[1].health, JointHealth::kDriveFault);
+
+  // Once it has cleared, a fault reset with a rising edge of bit 7 takes, and the walk goes on.
+  rig.plant_->drive(1).clear_fault_condition();
+  int cycles = 0;
+  for (; cycles < 50 && state(1) != co::DriveState::kOperationEnabled; ++cycles) rig.cycle(hold, &m);
+  EXPECT_EQ(state(1), co::DriveState::kOperationEnabled);
+  EXPECT_LE(cycles, 10);
+  rig.cycle(hold, &m);
+  for (int i = 0; i < kJoints; ++i) {
+    EXPECT_EQ(state(i), co::DriveState::kOperationEnabled) << "joint " << i;
+    EXPECT_EQ(m[static_cast<std::size_t>(i)].health, JointHealth::kOk) << "joint " << i;
+  }
+
+  const std::vector<std::uint16_t> cw = rpdo2_controlwords(rig.rec_.frames, 2);
+  ASSERT_GE(cw.size(), 4u);
+  // The last controlword before was the fault reset: bit 7 goes low first, and no fault reset
+  // follows another (each is a rising edge).
+  EXPECT_EQ(cw.front(), co::controlword::kDisableVoltage);
+  for (std::size_t k = 1; k < cw.size(); ++k)
+    EXPECT_FALSE((cw[k] & co::controlword::kFaultReset) != 0 && (cw[k - 1] & co::controlword::kFaultReset) != 0) << k;
+  std::string text;
+  for (const std::uint16_t c : cw) text += " " + std::to_string(c);
+  SCOPED_TRACE("controlwords to node 2:" + text);
+  // The walk from the reset that took: the last fault reset, then (one disable voltage, while the
+  // statusword read still shows Fault), shutdown, switch on, enable operation.
+  const auto reset = std::find(cw.rbegin(), cw.rend(), co::controlword::kFaultReset);
+  ASSERT_NE(reset, cw.rend());
+  std::vector<std::uint16_t> after = steps(std::vector<std::uint16_t>(reset.base(), cw.end()));
+  if (!after.empty() && after.front() == co::controlword::kDisableVoltage) after.erase(after.begin());
+  EXPECT_EQ(after, (std::vector<std::uint16_t>{co::controlword::kShutdown, co::controlword::kSwitchOn,
+                                               co::controlword::kEnableOperation}));
+  EXPECT_TRUE(rpdo2_controlwords(rig.rec_.frames, 1).empty());
+  EXPECT_TRUE(rpdo2_controlwords(rig.rec_.frames, 3).empty());
+}
+
+TEST(CanMaster, ReenableAfterQuickStopGoesThroughSwitchOnDisabled) {
+  canopen::MasterConfig mc;
+  Rig rig(mc);
+  ASSERT_LT(rig.startup(), kStartupLimitMs);
+  ASSERT_EQ(rig.master_->request(hal::DriveRequest::kQuickStop), hal::Status::kOk);
+  for (int k = 0; k < 3; ++k) rig.cycle();
+  for (int i = 0; i < kJoints; ++i) ASSERT_EQ(rig.plant_->drive(i).drive_state(), co::DriveState::kQuickStopActive);
+
+  rig.rec_.frames.clear();
+  ASSERT_EQ(rig.master_->request(hal::DriveRequest::kEnableOperation), hal::Status::kOk);
+  std::array<hal::JointMeasurement, kJoints> m{};
+  for (int k = 0; k < 12; ++k) rig.cycle(std::nullopt, &m);
+  for (int i = 0; i < kJoints; ++i) {
+    EXPECT_EQ(rig.plant_->drive(i).drive_state(), co::DriveState::kOperationEnabled) << "joint " << i;
+    EXPECT_EQ(m[static_cast<std::size_t>(i)].health, JointHealth::kOk) << "joint " << i;
+    EXPECT_EQ(steps(rpdo2_controlwords(rig.rec_.frames, canopen::CanopenMaster<kJoints>::joint_node(i))),
+              (std::vector<std::uint16_t>{co::controlword::kDisableVoltage, co::controlword::kShutdown,
+                                          co::controlword::kSwitchOn, co::controlword::kEnableOperation}))
+        << "joint " << i;
+  }
+}
+
+TEST(CanMaster, StartUpWalksDrivesInQuickStopActiveToOperationEnabled) {
+  canopen::MasterConfig mc;
+  Rig rig(mc);
+  ASSERT_LT(rig.startup(), kStartupLimitMs);
+  ASSERT_EQ(rig.master_->request(hal::DriveRequest::kQuickStop), hal::Status::kOk);
+  for (int k = 0; k < 3; ++k) rig.cycle();
+  for (int i = 0; i < kJoints; ++i) ASSERT_EQ(rig.plant_->drive(i).drive_state(), co::DriveState::kQuickStopActive);
+
+  // A master that starts now (the firmware restarted) finds the drives in Quick stop active: NMT
+  // reset communication leaves their power state as it is.
+  rig.master_ = std::make_unique<canopen::CanopenMaster<kJoints>>(*rig.fw_, mc);
+  rig.rec_.frames.clear();
+  EXPECT_LT(rig.startup(false), kStartupLimitMs);
+  ASSERT_EQ(rig.master_->phase(), canopen::MasterPhase::kOperational) << describe(rig.master_->fault());
+  for (int i = 0; i < kJoints; ++i) {
+    EXPECT_EQ(rig.plant_->drive(i).drive_state(), co::DriveState::kOperationEnabled) << "joint " << i;
+    // One SDO write per transition: disable voltage (12), shutdown, switch on, enable operation.
+    EXPECT_EQ(sdo_controlwords(rig.rec_.frames, canopen::CanopenMaster<kJoints>::joint_node(i)),
+              (std::vector<std::uint16_t>{co::controlword::kDisableVoltage, co::controlword::kShutdown,
+                                          co::controlword::kSwitchOn, co::controlword::kEnableOperation}))
+        << "joint " << i;
+  }
 }
 
 }  // namespace

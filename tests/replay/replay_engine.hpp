@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "app/controller.hpp"
 #include "canopen/master.hpp"
 #include "executive/executive.hpp"
 #include "ff/hal/can_port.hpp"
@@ -163,15 +164,6 @@ class ReplayPort final : public hal::CanPort {
   hal::CanCounters counters_{};
 };
 
-class ManualClock final : public hal::Clock {
- public:
-  [[nodiscard]] std::uint64_t now_ns() const override { return now_; }
-  void set(std::uint64_t t) { now_ = t; }
-
- private:
-  std::uint64_t now_ = 0;
-};
-
 // Time source for the per-step measurement (the target's CMSDK timer); null on the host.
 class StepTimer {
  public:
@@ -237,18 +229,16 @@ template <int N>
 class Replay {
  public:
   Replay(const model::ModelParams<N>& params, const Setup& setup)
-      : setup_(setup), model_(params), master_(port_, setup_.master),
-        executive_(model_, setup_.executive, master_, master_, clock_) {}
+      : setup_(setup), controller_(params, controller_config(setup_), port_) {}
 
   // Runs every record of `in` (positioned after the setup). `timer`, `sink`: optional.
   Result run(Reader& in, StepTimer* timer = nullptr, CycleSink<N>* sink = nullptr) {
     Result r;
-    if (executive_.init() != executive::ExecutiveStatus::kOk) {
+    if (controller_.init() != executive::ExecutiveStatus::kOk) {
       r.error = "the executive refused the recorded configuration";
       return r;
     }
     const std::uint32_t total = setup_.startup_records + setup_.cycle_records;
-    bool running = false;
     for (std::uint32_t i = 0; i < total; ++i) {
       const std::uint8_t kind = in.u8();
       const std::uint64_t t = in.u64();
@@ -268,35 +258,30 @@ class Replay {
 
       if (kind == kStartupRecord) {
         if (i >= setup_.startup_records) return fail(r, "start-up record after the cycles began");
-        if (master_.phase() == canopen::MasterPhase::kOperational) return fail(r, "start-up finished before the recorded one");
-        master_.poll(t);
+        if (controller_.operational()) return fail(r, "start-up finished before the recorded one");
+        controller_.startup_tick(t);
         ++r.startup_polls;
       } else if (kind == kCycleRecord) {
-        if (i == setup_.startup_records && master_.phase() != canopen::MasterPhase::kOperational) {
-          r.final_phase = master_.phase();
-          r.fault = master_.fault();
+        if (i == setup_.startup_records && !controller_.operational()) {
+          r.final_phase = controller_.master().phase();
+          r.fault = controller_.master().fault();
           return fail(r, "start-up did not finish where the recorded one did");
         }
-        clock_.set(t);
-        master_.begin_cycle(t);
+        controller_.begin_cycle(t);
         const std::uint32_t t0 = timer ? timer->ticks() : 0;
-        master_.poll(t);
+        controller_.receive();
         const std::uint32_t t1 = timer ? timer->ticks() : 0;
-        bool stepped = false;
-        if (running) {
-          executive_.step();
+        const bool stepped = controller_.compute() == app::CycleOutcome::kStepped;
+        if (stepped) {
           const std::uint32_t t2 = timer ? timer->ticks() : 0;
-          stepped = true;
           ++r.steps;
-          const bool outer = executive_.last_record().outer_step;
+          const bool outer = controller_.executive().last_record().outer_step;
           if (outer) ++r.outer_steps;
           if (timer) {
             (outer ? r.poll_outer : r.poll_inner).add(t1 - t0);
             (outer ? r.step_outer : r.step_inner).add(t2 - t1);
             (outer ? r.cycle_outer : r.cycle_inner).add(t2 - t0);
           }
-        } else if (master_.measurements_ready() && master_.sync_counter() == hal::canopen::kSyncCounterOverflow) {
-          running = true;
         }
         const std::uint8_t recorded_stepped = in.u8();
         model::JointVector<N> recorded = model::JointVector<N>::Zero();
@@ -305,7 +290,7 @@ class Replay {
         if (!in.ok()) return fail(r, "truncated cycle record");
         if (recorded_stepped != kSteppedUnknown && (recorded_stepped == 1) != stepped) ++r.stepped_mismatches;
         if (stepped && recorded_stepped == 1) {
-          const model::JointVector<N>& got = executive_.last_record().command;
+          const model::JointVector<N>& got = controller_.executive().last_record().command;
           bool equal = true;
           for (int j = 0; j < N; ++j) {
             if (bits_of(got(j)) != bits_of(recorded(j))) equal = false;
@@ -318,7 +303,7 @@ class Replay {
           ++r.commands;
           if (equal) ++r.commands_bit_equal;
         }
-        if (sink) sink->cycle(r.cycles, stepped, executive_.last_record().command);
+        if (sink) sink->cycle(r.cycles, stepped, controller_.executive().last_record().command);
         ++r.cycles;
       } else {
         return fail(r, "unknown record kind");
@@ -328,15 +313,22 @@ class Replay {
     char end[4] = {};
     in.bytes(end, sizeof end);
     if (!in.ok() || std::memcmp(end, kEndMagic, sizeof end) != 0) return fail(r, "no end marker: truncated input");
-    r.final_phase = master_.phase();
-    r.fault = master_.fault();
+    r.final_phase = controller_.master().phase();
+    r.fault = controller_.master().fault();
     return r;
   }
 
-  [[nodiscard]] const canopen::CanopenMaster<N>& master() const { return master_; }
-  [[nodiscard]] const executive::Executive<N>& executive() const { return executive_; }
+  [[nodiscard]] const app::Controller<N>& controller() const { return controller_; }
 
  private:
+  // The recorded configuration as the controller takes it (the fault protection at its defaults).
+  static app::ControllerConfig<N> controller_config(const Setup& s) {
+    app::ControllerConfig<N> c;
+    c.executive = s.executive;
+    c.master = s.master;
+    return c;
+  }
+
   static Result& fail(Result& r, const char* what) {
     r.error = what;
     return r;
@@ -375,10 +367,7 @@ class Replay {
   Setup setup_;
   std::array<hal::CanFrame, kMaxFramesPerRecord> expected_{};  // the record's recorded output
   ReplayPort port_;
-  ManualClock clock_;
-  model::Model<N> model_;
-  canopen::CanopenMaster<N> master_;
-  executive::Executive<N> executive_;
+  app::Controller<N> controller_;
 };
 
 // "123#0A0B0C" for reports.

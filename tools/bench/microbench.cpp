@@ -26,6 +26,7 @@
 #include "bench_registry.hpp"
 #include "executive/executive.hpp"
 #include "model/sin_cos.hpp"
+#include "direct_transport.hpp"
 #include "setup.hpp"
 
 namespace ff::bench {
@@ -131,16 +132,24 @@ void frame_benchmark(benchmark::State& st, executive::InputMode mode, FrameKind 
   const int n = config.minor_frames_per_outer;
   if (kind == FrameKind::kOuter) config.minor_frames_per_outer = 1;
   if (kind == FrameKind::kInner) config.minor_frames_per_outer = 1 << 30;
-  hal::sim::LockstepPort port(N);
+  app::ControllerConfig<N> cc;
+  cc.executive = config;
+  const auto direct = std::make_unique<tools::DirectTransport<N>>(model_params_or_die<N>(s.robot), cc);
+  hal::sim::LockstepPort& port = direct->port();
   model::JointVector<N> q;
   for (int i = 0; i < N; ++i) q(i) = s.initial.q[static_cast<std::size_t>(i)];
   publish_fixed_measurement<N>(port, q, 0);
-  const auto exec = std::make_unique<executive::Executive<N>>(*model, config, port, port, port);
-  if (exec->init() != executive::ExecutiveStatus::kOk) {
+  const executive::Executive<N>& exec = direct->executive();
+  // One frame of the controller at t = 0 (the fixed measurement's time), its status.
+  auto frame = [&] {
+    direct->cycle(0);
+    return exec.last_record().status;
+  };
+  if (direct->init() != executive::ExecutiveStatus::kOk) {
     st.SkipWithError("the executive refused the configuration");
     return;
   }
-  if (kind == FrameKind::kInner && exec->step() != executive::ExecutiveStatus::kOk) {  // frame 0: the outer law
+  if (kind == FrameKind::kInner && frame() != executive::ExecutiveStatus::kOk) {  // frame 0: the outer law
     st.SkipWithError("the first (outer) frame failed");
     return;
   }
@@ -148,12 +157,12 @@ void frame_benchmark(benchmark::State& st, executive::InputMode mode, FrameKind 
   const std::uint64_t writes0 = port.write_count();
   bool ok = true;
   for (auto _ : st) {
-    for (int k = 0; k < frames; ++k) ok = (exec->step() == executive::ExecutiveStatus::kOk) && ok;
+    for (int k = 0; k < frames; ++k) ok = (frame() == executive::ExecutiveStatus::kOk) && ok;
     touch(port);
   }
   if (!ok) st.SkipWithError("a frame did not return kOk");
   const bool expect_outer = kind == FrameKind::kOuter;
-  if (kind != FrameKind::kPeriod && exec->last_record().outer_step != expect_outer)
+  if (kind != FrameKind::kPeriod && exec.last_record().outer_step != expect_outer)
     st.SkipWithError("the timed frame was not of the kind it is named after");
   st.counters["writes_per_iter"] =
       benchmark::Counter(static_cast<double>(port.write_count() - writes0), benchmark::Counter::kAvgIterations);

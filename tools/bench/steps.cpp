@@ -25,6 +25,7 @@
 #include "bench_common.hpp"
 #include "dynamics/plant.hpp"
 #include "executive/executive.hpp"
+#include "direct_transport.hpp"
 #include "setup.hpp"
 
 namespace ff::bench {
@@ -84,11 +85,12 @@ struct Run {
 
 template <int N>
 int record(const Run& r, const std::string& file) {
-  const model::Model<N> model(model_params_or_die<N>(r.scenario.robot));
-  hal::sim::LockstepPort port(N);
-  const auto exec = std::make_unique<executive::Executive<N>>(model, tools::executive_config(r.scenario, r.mode), port,
-                                                              port, port);
-  if (exec->init() != executive::ExecutiveStatus::kOk) die("the executive refused the scenario's configuration");
+  app::ControllerConfig<N> config;
+  config.executive = tools::executive_config(r.scenario, r.mode);
+  const auto direct = std::make_unique<tools::DirectTransport<N>>(model_params_or_die<N>(r.scenario.robot), config);
+  if (direct->init() != executive::ExecutiveStatus::kOk) die("the executive refused the scenario's configuration");
+  hal::sim::LockstepPort& port = direct->port();
+  const executive::Executive<N>& exec = direct->executive();
   const std::unique_ptr<sim::Plant> plant = tools::make_plant(r.scenario, r.mode, r.scenario.drives.velocity_drive);
   std::vector<Frame<N>> frames(static_cast<std::size_t>(r.frames));
   Eigen::VectorXd command = Eigen::VectorXd::Zero(N);
@@ -97,8 +99,8 @@ int record(const Run& r, const std::string& file) {
     f = measure<N>(*plant, static_cast<std::uint64_t>(k) * r.t1_ns);
     publish<N>(port, f);
     const std::uint64_t writes = port.write_count();
-    exec->step();
-    f.outer = exec->last_record().outer_step ? 1 : 0;
+    direct->cycle(f.t_ns);
+    f.outer = exec.last_record().outer_step ? 1 : 0;
     f.wrote = port.write_count() != writes ? 1 : 0;
     for (int i = 0; i < N; ++i) command(i) = f.command[static_cast<std::size_t>(i)] = port.command()[static_cast<std::size_t>(i)];
     plant->advance(r.scenario.rates.inner_period, command);
@@ -111,7 +113,7 @@ int record(const Run& r, const std::string& file) {
   ok = std::fclose(out) == 0 && ok;
   if (!ok) die(file + ": write failed");
   std::printf("recorded %ld frames (%llu outer steps) of %s, %s input, to %s\n", r.frames,
-              static_cast<unsigned long long>(exec->counters().outer_steps), r.scenario.name.c_str(),
+              static_cast<unsigned long long>(exec.counters().outer_steps), r.scenario.name.c_str(),
               description::to_string(r.mode), file.c_str());
   return 0;
 }
@@ -142,11 +144,12 @@ int replay(const Run& r, const std::string& file) {
   std::fclose(in);
   if (!ok) die(file + ": truncated");
 
-  const model::Model<N> model(model_params_or_die<N>(r.scenario.robot));
-  hal::sim::LockstepPort port(N);
-  const auto exec = std::make_unique<executive::Executive<N>>(model, tools::executive_config(r.scenario, r.mode), port,
-                                                              port, port);
-  if (exec->init() != executive::ExecutiveStatus::kOk) die("the executive refused the scenario's configuration");
+  app::ControllerConfig<N> config;
+  config.executive = tools::executive_config(r.scenario, r.mode);
+  const auto direct = std::make_unique<tools::DirectTransport<N>>(model_params_or_die<N>(r.scenario.robot), config);
+  if (direct->init() != executive::ExecutiveStatus::kOk) die("the executive refused the scenario's configuration");
+  hal::sim::LockstepPort& port = direct->port();
+  const executive::Executive<N>& exec = direct->executive();
   const bool under_valgrind = RUNNING_ON_VALGRIND != 0;
   std::vector<double> outer_ns, inner_ns;
   outer_ns.reserve(frames.size());
@@ -162,10 +165,10 @@ int replay(const Run& r, const std::string& file) {
     const std::uint64_t writes = port.write_count();
     const auto t0 = std::chrono::steady_clock::now();
     CALLGRIND_TOGGLE_COLLECT;
-    exec->step();
+    direct->cycle(f.t_ns);
     CALLGRIND_TOGGLE_COLLECT;
     const auto t1 = std::chrono::steady_clock::now();
-    const bool outer = exec->last_record().outer_step;
+    const bool outer = exec.last_record().outer_step;
     std::snprintf(label, sizeof label, "%s %zu", outer ? "outer" : "inner", k);
     CALLGRIND_DUMP_STATS_AT(label);
     (outer ? outer_ns : inner_ns).push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());

@@ -1,9 +1,9 @@
 find_package(CLI11 REQUIRED)
 
 # The lockstep runner: firmware executive + simulator through the in-process HAL port.
-add_library(ff_runner STATIC runner.cpp run_log.cpp setup.cpp fault_telemetry.cpp bus_schedule.cpp bus_run.cpp can_process.cpp)
+add_library(ff_runner STATIC runner.cpp run_log.cpp setup.cpp fault_telemetry.cpp bus_schedule.cpp bus_run.cpp can_process.cpp sim_process.cpp fw_process.cpp stored_config_writer.cpp)
 target_include_directories(ff_runner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ff_runner PUBLIC ff_description ff_canopen_protocol PRIVATE ff_firmware ff_sim ff_emulators ff_hal_sim ff_hal_virtual_can ff_hal_socketcan ff_candump ff_hal_realtime ff_warnings)
+target_link_libraries(ff_runner PUBLIC ff_description ff_canopen_protocol PRIVATE ff_firmware ff_sim ff_emulators ff_hal_sim ff_hal_virtual_can ff_hal_socketcan ff_hal_slcan ff_candump ff_hal_realtime ff_warnings)
 
 add_executable(freefloat main.cpp)
 target_link_libraries(freefloat PRIVATE ff_runner CLI11::CLI11 ff_warnings)

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "app/controller.hpp"
 #include "canopen/master.hpp"
 #include "description/converters.hpp"
 #include "drives/bus_plant.hpp"
@@ -30,16 +31,6 @@ constexpr int kStartupLimitMs = 5000;
 // The frames due after a SYNC must have arrived by 70 % of the cycle (the nominal schedule's last
 // TPDO ends at 545-610 µs); the compute slot starts then at the latest.
 constexpr std::uint64_t kReceiveWindowPercent = 70;  // start-up that takes longer has hung: stop with the master's fault
-
-// The executive's clock in lockstep: the cycle's time, set by the loop.
-class ManualClock final : public hal::Clock {
- public:
-  [[nodiscard]] std::uint64_t now_ns() const override { return now_; }
-  void set(std::uint64_t t) { now_ = t; }
-
- private:
-  std::uint64_t now_ = 0;
-};
 
 // Watches every frame on the bus: writes the candump log, and measures each cycle's timeline
 // relative to its SYNC (the last frame a node sends, the last RPDO).
@@ -129,18 +120,9 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   hal::log::CandumpWriter candump;  // opened after RunLog::open has made the directory
 
   // The firmware side, built once before the loop.
-  canopen::MasterConfig master_config;
-  master_config.mode = mode == description::Mode::kVelocity ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
-  master_config.cycle_period_s = scenario.rates.inner_period;
-  const auto model = std::make_unique<model::Model<N>>(params);
-  auto master = std::make_unique<canopen::CanopenMaster<N>>(fw_port, master_config);
-  ManualClock clock;
-  executive::ExecutiveConfig exec_config = executive_config(scenario, mode);
-  exec_config.drive_control = master.get();
-  exec_config.link = master.get();
-  auto exec = std::make_unique<executive::Executive<N>>(*model, exec_config, *master, *master, clock,
-                                                        fault_config<N>(scenario, mode, drive));
-  if (const executive::ExecutiveStatus st = exec->init(); st != executive::ExecutiveStatus::kOk) {
+  const auto controller =
+      std::make_unique<app::Controller<N>>(params, controller_config<N>(scenario, mode, drive), fw_port);
+  if (const executive::ExecutiveStatus st = controller->init(); st != executive::ExecutiveStatus::kOk) {
     result.error = scenario.source_file + ": the executive refused the configuration: " + executive::to_string(st);
     return result;
   }
@@ -180,25 +162,24 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   FaultTelemetry telemetry(scenario.rates.inner_period, first_fault_s);
   if (!telemetry.open(options.out_dir, result.error)) return result;
 
-  // Start-up: one master poll per millisecond; the emulators answer within the same millisecond.
+  // Start-up: one tick per millisecond; the emulators answer within the same millisecond.
   std::uint64_t t = 0;
   plant.boot(t);
   int ms = 0;
   for (; ms < kStartupLimitMs; ++ms, t += kMs) {
     bus.advance_to(t);
-    master->poll(t);
+    controller->startup_tick(t);
     bus.deliver_all();
     while (plant.poll(t)) {
     }
     bus.deliver_all();
-    if (master->phase() == canopen::MasterPhase::kOperational || master->phase() == canopen::MasterPhase::kFailed) break;
+    if (controller->operational() || controller->failed()) break;
   }
-  if (master->phase() != canopen::MasterPhase::kOperational) {
+  if (!controller->operational()) {
     char text[200];
-    canopen::describe(master->fault(), text, sizeof text);
-    result.error = master->phase() == canopen::MasterPhase::kFailed
-                       ? std::string("CAN start-up failed: ") + text
-                       : "CAN start-up did not finish within " + std::to_string(kStartupLimitMs) + " ms";
+    controller->describe_failure(text, sizeof text);
+    result.error = controller->failed() ? std::string("CAN start-up failed: ") + text
+                                        : "CAN start-up did not finish within " + std::to_string(kStartupLimitMs) + " ms";
     return result;
   }
   RunSummary& s = log.result().summary;
@@ -218,15 +199,15 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   const auto compute_ns = static_cast<std::uint64_t>(options.compute_budget_us * 1e3);
   const std::uint64_t t_start = t;
   std::uint64_t busy_start = bus.busy_ns();
-  bool running = false;
+  const executive::Executive<N>& exec = controller->executive();
   long k = 0;
   std::uint64_t t_frame0 = 0;
   for (long cycle = 0;; ++cycle) {
     t = t_start + static_cast<std::uint64_t>(cycle) * t1_ns;
     bus.advance_to(t);
+    const bool running = controller->running();
     if (running) apply_controller_faults(scenario.faults, t - t_frame0, fw_port);
-    clock.set(t);
-    master->begin_cycle(t);
+    controller->begin_cycle(t);
     run_bus(bus, t + t1_ns);
     const std::uint64_t syncs_before = plant.stats().syncs;
     while (plant.poll(t)) {
@@ -241,41 +222,42 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
     // kReceiveWindow of the cycle; a frame later than that is late (the master sees it missing).
     run_bus(bus, t + t1_ns * kReceiveWindowPercent / 100);
     const std::uint64_t tpdos_in = bus.now_ns();
-    master->poll(t);
-    if (running) {
-      bus.advance_to(std::max(tpdos_in, t) + compute_ns);  // the firmware's modelled compute time
-      exec->step();
-      telemetry.record<N>(exec->last_record(), exec->fault_log(), log.result().summary);
+    controller->receive();
+    if (running) bus.advance_to(std::max(tpdos_in, t) + compute_ns);  // the firmware's modelled compute time
+    const app::CycleOutcome outcome = controller->compute();
+    if (outcome == app::CycleOutcome::kStepped) {
+      telemetry.record<N>(exec.last_record(), exec.fault_log(), log.result().summary);
       run_bus(bus, t + t1_ns);
       ++k;
       progress.update(static_cast<double>(k) * t1);
-    } else if (master->measurements_ready() && master->sync_counter() == hal::canopen::kSyncCounterOverflow) {
-      running = true;
+    } else if (controller->running()) {
       t_frame0 = t + t1_ns;  // the next cycle is frame 0 of the run
       plant.start_faults(t_frame0);
       observer.start_cycles();
       busy_start = bus.busy_ns();
-      s.warmup_cycles = static_cast<unsigned long long>(cycle + 1);
-    } else if (cycle > 10 * hal::canopen::kSyncCounterOverflow) {
-      result.error = "CAN warm-up: the measurements were not complete after " + std::to_string(cycle) + " cycles";
+      s.warmup_cycles = controller->warmup_cycles();
+    } else if (outcome == app::CycleOutcome::kWarmupFailed) {
+      char text[200];
+      controller->describe_failure(text, sizeof text);
+      result.error = std::string("CAN ") + text;
       return result;
     }
   }
-  s.frames = exec->counters().frames;
-  s.outer_steps = exec->counters().outer_steps;
-  s.measurement_missing = exec->counters().measurement_missing;
-  s.write_failures = exec->counters().write_failures;
+  s.frames = exec.counters().frames;
+  s.outer_steps = exec.counters().outer_steps;
+  s.measurement_missing = exec.counters().measurement_missing;
+  s.write_failures = exec.counters().write_failures;
   s.bus_load = static_cast<double>(bus.busy_ns() - busy_start) /
                static_cast<double>(t - t_start - s.warmup_cycles * t1_ns);
   s.max_last_tpdo_us = observer.max_tpdo_us;
   s.max_last_rpdo_us = observer.max_rpdo_us;
   s.compute_budget_us = options.compute_budget_us;
   s.can_frames = bus.frames();
-  s.sdo_transfers = master->counters().sdo_transfers;
-  s.tpdo_missing = master->counters().tpdo_missing;
-  s.command_saturated = master->counters().command_saturated;
+  s.sdo_transfers = controller->master().counters().sdo_transfers;
+  s.tpdo_missing = controller->master().counters().tpdo_missing;
+  s.command_saturated = controller->master().counters().command_saturated;
   candump.close();
-  telemetry.finish(exec->counters(), exec->mode(), s);
+  telemetry.finish(exec.counters(), exec.mode(), s);
   log.finish(plant.plant(), progress.elapsed(), result);
   return result;
 }

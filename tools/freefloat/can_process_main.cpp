@@ -4,7 +4,8 @@
 //   freefloat-fw  <scenario.yaml> [--mode ...] [--drive ...] --bus direct --realtime [--priority P] [--cpu C]
 //                 [--duration S] [--slip-limit K] [--plant thread|inline] [--plant-cpu C] [--plant-wait-us US]
 //                 [--out DIR]   (the in-process simulator, no bus; rt_direct.hpp)
-//   freefloat-sim <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --bus IFNAME --out DIR
+//   freefloat-sim <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --bus IFNAME|slcan:PATH[@BAUD] --out DIR
+//                 [--candump FILE]
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -16,7 +17,7 @@
 int main(int argc, char** argv) {
 #ifdef FF_PROCESS_SIM
   const char* name = "freefloat-sim";
-  CLI::App app{"freefloat-sim: the plant with CiA 402 drive and navigation emulators on SocketCAN"};
+  CLI::App app{"freefloat-sim: the plant with CiA 402 drive and navigation emulators on SocketCAN or an slcan serial line"};
 #else
   const char* name = "freefloat-fw";
   CLI::App app{"freefloat-fw: the firmware (CANopen master + executive) on SocketCAN"};
@@ -26,7 +27,9 @@ int main(int argc, char** argv) {
   app.add_option("scenario", scenario_path, "scenario YAML file")->required();
   app.add_option("--mode", mode, "input mode")->check(CLI::IsMember({"torque", "velocity"}));
 #ifdef FF_PROCESS_SIM
-  app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...)")->required();
+  app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...), or slcan:PATH[@BAUD]: a serial line "
+                                            "speaking slcan (a tty, a pty, or a Unix-domain socket such as qemu's UART)")
+      ->required();
 #else
   app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...), or direct: the in-process simulator")
       ->required();
@@ -63,6 +66,7 @@ int main(int argc, char** argv) {
   app.add_option("--drive", drive, "velocity drive model")->check(CLI::IsMember({"ideal", "pi"}));
   app.add_option("--out", o.out_dir, "output directory for log.csv, skeleton.csv, summary.json")->required();
   app.add_option("--ready-fd", o.ready_fd, "file descriptor to write 'ready' to once listening");
+  app.add_option("--candump", o.candump, "write every frame received and sent to FILE (candump -L format, lockstep time)");
 #else
   app.add_option("--candump", o.candump, "write every frame sent and received to FILE (candump -L format)");
   app.add_option("--telemetry", o.telemetry_dir, "write the executive's telemetry.csv, events.csv and "

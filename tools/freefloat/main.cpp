@@ -1,11 +1,14 @@
 // The freefloat command line.
 //   freefloat run <scenario.yaml> [--mode torque|velocity] [--drive ideal|pi] --out DIR
+//   freefloat config <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --out FILE
 // Exit codes: 0 success, 1 the run failed, 2 bad input (usage, scenario, robot).
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -15,6 +18,7 @@
 #include "can_process.hpp"
 #include "description/scenario.hpp"
 #include "runner.hpp"
+#include "stored_config_writer.hpp"
 
 namespace {
 
@@ -81,6 +85,41 @@ int run_command(const std::string& scenario_path, const std::string& mode, const
   return 0;
 }
 
+// freefloat config: the scenario's stored configuration, the binary block a target's firmware reads.
+int config_command(const std::string& scenario_path, const std::string& mode_text, const std::string& drive_text,
+                   const std::string& out_path) {
+  ff::description::Scenario scenario;
+  std::string error;
+  if (!ff::description::load_scenario(scenario_path, scenario, error)) {
+    std::fprintf(stderr, "freefloat: error: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  ff::description::Mode mode{};
+  ff::description::parse_mode(mode_text, mode);  // checked by CLI11
+  ff::description::VelocityDrive drive = scenario.drives.velocity_drive;
+  if (!drive_text.empty()) ff::description::parse_velocity_drive(drive_text, drive);
+  if (drive == ff::description::VelocityDrive::kPi && (scenario.drives.pi_kp.empty() || scenario.drives.pi_ki.empty())) {
+    std::fprintf(stderr, "freefloat: error: %s: --drive pi needs drives.pi_kp and drives.pi_ki in the scenario\n",
+                 scenario_path.c_str());
+    return kExitBadInput;
+  }
+  std::vector<std::uint8_t> bytes;
+  if (!ff::tools::write_stored_config(scenario, mode, drive, bytes, error)) {
+    std::fprintf(stderr, "freefloat: error: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  std::FILE* f = std::fopen(out_path.c_str(), "wb");
+  const bool written = f != nullptr && std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+  if (f == nullptr || std::fclose(f) != 0 || !written) {
+    std::fprintf(stderr, "freefloat: error: --out %s: cannot be written\n", out_path.c_str());
+    return kExitBadInput;
+  }
+  std::printf("wrote %s: stored configuration of %s, %s input (%s drive), %zu joints, %zu bytes\n", out_path.c_str(),
+              scenario_path.c_str(), ff::description::to_string(mode), ff::description::to_string(drive),
+              scenario.robot.joints.size(), bytes.size());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -99,6 +138,15 @@ int main(int argc, char** argv) {
                   "(vcan0, can0), with the firmware and the simulator as two processes in lockstep")
       ->check([](const std::string& v) { return v.empty() ? std::string("--bus: empty name") : std::string(); });
   run->add_option("--out", out_dir, "output directory for log.csv, skeleton.csv and summary.json")->required();
+
+  auto* config = app.add_subcommand("config", "write the scenario's stored configuration: the binary block the "
+                                                "firmware reads on a target (no YAML or URDF there)");
+  std::string config_scenario, config_mode, config_drive, config_out;
+  config->add_option("scenario", config_scenario, "scenario YAML file")->required();
+  config->add_option("--mode", config_mode, "input mode")->required()->check(CLI::IsMember({"torque", "velocity"}));
+  config->add_option("--drive", config_drive, "velocity drive model (default: the scenario's)")
+      ->check(CLI::IsMember({"ideal", "pi"}));
+  config->add_option("--out", config_out, "the stored configuration file to write")->required();
 
   auto* busload = app.add_subcommand("busload", "print the CAN frame schedule, per-cycle timeline and load");
   ff::tools::ScheduleConfig bus;
@@ -129,6 +177,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitBadInput;
   }
   if (*run) return run_command(scenario, mode, drive, bus_name, out_dir);
+  if (*config) return config_command(config_scenario, config_mode, config_drive, config_out);
   if (*busload) {
     bus.velocity_mode = bus_mode == "velocity";
     bus.navigation = !no_nav;

@@ -11,6 +11,8 @@
 #include "description/converters.hpp"
 #include "dynamics/plant.hpp"
 #include "executive/executive.hpp"
+#include "direct_transport.hpp"
+#include "joint_dispatch.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "ff/joint_counts.hpp"
 #include "model/free_floating_model.hpp"
@@ -124,16 +126,14 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
        const model::ModelParams<N>& params, const rt::StatsConfig& sc, const DirectLoopOptions& o)
       : stats_(direct_phase_names(), sc),
         timer_(stats_),
-        model_(std::make_unique<model::Model<N>>(params)),
-        port_(N),
         t1_(s.rates.inner_period),
         t1_ns_(static_cast<std::uint64_t>(std::llround(s.rates.inner_period * 1e9))),
         command_(Eigen::VectorXd::Zero(N)),
         placement_(o.plant) {
     static_assert(N <= static_cast<int>(rt::kLinkMaxJoints));
-    executive::ExecutiveConfig c = executive_config(s, mode);
-    c.phase_observer = &timer_;
-    exec_ = std::make_unique<executive::Executive<N>>(*model_, c, port_, port_, port_);
+    app::ControllerConfig<N> c;
+    c.executive = executive_config(s, mode);
+    direct_ = std::make_unique<DirectTransport<N>>(params, c, &timer_);
     plant_ = make_plant(s, mode, drive);
     if (placement_ == PlantPlacement::kThread) {
       plant_side_ = std::make_unique<SimPlantSide>(*plant_, t1_, t1_ns_, N);
@@ -142,7 +142,7 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   }
   ~Loop() override { stop_plant(); }
   bool init(std::string& error) {
-    if (const executive::ExecutiveStatus st = exec_->init(); st != executive::ExecutiveStatus::kOk) {
+    if (const executive::ExecutiveStatus st = direct_->init(); st != executive::ExecutiveStatus::kOk) {
       error = std::string("the executive refused the configuration: ") + executive::to_string(st);
       return false;
     }
@@ -160,7 +160,7 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   rt::CycleStats& stats() override { return stats_; }
   std::uint64_t frames() const override { return frame_; }
   double max_position_error() const override { return max_error_; }
-  double last_position_error() const override { return exec_->last_record().position_error; }
+  double last_position_error() const override { return direct_->executive().last_record().position_error; }
   std::uint64_t executive_faults() const override { return faults_; }
   std::uint64_t period_ns() const override { return t1_ns_; }
   PlantPlacement plant_placement() const override { return placement_; }
@@ -174,10 +174,8 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
     stats_.on_cycle(t);
     if (extra_ != nullptr) extra_->on_cycle(t);
     // The run of consecutive slips goes to the fault monitor (fault slip_run at its limit).
-    slips_ = t.slipped ? slips_ + 1 : 0;
-    exec_->report_slips(slips_);
+    direct_->controller().cycle_ended(t.slipped);
   }
-  int slips_ = 0;
   // Every phase this body measures is its own work: the executive's phases, the port's I/O and,
   // inline, the plant.
   std::uint64_t own_compute_ns() const override { return stats_.phase_sum_ns(); }
@@ -185,12 +183,11 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   bool cycle(const rt::CycleTiming&) override {
     if (link_) return cycle_with_plant_thread();
     const std::uint64_t a = rt::monotonic_ns();
-    publish_to_port(port_, *plant_, frame_ * t1_ns_);
+    publish_to_port(direct_->port(), *plant_, frame_ * t1_ns_);
     stats_.add_phase(kPhBus, rt::monotonic_ns() - a);
-    if (exec_->step() != executive::ExecutiveStatus::kOk) ++faults_;
+    step();
     const std::uint64_t b = rt::monotonic_ns();
-    const std::span<const double> cmd = port_.command();
-    for (int i = 0; i < N; ++i) command_(i) = cmd[static_cast<std::size_t>(i)];
+    direct_->command(command_);
     const std::uint64_t c = rt::monotonic_ns();
     stats_.add_phase(kPhBus, c - b);
     plant_->advance(t1_, command_);
@@ -203,19 +200,20 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
     const std::uint64_t a = rt::monotonic_ns();
     const rt::PlantMeasurement* m = nullptr;
     link_->take_measurement(frame_, m);
+    hal::sim::LockstepPort& port = direct_->port();
     if (m != nullptr) {
-      port_.publish_joints(std::span<const hal::JointMeasurement>(m->joints.data(), N));
-      port_.publish_navigation(m->nav);
+      port.publish_joints(std::span<const hal::JointMeasurement>(m->joints.data(), N));
+      port.publish_navigation(m->nav);
     }
-    port_.set_time_ns(frame_ * t1_ns_);
+    port.set_time_ns(frame_ * t1_ns_);
     stats_.add_phase(kPhBus, rt::monotonic_ns() - a);
-    if (exec_->step() != executive::ExecutiveStatus::kOk) ++faults_;
+    step();
     const std::uint64_t b = rt::monotonic_ns();
     rt::PlantCommand c;
     c.sequence = frame_;
-    c.mode = port_.command_mode();
+    c.mode = port.command_mode();
     c.joint_count = N;
-    const std::span<const double> cmd = port_.command();
+    const std::span<const double> cmd = port.command();
     for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) c.value[i] = cmd[i];
     link_->send_command(c);
     stats_.add_phase(kPhBus, rt::monotonic_ns() - b);
@@ -223,17 +221,20 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
     return true;
   }
 
+  void step() {
+    direct_->cycle(frame_ * t1_ns_);
+    if (direct_->executive().last_record().status != executive::ExecutiveStatus::kOk) ++faults_;
+  }
+
   void finish_frame() {
-    const double e = exec_->last_record().position_error;
+    const double e = direct_->executive().last_record().position_error;
     if (e > max_error_) max_error_ = e;
     ++frame_;
   }
 
   rt::CycleStats stats_;
   PhaseTimer timer_;
-  std::unique_ptr<model::Model<N>> model_;
-  hal::sim::LockstepPort port_;
-  std::unique_ptr<executive::Executive<N>> exec_;
+  std::unique_ptr<DirectTransport<N>> direct_;
   std::unique_ptr<sim::Plant> plant_;
   double t1_;
   std::uint64_t t1_ns_;
@@ -268,13 +269,10 @@ void on_signal(int) {
 std::unique_ptr<DirectRtLoop> DirectRtLoop::create(const description::Scenario& s, description::Mode mode,
                                                    description::VelocityDrive drive, const rt::StatsConfig& sc,
                                                    std::string& error, const DirectLoopOptions& o) {
-  const std::size_t n = s.robot.joints.size();
-#define FF_DISPATCH(N) \
-  if (n == N) return make_loop<N>(s, mode, drive, sc, o, error);
-  FF_FOR_EACH_JOINT_COUNT(FF_DISPATCH)
-#undef FF_DISPATCH
-  error = s.robot.source_file + ": " + std::to_string(n) + " joints is not a joint count this build supports";
-  return nullptr;
+  std::unique_ptr<DirectRtLoop> loop;
+  if (!with_joint_count(s.robot.joints.size(), [&](auto n) { loop = make_loop<n()>(s, mode, drive, sc, o, error); }))
+    error = s.robot.source_file + ": " + std::to_string(s.robot.joints.size()) + " joints; " + supported_joint_counts();
+  return loop;
 }
 
 int run_firmware_direct_realtime(const description::Scenario& scenario, const DirectRtOptions& o) {

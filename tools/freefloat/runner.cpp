@@ -14,6 +14,8 @@
 #include "ff/joint_counts.hpp"
 #include "model/free_floating_model.hpp"
 #include "bus_run.hpp"
+#include "direct_transport.hpp"
+#include "joint_dispatch.hpp"
 #include "fault_telemetry.hpp"
 #include "progress.hpp"
 #include "run_log.hpp"
@@ -39,14 +41,12 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
   model::ModelParams<N> params;
   if (!description::to_model_params<N>(scenario.robot, params, result.error)) return result;
   // The firmware objects are built once, before the loop, and never allocate after.
-  const auto model = std::make_unique<model::Model<N>>(params);
-  hal::sim::LockstepPort port(N);
-  auto exec = std::make_unique<executive::Executive<N>>(*model, executive_config(scenario, mode), port, port, port,
-                                                        fault_config<N>(scenario, mode, drive));
-  if (const executive::ExecutiveStatus st = exec->init(); st != executive::ExecutiveStatus::kOk) {
+  const auto direct = std::make_unique<DirectTransport<N>>(params, controller_config<N>(scenario, mode, drive));
+  if (const executive::ExecutiveStatus st = direct->init(); st != executive::ExecutiveStatus::kOk) {
     result.error = scenario.source_file + ": the executive refused the configuration: " + executive::to_string(st);
     return result;
   }
+  const executive::Executive<N>& exec = direct->executive();
   const std::unique_ptr<sim::Plant> plant = make_plant(scenario, mode, drive);
   RunLog log(scenario, options, mode, drive, "direct");
   if (!log.open(*plant, result.error)) return result;
@@ -59,22 +59,20 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
   const auto t1_ns = static_cast<std::uint64_t>(std::llround(t1 * 1e9));
   Eigen::VectorXd command = Eigen::VectorXd::Zero(N);
   for (long k = 0; k < frames; ++k) {
-    publish_to_port(port, *plant, static_cast<std::uint64_t>(k) * t1_ns);
-    exec->step();
-    telemetry.record<N>(exec->last_record(), exec->fault_log(), log.result().summary);
+    direct->cycle(*plant, static_cast<std::uint64_t>(k) * t1_ns);
+    telemetry.record<N>(exec.last_record(), exec.fault_log(), log.result().summary);
     if (k == 0) log.record(0, *plant, command);
-    const std::span<const double> cmd = port.command();
-    for (int i = 0; i < N; ++i) command(i) = cmd[static_cast<std::size_t>(i)];
+    direct->command(command);
     plant->advance(t1, command);
     log.record(k + 1, *plant, command);
     progress.update(static_cast<double>(k + 1) * t1);
   }
   RunSummary& s = log.result().summary;
-  s.frames = exec->counters().frames;
-  s.outer_steps = exec->counters().outer_steps;
-  s.measurement_missing = exec->counters().measurement_missing;
-  s.write_failures = exec->counters().write_failures;
-  telemetry.finish(exec->counters(), exec->mode(), s);
+  s.frames = exec.counters().frames;
+  s.outer_steps = exec.counters().outer_steps;
+  s.measurement_missing = exec.counters().measurement_missing;
+  s.write_failures = exec.counters().write_failures;
+  telemetry.finish(exec.counters(), exec.mode(), s);
   log.finish(*plant, progress.elapsed(), result);
   return result;
 }
@@ -157,22 +155,16 @@ bool write_summary_json(const RunSummary& s, const std::string& path, std::strin
 }
 
 RunResult run_scenario(const Scenario& scenario, const RunOptions& options) {
-  const std::size_t n = scenario.robot.joints.size();
   const Mode mode = options.mode.value_or(scenario.mode);
   const VelocityDrive drive = options.velocity_drive.value_or(scenario.drives.velocity_drive);
-#define FF_DISPATCH(N)                                                                                \
-  if (n == N)                                                                                         \
-    return options.bus == Bus::kDirect ? run_direct<N>(scenario, options, mode, drive)               \
-                                       : run_virtual_bus<N>(scenario, options, mode, drive);
-  FF_FOR_EACH_JOINT_COUNT(FF_DISPATCH)
-#undef FF_DISPATCH
   RunResult r;
-  std::string built;
-#define FF_LIST(N) built += (built.empty() ? "" : ", ") + std::to_string(N);
-  FF_FOR_EACH_JOINT_COUNT(FF_LIST)
-#undef FF_LIST
-  r.error = scenario.robot.source_file + ": robot '" + scenario.robot.name + "' has " + std::to_string(n) +
-            " joints; this build supports N = " + built + " (CMake option FF_JOINT_COUNTS)";
+  const bool built = with_joint_count(scenario.robot.joints.size(), [&](auto n) {
+    r = options.bus == Bus::kDirect ? run_direct<n()>(scenario, options, mode, drive)
+                                    : run_virtual_bus<n()>(scenario, options, mode, drive);
+  });
+  if (!built)
+    r.error = scenario.robot.source_file + ": robot '" + scenario.robot.name + "' has " +
+              std::to_string(scenario.robot.joints.size()) + " joints; " + supported_joint_counts();
   return r;
 }
 

@@ -59,7 +59,19 @@ fault::FaultConfig<N> fault_config(const Scenario& s, Mode mode, VelocityDrive d
   return c;
 }
 
-#define FF_INSTANTIATE(N) template fault::FaultConfig<N> fault_config<N>(const Scenario&, Mode, VelocityDrive);
+template <int N>
+app::ControllerConfig<N> controller_config(const Scenario& s, Mode mode, VelocityDrive drive) {
+  app::ControllerConfig<N> c;
+  c.executive = executive_config(s, mode);
+  c.faults = fault_config<N>(s, mode, drive);
+  c.master.mode = mode == Mode::kVelocity ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
+  c.master.cycle_period_s = s.rates.inner_period;
+  return c;
+}
+
+#define FF_INSTANTIATE(N)                                                                \
+  template fault::FaultConfig<N> fault_config<N>(const Scenario&, Mode, VelocityDrive); \
+  template app::ControllerConfig<N> controller_config<N>(const Scenario&, Mode, VelocityDrive);
 FF_FOR_EACH_JOINT_COUNT(FF_INSTANTIATE)
 #undef FF_INSTANTIATE
 

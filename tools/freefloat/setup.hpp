@@ -8,6 +8,7 @@
 #include "description/scenario.hpp"
 #include "drives/cia402_drive.hpp"
 #include "dynamics/plant.hpp"
+#include "app/controller.hpp"
 #include "executive/executive.hpp"
 
 namespace ff::hal::sim {
@@ -25,6 +26,11 @@ executive::ExecutiveConfig executive_config(const description::Scenario& s, desc
 template <int N>
 fault::FaultConfig<N> fault_config(const description::Scenario& s, description::Mode mode,
                                    description::VelocityDrive drive);
+// Everything the controller application is configured with, from the scenario: the executive's
+// configuration, the fault protection's limits and the CANopen master's (mode and cycle period).
+template <int N>
+app::ControllerConfig<N> controller_config(const description::Scenario& s, description::Mode mode,
+                                           description::VelocityDrive drive);
 sim::PlantConfig plant_config(const description::Scenario& s, description::Mode mode, description::VelocityDrive drive);
 // The plant at the scenario's initial state (zero momentum unless the base twist is given).
 std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, description::Mode mode,

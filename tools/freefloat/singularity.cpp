@@ -18,6 +18,8 @@
 #include "description/converters.hpp"
 #include "dynamics/plant.hpp"
 #include "executive/executive.hpp"
+#include "direct_transport.hpp"
+#include "joint_dispatch.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "ff/joint_counts.hpp"
 #include "model/free_floating_model.hpp"
@@ -146,14 +148,18 @@ class Recorder {
 };
 
 template <int N, int M>
-LawRun run_transpose(const Scenario& s, Mode mode, const model::Model<N>& model, const control::RmrcLaw<N, M>& rows,
+LawRun run_transpose(const Scenario& s, Mode mode, const model::ModelParams<N>& params, const control::RmrcLaw<N, M>& rows,
                      const std::vector<double>& limit, std::string& error) {
-  hal::sim::LockstepPort port(N);
-  auto exec = std::make_unique<executive::Executive<N>>(model, executive_config(s, mode), port, port, port);
-  if (const executive::ExecutiveStatus st = exec->init(); st != executive::ExecutiveStatus::kOk) {
+  // The transpose law as the firmware runs it, with the fault protection's limits off: the study
+  // shows what the law itself demands, also where that is over the drives' limits.
+  app::ControllerConfig<N> config;
+  config.executive = executive_config(s, mode);
+  const auto direct = std::make_unique<DirectTransport<N>>(params, config);
+  if (const executive::ExecutiveStatus st = direct->init(); st != executive::ExecutiveStatus::kOk) {
     error = s.source_file + ": the executive refused the configuration: " + executive::to_string(st);
     return {};
   }
+  const executive::Executive<N>& exec = direct->executive();
   const std::unique_ptr<sim::Plant> plant = make_plant(s, mode, VelocityDrive::kIdeal);
   const double t1 = s.rates.inner_period;
   const auto frames = static_cast<long>(std::lround(s.duration / t1));
@@ -164,19 +170,18 @@ LawRun run_transpose(const Scenario& s, Mode mode, const model::Model<N>& model,
   Eigen::VectorXd command = Eigen::VectorXd::Zero(N);
   double sigma_min = kNaN, sigma_max = kNaN;
   for (long k = 0; k < frames; ++k) {
-    publish_to_port(port, *plant, static_cast<std::uint64_t>(k) * t1_ns);
-    const executive::ExecutiveStatus st = exec->step();
+    direct->cycle(*plant, static_cast<std::uint64_t>(k) * t1_ns);
+    const executive::ExecutiveStatus st = exec.last_record().status;
     if (st != executive::ExecutiveStatus::kOk) {
       error = s.source_file + ": the executive stopped at frame " + std::to_string(k) + ": " + executive::to_string(st);
       return {};
     }
-    const executive::CycleRecord<N>& r = exec->last_record();
+    const executive::CycleRecord<N>& r = exec.last_record();
     if (r.outer_step) {
-      control::RmrcLaw<N, M>::singular_values(rows.task_jacobian(exec->data()), sigma_min, sigma_max);
+      control::RmrcLaw<N, M>::singular_values(rows.task_jacobian(exec.data()), sigma_min, sigma_max);
       ++rec.summary().law_steps;
     }
-    const std::span<const double> cmd = port.command();
-    for (int i = 0; i < N; ++i) command(i) = cmd[static_cast<std::size_t>(i)];
+    direct->command(command);
     plant->advance(t1, command);
     rec.add({static_cast<double>(k) * t1, sigma_min, sigma_max, r.position_error, r.orientation_error, 0,
              velocity ? &command : nullptr, command, plant->state().q, plant->state().dq, plant->applied_torque()});
@@ -229,7 +234,7 @@ LawRun run_rmrc(const Scenario& s, const model::Model<N>& model, const control::
 }
 
 template <int N, int M>
-bool run_laws(const Scenario& s, const SingularityOptions& o, const model::Model<N>& model,
+bool run_laws(const Scenario& s, const SingularityOptions& o, const model::ModelParams<N>& params, const model::Model<N>& model,
               const std::vector<int>& task_rows, SingularityResult& r) {
   control::RmrcConfig<N, M> cfg;
   for (int i = 0; i < M; ++i) cfg.task_rows[static_cast<std::size_t>(i)] = task_rows[static_cast<std::size_t>(i)];
@@ -240,11 +245,11 @@ bool run_laws(const Scenario& s, const SingularityOptions& o, const model::Model
     r.error = s.source_file + ": the RMRC baseline refused its configuration: " + control::to_string(e);
     return false;
   }
-  LawRun v = run_transpose<N, M>(s, Mode::kVelocity, model, law, r.velocity_limit, r.error);
+  LawRun v = run_transpose<N, M>(s, Mode::kVelocity, params, law, r.velocity_limit, r.error);
   if (!r.error.empty()) return false;
   r.runs.push_back(std::move(v));
   if (o.torque_run) {
-    LawRun t = run_transpose<N, M>(s, Mode::kTorque, model, law, r.velocity_limit, r.error);
+    LawRun t = run_transpose<N, M>(s, Mode::kTorque, params, law, r.velocity_limit, r.error);
     if (!r.error.empty()) return false;
     r.runs.push_back(std::move(t));
   }
@@ -268,8 +273,8 @@ bool run_for(const Scenario& s, const SingularityOptions& o, SingularityResult& 
   const double largest = d->j_star.rowwise().norm().maxCoeff();
   for (int row = 0; row < 6; ++row)
     if (d->j_star.row(row).norm() > 1e-9 * largest) r.task_rows.push_back(row);
-  if (r.task_rows.size() == 3) return run_laws<N, 3>(s, o, *model, r.task_rows, r);
-  if (r.task_rows.size() == 6) return run_laws<N, 6>(s, o, *model, r.task_rows, r);
+  if (r.task_rows.size() == 3) return run_laws<N, 3>(s, o, params, *model, r.task_rows, r);
+  if (r.task_rows.size() == 6) return run_laws<N, 6>(s, o, params, *model, r.task_rows, r);
   r.error = s.source_file + ": J* at initial.q has " + std::to_string(r.task_rows.size()) +
             " rows that are not zero; the RMRC baseline needs a planar (3) or a spatial (6) task";
   return false;
@@ -319,19 +324,13 @@ SingularityResult run_singularity(const Scenario& scenario, const SingularityOpt
     }
     r.velocity_limit.push_back(limit);
   }
-  bool ran = false;
-#define FF_DISPATCH(N)                                               \
-  if (!ran && r.joints == N) {                                       \
-    ran = true;                                                      \
-    if (!run_for<N>(scenario, options, r)) return r;                 \
-  }
-  FF_FOR_EACH_JOINT_COUNT(FF_DISPATCH)
-#undef FF_DISPATCH
-  if (!ran) {
+  bool ok = false;
+  if (!with_joint_count(static_cast<std::size_t>(r.joints), [&](auto n) { ok = run_for<n()>(scenario, options, r); })) {
     r.error = scenario.robot.source_file + ": robot '" + scenario.robot.name + "' has " + std::to_string(r.joints) +
-              " joints; this build has no firmware for that N (CMake option FF_JOINT_COUNTS)";
+              " joints; " + supported_joint_counts();
     return r;
   }
+  if (!ok) return r;
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.ok = true;
   return r;

@@ -1,17 +1,15 @@
 #!/usr/bin/env python3
 """No heap, no exceptions, no unwinder in a bare-metal image, from its symbol table.
 
-Fails if the image defines or references an allocator (malloc family, sbrk, picolibc's
+Fails if the image defines or references any allocator (malloc family, sbrk, picolibc's
 nano-malloc), operator new/new[], operator delete/delete[], the exception runtime
-(__cxa_allocate_exception, __cxa_throw, __cxa_begin_catch, personality routines) or the unwinder
-(_Unwind_*, __gnu_unwind_*, __aeabi_unwind_cpp_pr*).
+(__cxa_allocate_exception, __cxa_throw, __cxa_begin_catch, personality routines, std::terminate)
+or the unwinder (_Unwind_*, __gnu_unwind_*, __aeabi_unwind_cpp_pr*). No exception: not even a
+trap that stops the image is accepted. The hal/ interfaces have protected non-virtual destructors,
+so no vtable holds a deleting destructor (the one thing that referenced operator delete), and no
+firmware code path reaches an allocator.
 
-Exception, checked: hal/baremetal/runtime.cpp defines malloc/calloc/realloc/free and operator delete
-as traps, so that the unreachable references (Eigen's heap fallback, the deleting destructors in
-vtables) resolve to code that stops the image instead of to picolibc's allocator. Each of those
-symbols must disassemble to nothing but a branch to ff_fatal_heap / ff_fatal_delete.
-
-usage: check_heap.py ELF [--nm arm-none-eabi-nm] [--objdump arm-none-eabi-objdump]
+usage: check_heap.py ELF [ELF...] [--nm arm-none-eabi-nm]
 """
 import argparse
 import re
@@ -29,63 +27,37 @@ FORBIDDEN = [
     (r"^(_Unwind_|__gnu_unwind|__aeabi_unwind_cpp_pr|__gnu_Unwind|___Unwind_|__unw_)", "unwinder"),
     (r"^_ZSt9terminatev$|^_ZN10__cxxabiv1", "exception runtime"),
 ]
-TRAPS = {
-    "malloc": "ff_fatal_heap", "calloc": "ff_fatal_heap", "realloc": "ff_fatal_heap", "free": "ff_fatal_heap",
-    "_ZdlPv": "ff_fatal_delete", "_ZdlPvj": "ff_fatal_delete",
-}
 
 
-def disassemble(objdump, elf, sym):
-    out = subprocess.run([objdump, "-d", "--no-show-raw-insn", f"--disassemble={sym}", elf],
-                         check=True, capture_output=True, text=True).stdout
-    body, inside = [], False
-    for line in out.splitlines():
-        if re.match(rf"^[0-9a-f]+ <{re.escape(sym)}>:$", line):
-            inside = True
-            continue
-        if inside:
-            if not line.strip():
-                break
-            body.append(line.split("\t", 1)[-1].strip())
-    return body
-
-
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("elf")
-    ap.add_argument("--nm", default="arm-none-eabi-nm")
-    ap.add_argument("--objdump", default="arm-none-eabi-objdump")
-    a = ap.parse_args()
-    syms = subprocess.run([a.nm, a.elf], check=True, capture_output=True, text=True).stdout.splitlines()
+def check(nm, elf):
+    syms = subprocess.run([nm, elf], check=True, capture_output=True, text=True).stdout.splitlines()
     names = {}
     for line in syms:
         parts = line.split()
         if len(parts) >= 2:
             names[parts[-1]] = parts[-2]  # name -> type letter (U = undefined reference)
-    bad, traps = [], []
+    bad = []
     for name, kind in sorted(names.items()):
         for pat, what in FORBIDDEN:
-            if not re.search(pat, name):
-                continue
-            if name in TRAPS and kind in "Tt":
-                body = [i for i in disassemble(a.objdump, a.elf, name) if not i.startswith("nop")]
-                target = TRAPS[name]
-                calls = [i for i in body if re.match(rf"^b(\.w|l)?\s+[0-9a-f]+ <{target}>$", i)]
-                others = [i for i in body if i not in calls and not re.match(r"^push\s", i)]
-                if len(calls) == 1 and not others:
-                    traps.append(f"{name} -> {target}")
-                    break
-                bad.append(f"{name} ({what}): defined but not the trap: {' ; '.join(body[:6])}")
-            else:
+            if re.search(pat, name):
                 bad.append(f"{name} ({what}, nm type {kind})")
-            break
-    print(f"heap check: {a.elf}: {len(names)} symbols")
-    for t in traps:
-        print(f"  trap (allowed): {t}")
+                break
+    print(f"heap check: {elf}: {len(names)} symbols")
     for b in bad:
         print(f"  FORBIDDEN: {b}")
     print("heap check: " + ("OK: no allocator, no operator new/delete, no exceptions, no unwinder" if not bad else "FAILED"))
-    return 1 if bad else 0
+    return not bad
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("elf", nargs="+")
+    ap.add_argument("--nm", default="arm-none-eabi-nm")
+    a = ap.parse_args()
+    ok = True
+    for elf in a.elf:
+        ok = check(a.nm, elf) and ok
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
-# CI for the flight-like targets (issue 5): installs the toolchains (Debian packages), then
-#   cortex-m7: builds the bare-metal replay image, checks it for heap/exception/unwinder symbols,
-#              the size budgets (flash <= 256 KiB, static RAM <= 64 KiB) and the worst-case stack,
-#              records the paper scenario over the virtual CAN bus on the host in both modes, cuts
-#              each candump log into the image's replay input, and replays both under
-#              qemu-system-arm -M mps2-an500 (-semihosting, -icount shift=0): every frame the
-#              firmware sends must equal the recorded run's, bit for bit;
+# CI for the flight-like targets: installs the toolchains (Debian packages), then
+#   cortex-m7: builds the bare-metal images (tools/targets/images: freefloat-replay.elf,
+#              freefloat-fw.elf, freefloat-fw-n7.elf), checks each for heap/exception/unwinder
+#              symbols, the size budgets (flash <= 256 KiB, static RAM <= 64 KiB) and the
+#              worst-case stack; records the paper scenario over the virtual CAN bus on the host in
+#              both modes, cuts each candump log into the replay image's input, and replays both
+#              under qemu-system-arm -M mps2-an500 (-semihosting, -icount shift=0): every frame the
+#              firmware sends must equal the recorded run's, bit for bit; then the processor in the
+#              loop in both modes (tools/targets/pil.sh: freefloat-fw.elf on qemu, closed with
+#              freefloat-sim over the UART in slcan): each must reach the host virtual-bus run's
+#              results;
 #   aarch64, s390x (big-endian): cross-builds the firmware and codec unit tests and runs them
 #              under qemu-user-static.
 # Prints how long each stage took. Environment: FF_HOST_BUILD (default build/host: its freefloat
@@ -68,14 +72,18 @@ for target in $targets; do
     stage "cortex-m7: build"
     cmake --preset cortex-m7 >/dev/null
     cmake --build --preset cortex-m7
-    elf=$root/build/cortex-m7/hal/baremetal/freefloat-replay.elf
+    images=$root/build/cortex-m7/tools/targets/images
+    elf=$images/freefloat-replay.elf
 
     stage "cortex-m7: heap, size, stack"
-    python3 tools/targets/check_heap.py "$elf" || fail "heap check"
-    python3 tools/targets/stack_usage.py "$root/build/cortex-m7" "$elf" --budget 16384 --json "$out/stack.json" ||
-      fail "stack usage"
-    python3 tools/targets/size_report.py "$elf" --stack-json "$out/stack.json" --json "$out/size.json" | tee "$out/size.md" ||
-      fail "size budgets"
+    for image in freefloat-replay:3 freefloat-fw:3 freefloat-fw-n7:7; do
+      name=${image%%:*} n=${image##*:}
+      python3 tools/targets/check_heap.py "$images/$name.elf" || fail "heap check ($name)"
+      python3 tools/targets/stack_usage.py "$root/build/cortex-m7" "$images/$name.elf" --joints "$n" --budget 16384 \
+        --json "$out/stack-$name.json" || fail "stack usage ($name)"
+      python3 tools/targets/size_report.py "$images/$name.elf" --joints "$n" --stack-json "$out/stack-$name.json" \
+        --json "$out/size-$name.json" | tee "$out/size-$name.md" || fail "size budgets ($name)"
+    done
 
     stage "cortex-m7: record + cut (host)"
     # The host tools: freefloat records the runs; ff-replay-input comes from the host build when
@@ -100,6 +108,13 @@ for target in $targets; do
     for mode in torque velocity; do
       python3 tools/targets/run_replay.py "$elf" "$out/replay-$mode.bin" --label "$mode" \
         --json "$out/replay-$mode.json" | tee "$out/replay-$mode.txt" || fail "replay ($mode)"
+    done
+
+    stage "cortex-m7: processor in the loop (qemu + freefloat-sim)"
+    for mode in torque velocity; do
+      FF_HOST_BUILD=$host_build bash tools/targets/pil.sh --mode "$mode" --out "$out/pil-$mode" >"$out/pil-$mode.txt" 2>&1 ||
+        fail "processor in the loop ($mode)"
+      sed -n '/^| PIL/,$p' "$out/pil-$mode.txt"
     done
     ;;
   aarch64 | s390x)

@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""Size report of the bare-metal image and the budget check of issue 5 (N = 3).
+"""Size report of a bare-metal image and its budget check (the budgets of N = 3, for every image).
 
   flash      = text (.vectors, .text with .rodata, .ARM.exidx) + the initial values of .data/.tdata
   static RAM = data (.data, .tdata) + bss (.tbss, .bss)
   stack      = its own region (mps2_an500.ld); the worst case along the call graph comes from
                stack_usage.py (--stack-json).
 
-usage: size_report.py ELF [--flash-budget KiB] [--ram-budget KiB] [--stack-json FILE] [--markdown]
+usage: size_report.py ELF [--joints N] [--flash-budget KiB] [--ram-budget KiB] [--stack-json FILE] [--json FILE]
 """
 import argparse
 import json
@@ -27,6 +27,7 @@ def main():
     ap.add_argument("--ram-budget", type=float, default=64)
     ap.add_argument("--stack-json")
     ap.add_argument("--json")
+    ap.add_argument("--joints", type=int, default=3, help="N of the image, for the report (default 3)")
     a = ap.parse_args()
     out = subprocess.run([a.size, "-A", a.elf], check=True, capture_output=True, text=True).stdout
     sec = {}
@@ -49,7 +50,7 @@ def main():
     def kib(b):
         return f"{b / 1024:.1f} KiB"
 
-    print(f"| image (N = 3) | text | data | bss | flash (text + data) | static RAM (data + bss) | stack region |")
+    print(f"| image (N = {a.joints}) | text | data | bss | flash (text + data) | static RAM (data + bss) | stack region |")
     print(f"|---|---:|---:|---:|---:|---:|---:|")
     print(f"| {a.elf.rsplit('/', 1)[-1]} | {text} | {data} | {bss} | {flash} ({kib(flash)}) | {ram} ({kib(ram)}) | "
           f"{stack_region} |")

@@ -12,7 +12,7 @@ Indirect calls (the executive calling the hal:: interfaces, the master calling i
 the deepest of the functions that can be behind them in this image (INDIRECT_TARGETS). Recursion
 would make the bound infinite: it is reported and fails the check.
 
-usage: stack_usage.py BUILD_DIR ELF [--budget BYTES] [--objdump arm-none-eabi-objdump] [--json OUT]
+usage: stack_usage.py BUILD_DIR ELF [--joints N] [--budget BYTES] [--objdump arm-none-eabi-objdump] [--json OUT]
 """
 import argparse
 import glob
@@ -22,22 +22,58 @@ import re
 import subprocess
 import sys
 
-ROOTS = [
-    ("Executive<3>::step()", r"^_ZN2ff9executive9ExecutiveILi3EE4stepEv$"),
-    ("CanopenMaster<3>::poll()", r"^_ZN2ff7canopen13CanopenMasterILi3EE4pollEy$"),
-    ("CanopenMaster<3>::begin_cycle()", r"^_ZN2ff7canopen13CanopenMasterILi3EE11begin_cycleEy$"),
-    ("main (whole replay image)", r"^main$"),
+# Roots by (label, mangled-name pattern); {n} is the joint count (--joints). A root that is not in
+# the image is reported as such (the replay image has no Controller, the controller image no replay).
+ROOT_TEMPLATES = [
+    ("Executive<{n}>::step()", r"^_ZN2ff9executive9ExecutiveILi{n}EE4stepEv$"),
+    ("CanopenMaster<{n}>::poll()", r"^_ZN2ff7canopen13CanopenMasterILi{n}EE4pollEy$"),
+    ("CanopenMaster<{n}>::begin_cycle()", r"^_ZN2ff7canopen13CanopenMasterILi{n}EE11begin_cycleEy$"),
+    ("Controller<{n}>::compute()", r"^_ZN2ff3app10ControllerILi{n}EE7computeEv$"),
+    ("Controller<{n}>::receive()", r"^_ZN2ff3app10ControllerILi{n}EE7receiveEv$"),
+    ("main (whole image)", r"^main$"),
 ]
 # Indirect calls: by the caller's (demangled) name, the virtual functions that can be behind them
-# in this image. The master calls its hal::CanPort; the executive its hal::JointIo, hal::Navigation
-# (both the master) and hal::Clock; the replay harness its ByteSource and StepTimer.
-INDIRECT_TARGETS = [
-    (r"(^|[ *&])ff::canopen::", [r"^ff::replay::ReplayPort::(send|receive|state|counters)\("]),
-    (r"(^|[ *&])ff::executive::", [r"^ff::canopen::CanopenMaster<3>::(read|write|joint_count)\(",
-                           r"^ff::replay::ManualClock::now_ns\(", r"^ff::hal::baremetal::TimerClock::now_ns\("]),
-    (r"(^|[ *&])(ff::replay::|main$|\(anonymous namespace\))",
-     [r"^\(anonymous namespace\)::(SemihostFile::read|TimerSource::ticks)\("]),
+# in these images. The master calls its hal::CanPort (the replay's port, the UART's slcan port);
+# the executive (and the controller around it) its hal::JointIo, hal::Navigation, hal::DriveControl,
+# hal::LinkMonitor (all the master) and hal::Clock; the slcan port its clock; the stored
+# configuration's reader and the images' harnesses their ByteSource and StepTimer.
+_PORTS = r"^ff::(replay::ReplayPort|hal::baremetal::UartSlcanPort)::(send|receive|state|counters)\("
+_CLOCKS = r"^ff::(replay::ManualClock|app::CycleClock|hal::baremetal::TimerClock)::now_ns\("
+_SOURCES = r"^\(anonymous namespace\)::(SemihostFile::read|TimerSource::ticks)\("
+# The caller patterns match the caller's qualified name only (qualified_name(): no return type, no
+# parameters), so that a parameter type does not decide which list applies.
+INDIRECT_TEMPLATES = [
+    (r"^ff::canopen::", [_PORTS]),
+    (r"^ff::(executive::|app::Controller<)",
+     [r"^ff::canopen::CanopenMaster<{n}>::(read|write|joint_count|request|link_health)\(", _CLOCKS]),
+    (r"^ff::app::", [_SOURCES]),
+    (r"^ff::hal::baremetal::", [_CLOCKS]),
+    (r"^(ff::replay::|main$|\(anonymous namespace\))", [_SOURCES, _PORTS, _CLOCKS]),
 ]
+
+
+def qualified_name(demangled):
+    """'bool ff::app::read_config<7>(ff::app::Reader&, ...)' -> 'ff::app::read_config<7>'."""
+    text = demangled.replace("(anonymous namespace)", "\0anon\0")
+    depth, start, end = 0, 0, len(text)
+    for i, c in enumerate(text):
+        if c == "<":
+            depth += 1
+        elif c == ">":
+            depth -= 1
+        elif depth == 0 and c == " ":
+            start = i + 1
+        elif depth == 0 and c == "(":
+            end = i
+            break
+    return text[start:end].replace("\0anon\0", "(anonymous namespace)")
+
+
+def instantiate(n):
+    roots = [(label.format(n=n), pat.format(n=n)) for label, pat in ROOT_TEMPLATES]
+    indirect = [(who, [t.replace("{n}", str(n)) for t in targets]) for who, targets in INDIRECT_TEMPLATES]
+    return roots, indirect
+
 
 NODE = re.compile(r'node: \{ title: "([^"]+)" label: "((?:[^"\\]|\\.)*)"')
 EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
@@ -49,9 +85,39 @@ def norm(title):
     return title.rsplit(":", 1)[-1] if ":" in title else title
 
 
-def load_ci(build_dir):
+def linked_ci_filter(build_dir, elf):
+    """From the image's linker map (ELF minus .elf, plus .map, as tools/targets/images links it):
+    a predicate that keeps the .ci files of the objects and libraries the image loaded, so that
+    the other images of the same build (each with its own main) do not mix into its call graph.
+    None (keep all) if there is no map."""
+    map_path = re.sub(r"\.elf$", "", elf) + ".map"
+    if not os.path.exists(map_path):
+        return None
+    objects, libraries = set(), set()
+    with open(map_path) as f:
+        for line in f:
+            m = re.match(r"^LOAD (\S+)$", line.strip())
+            if not m:
+                continue
+            p = m.group(1)
+            if p.endswith(".obj") and not os.path.isabs(p):
+                objects.add(os.path.normpath(os.path.join(build_dir, p[:-4] + ".ci")))
+            elif (lib := re.match(r"^(?:.*/)?lib([^/]+)\.a$", p)) and not os.path.isabs(p):
+                libraries.add(lib.group(1))
+
+    def keep(path):
+        if os.path.normpath(path) in objects:
+            return True
+        m = re.search(r"/CMakeFiles/([^/]+)\.dir/", path)
+        return bool(m) and m.group(1) in libraries
+    return keep
+
+
+def load_ci(build_dir, keep=None):
     frames, callees, unbounded = {}, {}, set()
     for path in glob.glob(os.path.join(build_dir, "**", "*.ci"), recursive=True):
+        if keep is not None and not keep(path):
+            continue
         if "CompilerId" in path:
             continue
         with open(path, encoding="utf-8", errors="replace") as f:
@@ -129,15 +195,17 @@ def main():
     ap.add_argument("elf")
     ap.add_argument("--objdump", default="arm-none-eabi-objdump")
     ap.add_argument("--budget", type=int, default=0, help="fail if a root needs more (bytes)")
+    ap.add_argument("--joints", type=int, default=3, help="N of the image's templates (default 3)")
     ap.add_argument("--json")
     a = ap.parse_args()
 
-    frames, callees, unbounded = load_ci(a.build_dir)
+    ROOTS, INDIRECT_TARGETS = instantiate(a.joints)
+    frames, callees, unbounded = load_ci(a.build_dir, linked_ci_filter(a.build_dir, a.elf))
     dis = load_disassembly(a.objdump, a.elf)
     linked = set(dis)
     dm = demangle(set(frames) | set(callees) | linked)
     def indirect_targets(caller):
-        name = dm.get(caller, caller)
+        name = qualified_name(dm.get(caller, caller))
         for who, targets in INDIRECT_TARGETS:
             if re.search(who, name):
                 return sorted(n for n in linked if any(re.search(p, dm.get(n, n)) for p in targets))
@@ -192,7 +260,7 @@ def main():
         path, n = [], root
         while n is not None:
             own, how, nxt = source[n]
-            shown = "(indirect)" if n.startswith("__indirect_call@") else dm.get(n, n).split("(")[0]
+            shown = "(indirect)" if n.startswith("__indirect_call@") else dm.get(n, n).replace("(anonymous namespace)::", "").split("(")[0]
             shown = re.sub(r"Eigen::Matrix<double, (\d+), (\d+), 0, \d+, \d+>", r"Matrix\1x\2", shown)
             if how != "indirect":
                 path.append(f"{shown} {own}{'' if how == 'su' else ' [' + how + ']'}")

@@ -15,3 +15,12 @@ ff_add_test(NAME candump_tests LABELS unit
 ff_add_test(NAME socketcan_native_tests LABELS unit
   SOURCES socketcan_native_test.cpp
   LIBS ff_hal_socketcan)
+
+# The slcan (serial-line CAN) codec, and the slcan port over a pty pair and Unix-domain sockets.
+ff_add_test(NAME slcan_tests LABELS unit
+  SOURCES slcan_test.cpp
+  LIBS ff_slcan)
+
+ff_add_test(NAME slcan_port_tests LABELS unit
+  SOURCES slcan_port_test.cpp
+  LIBS ff_hal_slcan)

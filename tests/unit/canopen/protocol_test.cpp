@@ -1,6 +1,7 @@
 // The CiA 301/402 codec: the exact bytes of every frame type.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <vector>
 
 #include "ff/hal/canopen/profile.hpp"
@@ -146,6 +147,48 @@ TEST(Cia402, StatuswordStates) {
                              DriveState::kOperationEnabled, DriveState::kQuickStopActive, DriveState::kFault}) {
     EXPECT_EQ(decode_statusword(statusword_for(s)), s) << to_string(s);
   }
+}
+
+// The walk to Operation enabled (CiA 402 state machine, transitions 1-16): from every state, the
+// controlword after one without bit 7 (the last step of a walk, 0x0F, or the drive's reset value 0)
+// and after a fault reset (0x80), whatever the statusword's other bits say.
+TEST(Cia402, NextControlwordFromEveryState) {
+  struct Case {
+    DriveState state;
+    std::uint16_t after_other;  // the last controlword had bit 7 low
+    std::uint16_t after_reset;  // the last controlword was a fault reset
+  };
+  constexpr std::uint16_t kNone = kNoControlword;
+  const Case cases[] = {
+      {DriveState::kNotReadyToSwitchOn, kNone, kNone},     // leaves by itself (1)
+      {DriveState::kSwitchOnDisabled, 0x06, 0x06},         // shutdown (2)
+      {DriveState::kReadyToSwitchOn, 0x07, 0x07},          // switch on (3)
+      {DriveState::kSwitchedOn, 0x0F, 0x0F},               // enable operation (4)
+      {DriveState::kOperationEnabled, kNone, kNone},       // arrived
+      {DriveState::kQuickStopActive, 0x00, 0x00},          // disable voltage (12)
+      {DriveState::kFaultReactionActive, kNone, kNone},    // leaves by itself (14)
+      {DriveState::kFault, 0x80, 0x00},                    // fault reset (15) on a rising edge of bit 7
+  };
+  std::array<bool, 8> seen{};
+  for (const Case& c : cases) {
+    seen[static_cast<std::size_t>(c.state)] = true;
+    // The canonical statusword, and with voltage enabled, warning, remote, target reached and
+    // internal limit set (bits 4, 7, 9, 10, 11: not part of the state).
+    for (const std::uint16_t extra : {std::uint16_t{0}, std::uint16_t{0x0E90}}) {
+      const auto sw = static_cast<std::uint16_t>(statusword_for(c.state) | extra);
+      ASSERT_EQ(decode_statusword(sw), c.state) << to_string(c.state);
+      EXPECT_EQ(next_controlword(sw, 0x00), c.after_other) << to_string(c.state) << " sw " << sw;
+      EXPECT_EQ(next_controlword(sw, controlword::kEnableOperation), c.after_other) << to_string(c.state) << " sw " << sw;
+      EXPECT_EQ(next_controlword(sw, controlword::kFaultReset), c.after_reset) << to_string(c.state) << " sw " << sw;
+    }
+  }
+  for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_TRUE(seen[i]) << "state " << i << " not covered";
+  // The controlwords are the CiA 402 commands.
+  EXPECT_EQ(controlword::kShutdown, 0x06);
+  EXPECT_EQ(controlword::kSwitchOn, 0x07);
+  EXPECT_EQ(controlword::kEnableOperation, 0x0F);
+  EXPECT_EQ(controlword::kDisableVoltage, 0x00);
+  EXPECT_EQ(controlword::kFaultReset, 0x80);
 }
 
 TEST(Pdo, LittleEndianPackingAndProfileUnits) {

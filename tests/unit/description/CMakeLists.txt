@@ -5,3 +5,10 @@ target_compile_definitions(description_tests PRIVATE
   FF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   FF_ROBOTS_DIR="${PROJECT_SOURCE_DIR}/sim/robots"
   FF_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios")
+
+# The stored configuration (firmware/app/stored_config, tools/freefloat/stored_config_writer):
+# scenario -> bytes -> the firmware's reader, and every way a block is refused.
+ff_add_test(NAME stored_config_tests LABELS unit
+  SOURCES test_stored_config.cpp
+  LIBS ff_runner ff_description ff_firmware)
+target_compile_definitions(stored_config_tests PRIVATE FF_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios")

@@ -11,7 +11,7 @@ namespace ff::sim::test {
 namespace {
 
 // A port that keeps nothing (a LoopbackPort's vectors would allocate).
-class SinkPort : public hal::CanPort {
+class SinkPort final : public hal::CanPort {
  public:
   hal::Status send(const hal::CanFrame& f) override {
     ++sent;

@@ -10,7 +10,7 @@
 
 namespace ff::sim::test {
 
-class LoopbackPort : public hal::CanPort {
+class LoopbackPort final : public hal::CanPort {
  public:
   hal::Status send(const hal::CanFrame& f) override {
     tx.push_back(f);

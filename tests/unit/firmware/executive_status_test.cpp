@@ -82,14 +82,14 @@ TEST(ExecutiveStatus, EachOutOfRangeFieldIsRefused) {
   for (const Case& k : cases) {
     ExecutiveConfig c = paper_config(InputMode::kTorque);
     k.spoil(c);
-    Executive<3> exec(model, c, port, port, port);
+    Executive<3> exec(model, c, executive::Ports{&port, &port, &port});
     EXPECT_EQ(exec.init(), ExecutiveStatus::kBadConfig) << k.what;
     EXPECT_EQ(exec.step(), ExecutiveStatus::kBadConfig) << k.what;
   }
   // A turn about a unit axis is accepted.
   ExecutiveConfig c = paper_config(InputMode::kTorque);
   c.path.rotation_angle = 0.5;
-  Executive<3> exec(model, c, port, port, port);
+  Executive<3> exec(model, c, executive::Ports{&port, &port, &port});
   EXPECT_EQ(exec.init(), ExecutiveStatus::kOk);
   EXPECT_EQ(port.write_count(), 0u);
 }
@@ -100,7 +100,7 @@ TEST(ExecutiveStatus, RefusedWriteIsCountedAndReported) {
     hal::sim::LockstepPort port(3);
     publish_rest_state(port);
     RefusingJoints joints(port);
-    Executive<3> exec(model, paper_config(mode), joints, port, port);
+    Executive<3> exec(model, paper_config(mode), executive::Ports{&joints, &port, &port});
     ASSERT_EQ(exec.init(), ExecutiveStatus::kOk);
     EXPECT_EQ(exec.step(), ExecutiveStatus::kWriteFailed);  // frame 0 is an outer frame: both modes send
     EXPECT_EQ(exec.counters().write_failures, 1u);
@@ -115,7 +115,7 @@ TEST(ExecutiveStatus, NotPositiveDefiniteReducedInertiaSendsNoVelocity) {
   const model::Model<3> model(p);
   hal::sim::LockstepPort port(3);
   publish_rest_state(port);
-  Executive<3> exec(model, paper_config(InputMode::kVelocity), port, port, port);
+  Executive<3> exec(model, paper_config(InputMode::kVelocity), executive::Ports{&port, &port, &port});
   ASSERT_EQ(exec.init(), ExecutiveStatus::kOk);
   EXPECT_EQ(exec.step(), ExecutiveStatus::kSingularInertia);
   EXPECT_EQ(exec.counters().singular_inertia, 1u);
@@ -123,7 +123,7 @@ TEST(ExecutiveStatus, NotPositiveDefiniteReducedInertiaSendsNoVelocity) {
   // In torque mode the same robot runs: H* is not needed.
   hal::sim::LockstepPort port2(3);
   publish_rest_state(port2);
-  Executive<3> torque(model, paper_config(InputMode::kTorque), port2, port2, port2);
+  Executive<3> torque(model, paper_config(InputMode::kTorque), executive::Ports{&port2, &port2, &port2});
   ASSERT_EQ(torque.init(), ExecutiveStatus::kOk);
   EXPECT_EQ(torque.step(), ExecutiveStatus::kOk);
   EXPECT_EQ(port2.write_count(), 1u);

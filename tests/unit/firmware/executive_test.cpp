@@ -30,7 +30,7 @@ void publish_rest_state(hal::sim::LockstepPort& port, const double* q, std::size
 TEST(Executive, RejectsPortWithWrongJointCount) {
   const model::Model<3> model(test::paper_robot());
   hal::sim::LockstepPort port(2);
-  Executive<3> exec(model, paper_config(InputMode::kTorque), port, port, port);
+  Executive<3> exec(model, paper_config(InputMode::kTorque), executive::Ports{&port, &port, &port});
   EXPECT_EQ(exec.init(), ExecutiveStatus::kJointCountMismatch);
   EXPECT_EQ(exec.step(), ExecutiveStatus::kBadConfig);  // not initialised: does nothing
   EXPECT_EQ(port.write_count(), 0u);
@@ -41,18 +41,18 @@ TEST(Executive, RejectsBadGains) {
   hal::sim::LockstepPort port(3);
   ExecutiveConfig c = paper_config(InputMode::kTorque);
   c.gains.beta_l = 1.5;
-  Executive<3> exec(model, c, port, port, port);
+  Executive<3> exec(model, c, executive::Ports{&port, &port, &port});
   EXPECT_EQ(exec.init(), ExecutiveStatus::kBadConfig);
   c = paper_config(InputMode::kTorque);
   c.gains.k_lv(0, 0) = -1;
-  Executive<3> exec2(model, c, port, port, port);
+  Executive<3> exec2(model, c, executive::Ports{&port, &port, &port});
   EXPECT_EQ(exec2.init(), ExecutiveStatus::kBadConfig);
 }
 
 TEST(Executive, NoMeasurementMeansNoCommand) {
   const model::Model<3> model(test::paper_robot());
   hal::sim::LockstepPort port(3);
-  Executive<3> exec(model, paper_config(InputMode::kVelocity), port, port, port);
+  Executive<3> exec(model, paper_config(InputMode::kVelocity), executive::Ports{&port, &port, &port});
   ASSERT_EQ(exec.init(), ExecutiveStatus::kOk);
   // A joint sample missing: no law runs, nothing is sent (degraded; it escalates if it persists).
   const double q[3] = {0.78, -1.57, 0.78};
@@ -74,7 +74,7 @@ TEST(Executive, NoMeasurementMeansNoCommand) {
   for (double c : port.command()) EXPECT_EQ(c, 0.0);
   // With nothing from the port at all (a fresh executive), the same.
   hal::sim::LockstepPort empty(3);
-  Executive<3> exec2(model, paper_config(InputMode::kVelocity), empty, empty, empty);
+  Executive<3> exec2(model, paper_config(InputMode::kVelocity), executive::Ports{&empty, &empty, &empty});
   ASSERT_EQ(exec2.init(), ExecutiveStatus::kOk);
   EXPECT_EQ(exec2.step(), ExecutiveStatus::kSafeHold);  // no navigation ever: stale
   EXPECT_EQ(exec2.counters().measurement_missing, 1u);
@@ -86,7 +86,7 @@ TEST(Executive, TorqueModeSendsOncePerOuterPeriodVelocityModeEveryFrame) {
   for (const InputMode mode : {InputMode::kTorque, InputMode::kVelocity}) {
     hal::sim::LockstepPort port(3);
     publish_rest_state(port, q, 3);
-    Executive<3> exec(model, paper_config(mode), port, port, port);
+    Executive<3> exec(model, paper_config(mode), executive::Ports{&port, &port, &port});
     ASSERT_EQ(exec.init(), ExecutiveStatus::kOk);
     for (int k = 0; k < 100; ++k) {
       publish_rest_state(port, q, 3, static_cast<std::uint64_t>(k) * 1'000'000u);

@@ -300,11 +300,7 @@ class FakeDrives final : public hal::DriveControl {
   bool refuse = false;
 };
 
-executive::ExecutiveConfig config(executive::InputMode mode, FakeDrives* drives) {
-  executive::ExecutiveConfig c = test::paper_executive_config(mode);
-  c.drive_control = drives;
-  return c;
-}
+executive::ExecutiveConfig config(executive::InputMode mode) { return test::paper_executive_config(mode); }
 
 void publish(hal::sim::LockstepPort& port, std::uint64_t t, const std::array<hal::JointMeasurement, 3>& j) {
   port.set_time_ns(t);
@@ -318,7 +314,7 @@ TEST(ExecutiveFaults, VelocityInputHoldsZeroThenDisablesAtRest) {
   FakeDrives drives;
   FaultConfig<3> fc;
   fc.safety.rest_frames = 10;
-  executive::Executive<3> exec(model, config(executive::InputMode::kVelocity, &drives), port, port, port, fc);
+  executive::Executive<3> exec(model, config(executive::InputMode::kVelocity), executive::Ports{&port, &port, &port, &drives}, fc);
   ASSERT_EQ(exec.init(), executive::ExecutiveStatus::kOk);
   std::uint64_t k = 0;
   for (; k < 20; ++k) {
@@ -393,7 +389,7 @@ TEST(ExecutiveFaults, TorqueInputDampsEveryFrameAgainstTheMotion) {
   const model::Model<3> model(test::paper_robot());
   hal::sim::LockstepPort port(3);
   FakeDrives drives;
-  executive::Executive<3> exec(model, config(executive::InputMode::kTorque, &drives), port, port, port);
+  executive::Executive<3> exec(model, config(executive::InputMode::kTorque), executive::Ports{&port, &port, &port, &drives});
   ASSERT_EQ(exec.init(), executive::ExecutiveStatus::kOk);
   publish(port, 0, healthy(0, 0.1));
   exec.step();
@@ -426,7 +422,7 @@ TEST(ExecutiveFaults, RefusedDriveRequestsAreRetriedAndRecoveryRefusedWithLinkFa
   drives.refuse = true;
   FaultConfig<3> fc;
   fc.safety.rest_frames = 1;
-  executive::Executive<3> exec(model, config(executive::InputMode::kVelocity, &drives), port, port, port, fc);
+  executive::Executive<3> exec(model, config(executive::InputMode::kVelocity), executive::Ports{&port, &port, &port, &drives}, fc);
   ASSERT_EQ(exec.init(), executive::ExecutiveStatus::kOk);
   auto j = healthy(0);
   j[1].health = hal::JointHealth::kDriveFault;
@@ -455,12 +451,12 @@ TEST(ExecutiveFaults, RejectsBadFaultConfig) {
   hal::sim::LockstepPort port(3);
   FaultConfig<3> fc;
   fc.hold_damping = 0.9;  // beyond what the 1 ms delayed damping can take
-  executive::Executive<3> exec(model, config(executive::InputMode::kTorque, nullptr), port, port, port, fc);
+  executive::Executive<3> exec(model, config(executive::InputMode::kTorque), executive::Ports{&port, &port, &port}, fc);
   EXPECT_EQ(exec.init(), executive::ExecutiveStatus::kBadConfig);
   fc = FaultConfig<3>{};
   fc.position_min(1) = 1.0;
   fc.position_max(1) = 0.0;
-  executive::Executive<3> exec2(model, config(executive::InputMode::kTorque, nullptr), port, port, port, fc);
+  executive::Executive<3> exec2(model, config(executive::InputMode::kTorque), executive::Ports{&port, &port, &port}, fc);
   EXPECT_EQ(exec2.init(), executive::ExecutiveStatus::kBadConfig);
 }
 

@@ -32,7 +32,7 @@ long allocations_in_cycles(const model::ModelParams<N>& params, InputMode mode, 
   c.path.rotation_axis = Eigen::Vector3d::UnitZ();
   c.path.rotation_angle = 0.1;
   c.path.duration = 5.0;
-  Executive<N> exec(model, c, port, port, port);
+  Executive<N> exec(model, c, executive::Ports{&port, &port, &port});
   if (exec.init() != ExecutiveStatus::kOk) return -1;
 
   std::array<hal::JointMeasurement, N> joints{};

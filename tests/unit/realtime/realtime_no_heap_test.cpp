@@ -76,7 +76,7 @@ class FirmwareBody final : public CycleBody {
   BaseNavState nav_{};
 };
 
-executive::ExecutiveConfig config(executive::InputMode mode, executive::PhaseObserver* observer) {
+executive::ExecutiveConfig config(executive::InputMode mode) {
   executive::ExecutiveConfig c;
   c.mode = mode;
   c.gains.kp = c.gains.ko = 100;
@@ -85,7 +85,6 @@ executive::ExecutiveConfig config(executive::InputMode mode, executive::PhaseObs
   c.gains.beta_l = c.gains.beta_a = 0.3;
   c.path.displacement = Eigen::Vector3d(-0.1, 0.1, 0.05);
   c.path.duration = 5.0;
-  c.phase_observer = observer;
   return c;
 }
 
@@ -102,7 +101,7 @@ long allocations_in_loop(executive::InputMode mode, RtClock& clock, test::FakeCl
   PhaseTimer timer(stats);
   const model::Model<3> model(ff::test::paper_robot());
   sim::LockstepPort port(3);
-  executive::Executive<3> exec(model, config(mode, &timer), port, port, port);
+  executive::Executive<3> exec(model, config(mode), executive::Ports{&port, &port, &port, nullptr, nullptr, &timer});
   if (exec.init() != executive::ExecutiveStatus::kOk) return -1;
   FirmwareBody body(exec, port, stats, fake);
   PeriodicTask task(clock, period_ns);

@@ -59,7 +59,6 @@ struct CanCounters {
 
 class CanPort {
  public:
-  virtual ~CanPort() = default;
   // Queues one frame for sending. kBusError if refused (queue full, bus-off); never blocks.
   virtual Status send(const CanFrame& frame) = 0;
   // Takes the oldest received frame, if any; never blocks. Error frames are consumed by the port
@@ -67,6 +66,11 @@ class CanPort {
   virtual bool receive(CanFrame& out) = 0;
   [[nodiscard]] virtual BusState state() const = 0;
   [[nodiscard]] virtual const CanCounters& counters() const = 0;
+
+ protected:
+  // Never deleted through this interface (ports are static or owned as their own type): no
+  // virtual destructor, so no deleting destructor and no reference to operator delete.
+  ~CanPort() = default;
 };
 
 }  // namespace ff::hal

@@ -6,8 +6,12 @@ namespace ff::hal {
 
 class Clock {
  public:
-  virtual ~Clock() = default;
   [[nodiscard]] virtual std::uint64_t now_ns() const = 0;
+
+ protected:
+  // Never deleted through this interface (ports are static or owned as their own type): no
+  // virtual destructor, so no deleting destructor and no reference to operator delete.
+  ~Clock() = default;
 };
 
 }  // namespace ff::hal

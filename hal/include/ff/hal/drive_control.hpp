@@ -26,8 +26,12 @@ enum class DriveRequest : unsigned char {
 
 class DriveControl {
  public:
-  virtual ~DriveControl() = default;
   virtual Status request(DriveRequest r) = 0;
+
+ protected:
+  // Never deleted through this interface (ports are static or owned as their own type): no
+  // virtual destructor, so no deleting destructor and no reference to operator delete.
+  ~DriveControl() = default;
 };
 
 }  // namespace ff::hal

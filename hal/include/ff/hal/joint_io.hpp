@@ -35,12 +35,16 @@ enum class CommandMode : std::uint8_t {
 
 class JointIo {
  public:
-  virtual ~JointIo() = default;
   [[nodiscard]] virtual std::size_t joint_count() const = 0;
   // Latest measurement of every joint; never blocks. out.size() must equal joint_count().
   virtual Status read(std::span<JointMeasurement> out) = 0;
   // Sends one command per joint; never blocks. command.size() must equal joint_count().
   virtual Status write(CommandMode mode, std::span<const double> command) = 0;
+
+ protected:
+  // Never deleted through this interface (ports are static or owned as their own type): no
+  // virtual destructor, so no deleting destructor and no reference to operator delete.
+  ~JointIo() = default;
 };
 
 }  // namespace ff::hal

@@ -24,8 +24,12 @@ struct LinkHealth {
 
 class LinkMonitor {
  public:
-  virtual ~LinkMonitor() = default;
   virtual void link_health(LinkHealth& out) const = 0;
+
+ protected:
+  // Never deleted through this interface (ports are static or owned as their own type): no
+  // virtual destructor, so no deleting destructor and no reference to operator delete.
+  ~LinkMonitor() = default;
 };
 
 }  // namespace ff::hal

@@ -20,8 +20,12 @@ struct BaseNavState {
 
 class Navigation {
  public:
-  virtual ~Navigation() = default;
   virtual Status read(BaseNavState& out) = 0;  // latest estimate; never blocks
+
+ protected:
+  // Never deleted through this interface (ports are static or owned as their own type): no
+  // virtual destructor, so no deleting destructor and no reference to operator delete.
+  ~Navigation() = default;
 };
 
 }  // namespace ff::hal

@@ -12,6 +12,9 @@ inline constexpr std::uint32_t kSysclkHz = 25'000'000;  // SYSCLK: CPU clock and
 inline constexpr std::uintptr_t kTimer0Base = 0x40000000u;
 inline constexpr std::uintptr_t kTimer1Base = 0x40001000u;
 
+// CMSDK APB UARTs (UART0 is qemu's first serial port, -serial ...).
+inline constexpr std::uintptr_t kUart0Base = 0x40004000u;
+
 // System control space.
 inline constexpr std::uintptr_t kSysTickBase = 0xE000E010u;
 inline constexpr std::uintptr_t kCpacr = 0xE000ED88u;  // coprocessor access control (FPU enable)

@@ -163,6 +163,18 @@ inline constexpr std::uint16_t kDisableVoltage = 0x00;
 inline constexpr std::uint16_t kQuickStop = 0x02;
 inline constexpr std::uint16_t kFaultReset = 0x80;
 }  // namespace controlword
+// The walk to Operation enabled, one CiA 402 transition per controlword: the controlword to write
+// next to a drive whose statusword is `statusword`, given the controlword last written to it.
+//   Switch on disabled → shutdown (transition 2); Ready to switch on → switch on (3);
+//   Switched on → enable operation (4); Quick stop active → disable voltage (12, to Switch on
+//   disabled: the way back by enable operation, 16, exists only with quick stop option codes 5..8);
+//   Fault → fault reset (15). A fault reset acts on the rising edge of bit 7, so if the last
+//   controlword had bit 7 set already (a reset that did not take), disable voltage first: bit 7
+//   low, and a drive in Fault takes no other command.
+// kNoControlword where there is nothing to write: Operation enabled (the walk is over), and Not
+// ready to switch on and Fault reaction active, which the drive leaves by itself (1 and 14).
+inline constexpr std::uint16_t kNoControlword = 0xFFFF;
+std::uint16_t next_controlword(std::uint16_t statusword, std::uint16_t last_controlword);
 namespace statusword_bit {
 inline constexpr std::uint16_t kFault = 1u << 3;
 inline constexpr std::uint16_t kWarning = 1u << 7;

@@ -55,7 +55,7 @@ class SocketCanPort final : public CanPort {
   static constexpr std::uint32_t kErrorMask = 0x1u | 0x2u | 0x4u | 0x8u | 0x10u | 0x20u | 0x40u | 0x80u | 0x100u;
 
   SocketCanPort() = default;
-  ~SocketCanPort() override;
+  ~SocketCanPort();
   SocketCanPort(const SocketCanPort&) = delete;
   SocketCanPort& operator=(const SocketCanPort&) = delete;
   SocketCanPort(SocketCanPort&& other) noexcept;
