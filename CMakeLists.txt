@@ -5,6 +5,10 @@ project(freefloat VERSION 0.1.0 LANGUAGES CXX)
 set(FF_JOINT_COUNTS 3 7 CACHE STRING "Joint counts the firmware core is built for")
 option(FF_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(FF_BUILD_TOOLS "Build the host tools (needs urdfdom, yaml-cpp, CLI11)" ON)
+# Without the host tools: still build freefloat-fw, the controller application on SocketCAN from a
+# stored configuration (FF_FW_SCENARIOS=0: no scenario loader, no simulator), with what it needs of
+# tools/ (tools/realtime). For the cross Linux targets, which have no urdfdom or yaml-cpp.
+option(FF_BUILD_FW_APP "Build freefloat-fw (stored configuration only) when FF_BUILD_TOOLS is off" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -68,6 +72,37 @@ if(FF_EIGEN_NO_MALLOC)
   target_compile_definitions(ff_firmware_rules INTERFACE EIGEN_NO_MALLOC)
 endif()
 
+# ---- header-only host libraries of the tools: nlohmann/json (every JSON file written) and CLI11 ----
+# ff_json and ff_cli carry them. On the host they are Debian's CMake packages. A cross build's
+# find_package looks only in the target's sysroot (CMAKE_FIND_ROOT_PATH_MODE_PACKAGE/INCLUDE ONLY in
+# toolchain/linux-cross.cmake), where these two host packages are not installed; and adding
+# /usr/include itself to a cross compile would put the host's C library and kernel headers in front
+# of the sysroot's. Being header-only and architecture-independent, they are taken from a
+# directory of the build tree that holds nothing but a symbolic link to each of the two header
+# trees (host-headers/nlohmann -> /usr/include/nlohmann, host-headers/CLI -> /usr/include/CLI).
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic" AND (FF_BUILD_TOOLS OR FF_BUILD_FW_APP))
+  add_library(ff_json INTERFACE)
+  add_library(ff_cli INTERFACE)
+  if(CMAKE_CROSSCOMPILING)
+    set(FF_HOST_HEADERS_ROOT /usr/include CACHE PATH "where the host's nlohmann/ and CLI/ header trees are")
+    set(_hh ${CMAKE_BINARY_DIR}/host-headers)
+    file(MAKE_DIRECTORY ${_hh})
+    foreach(dir IN ITEMS nlohmann CLI)
+      if(NOT EXISTS ${FF_HOST_HEADERS_ROOT}/${dir})
+        message(FATAL_ERROR "${FF_HOST_HEADERS_ROOT}/${dir}: not found (Debian: nlohmann-json3-dev, libcli11-dev)")
+      endif()
+      file(CREATE_LINK ${FF_HOST_HEADERS_ROOT}/${dir} ${_hh}/${dir} SYMBOLIC)
+    endforeach()
+    target_include_directories(ff_json SYSTEM INTERFACE ${_hh})
+    target_include_directories(ff_cli SYSTEM INTERFACE ${_hh})
+  else()
+    find_package(nlohmann_json 3.10 REQUIRED CONFIG)
+    target_link_libraries(ff_json INTERFACE nlohmann_json::nlohmann_json)
+    find_package(CLI11 REQUIRED CONFIG)
+    target_link_libraries(ff_cli INTERFACE CLI11::CLI11)
+  endif()
+endif()
+
 add_subdirectory(hal)
 add_subdirectory(firmware)
 # The bare-metal images (hal/baremetal is their port; the images themselves are not part of hal/).
@@ -77,6 +112,9 @@ endif()
 if(FF_BUILD_TOOLS)
   add_subdirectory(sim)
   add_subdirectory(tools)
+elseif(FF_BUILD_FW_APP AND NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  add_subdirectory(tools/realtime)
+  add_subdirectory(tools/freefloat)  # freefloat-fw only (tools/freefloat/CMakeLists.txt)
 endif()
 if(FF_BUILD_TESTS)
   enable_testing()

@@ -51,10 +51,10 @@ target_link_libraries(ff_candump PUBLIC ff_hal PRIVATE ff_warnings)
 
 # ---- Real-time runtime (issue 4) ----
 # The periodic task at absolute CLOCK_MONOTONIC deadlines (SCHED_FIFO, mlockall, prefaulted stack,
-# affinity, slip policy) and its allocation-free per-cycle instrumentation. Linux host code; the
-# firmware reaches it only through the executive's optional PhaseObserver.
+# affinity, slip policy). Linux code; the firmware reaches it only through the executive's optional
+# PhaseObserver. Its instrumentation (cycle statistics, the timing report) and the plant thread's
+# link are tools, not part of the port: tools/realtime (ff_rt_tools).
 find_package(Threads REQUIRED)
-# The plant link (a plant thread beside the loop, SPSC rings both ways) is part of it.
-add_library(ff_hal_realtime STATIC linux/realtime.cpp linux/cycle_stats.cpp linux/plant_link.cpp)
+add_library(ff_hal_realtime STATIC linux/realtime.cpp)
 target_include_directories(ff_hal_realtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
 target_link_libraries(ff_hal_realtime PUBLIC ff_hal Threads::Threads PRIVATE ff_warnings)

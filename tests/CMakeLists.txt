@@ -20,6 +20,7 @@ endfunction()
 add_subdirectory(unit/firmware)
 add_subdirectory(unit/can)
 add_subdirectory(unit/canopen)
+add_subdirectory(unit/baremetal)
 if(FF_BUILD_TOOLS)
   add_subdirectory(vcan)
   add_subdirectory(unit/sim)
@@ -28,4 +29,16 @@ if(FF_BUILD_TOOLS)
   add_subdirectory(integration)
   add_subdirectory(integration_can)
   add_subdirectory(unit/realtime)
+endif()
+# freefloat-fw of a build without the host tools (FF_BUILD_FW_APP: the cross targets, where ctest
+# starts it under qemu-user): it runs, takes a stored configuration, and refuses a missing one by
+# name. The run itself needs a CAN interface (tools/targets/aarch64_loop.sh).
+if(NOT FF_BUILD_TOOLS AND TARGET freefloat-fw)
+  add_test(NAME FreefloatFw.StoredConfigBuildShowsItsOptions COMMAND freefloat-fw --help)
+  set_tests_properties(FreefloatFw.StoredConfigBuildShowsItsOptions PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "--config")
+  add_test(NAME FreefloatFw.MissingConfigurationIsRefusedByName
+    COMMAND freefloat-fw --config ${CMAKE_CURRENT_BINARY_DIR}/no-such.cfg --bus vcan0 --duration 1)
+  set_tests_properties(FreefloatFw.MissingConfigurationIsRefusedByName PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "no-such.cfg: cannot be read")
 endif()

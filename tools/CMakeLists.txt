@@ -1,3 +1,4 @@
+add_subdirectory(realtime)
 add_subdirectory(description)
 add_subdirectory(freefloat)
 add_subdirectory(bench)

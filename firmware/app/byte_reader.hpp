@@ -50,7 +50,7 @@ class Reader {
   std::int32_t i32() { return static_cast<std::int32_t>(u32()); }
   double f64() {
     const std::uint64_t bits = u64();
-    double d;
+    double d = 0.0;
     std::memcpy(&d, &bits, sizeof d);  // a bit pattern into a scalar: not a struct on the wire
     return d;
   }
@@ -86,7 +86,7 @@ class MemorySource final : public ByteSource {
 
 // Bits of a double, for exact comparisons and ulp distances.
 inline std::uint64_t bits_of(double d) {
-  std::uint64_t u;
+  std::uint64_t u = 0;
   std::memcpy(&u, &d, sizeof u);
   return u;
 }

@@ -99,18 +99,12 @@ class Controller {
   // NMT stop to every node (PDOs stop, heartbeats go on). False if a frame could not be sent.
   bool stop();
 
-  // ---- operator commands (never automatic) ----
-  bool acknowledge() { return executive_.acknowledge(); }
-  bool request_recovery() { return executive_.request_recovery(); }
-
   // ---- what it has done ----
   [[nodiscard]] bool running() const { return running_; }
   [[nodiscard]] std::uint32_t warmup_cycles() const { return warmup_cycles_; }
-  [[nodiscard]] std::uint64_t startup_ticks() const { return startup_ticks_; }
   [[nodiscard]] const executive::Executive<N>& executive() const { return executive_; }
   [[nodiscard]] const model::Model<N>& model() const { return model_; }
-  [[nodiscard]] bool on_bus() const { return master_.has_value(); }
-  // On a bus only (on_bus()).
+  // On a bus only.
   [[nodiscard]] const canopen::CanopenMaster<N>& master() const { return *master_; }
 
  private:

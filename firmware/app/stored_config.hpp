@@ -26,8 +26,7 @@
 //   magic "CEND"
 // A limit without a bound is +infinity (position_min: -infinity); no other value may be infinite,
 // and none may be NaN. The mode is stored once: the master's (CSV or CST) and the executive's
-// follow it. What is not stored is the wiring the application does itself (the executive's phase
-// observer, drive control and link).
+// follow it. What is not stored is the wiring the application does itself (the executive's ports).
 //
 // The reader checks every value against the range the firmware accepts, so a configuration it
 // returns passes Executive::init(): it refuses a truncated block, another joint count, a value

@@ -25,7 +25,6 @@ void StraightLineTrajectory::start(const Eigen::Vector3d& position, const Eigen:
   start_position_ = position;
   start_rotation_ = rotation;
   spec_ = spec;
-  final_position_ = position + spec.displacement;
   max_speed_ = kPeakScalingRate * spec.displacement.norm() / spec.duration;
   max_angular_speed_ = kPeakScalingRate * (spec.rotation_angle < 0 ? -spec.rotation_angle : spec.rotation_angle) /
                        spec.duration;

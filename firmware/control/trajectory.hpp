@@ -29,7 +29,6 @@ class StraightLineTrajectory {
   // Maxima of ‖v_Ed‖ and ‖ω_Ed‖ over the path: 1.875 · distance / t_f, 1.875 · angle / t_f.
   [[nodiscard]] double max_speed() const { return max_speed_; }
   [[nodiscard]] double max_angular_speed() const { return max_angular_speed_; }
-  [[nodiscard]] const Eigen::Vector3d& final_position() const { return final_position_; }
 
   // The quintic time scaling and its derivative with respect to τ.
   [[nodiscard]] static double scaling(double tau);
@@ -38,7 +37,6 @@ class StraightLineTrajectory {
  private:
   Eigen::Vector3d start_position_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d start_rotation_ = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d final_position_ = Eigen::Vector3d::Zero();
   PathSpec spec_{};
   double max_speed_ = 0.0;
   double max_angular_speed_ = 0.0;

@@ -221,15 +221,85 @@ template <int N>
 bool Executive<N>::request_recovery() {
   if (safety_.mode() != fault::SafetyMode::kDisabled || ports_.drive_control == nullptr || recovery_ != Recovery::kNone)
     return false;
-  constexpr std::uint32_t kResettable = (1u << static_cast<unsigned>(fault::Fault::kEmcy)) |
-                                        (1u << static_cast<unsigned>(fault::Fault::kDriveFault)) |
-                                        (1u << static_cast<unsigned>(fault::Fault::kLeftOperation));
-  if ((monitor_.faults().mask & ~kResettable) != 0) return false;
+  if ((monitor_.faults().mask & ~fault::kResettableFaults) != 0) return false;
   if (ports_.drive_control->request(hal::DriveRequest::kFaultReset) != hal::Status::kOk) return false;
   ++counters_.drive_requests;
   pending_action_ = fault::SafetyManager::Action::kNone;
   recovery_ = Recovery::kFaultResetSent;
   return true;
+}
+
+// The frame's measurements through the fault monitor; the joint state the laws use keeps the last
+// usable value of a joint whose sample is not.
+template <int N>
+void Executive<N>::detect_faults() {
+  read_measurements();
+  fault::MonitorInput in;
+  in.joint_status = joint_status_;
+  in.nav_status = nav_status_;
+  in.now_ns = record_.time_ns;
+  in.drives_should_be_enabled = safety_.mode() != fault::SafetyMode::kDisabled || recovery_ == Recovery::kEnableRequested;
+  in.link = ports_.link != nullptr ? &link_health_ : nullptr;
+  in.slip_run = slip_run_;
+  monitor_.evaluate(in, std::span<const hal::JointMeasurement>(joint_samples_), nav_sample_);
+  for (int i = 0; i < N; ++i) {
+    if (!monitor_.joint_usable(i)) continue;
+    const hal::JointMeasurement& m = joint_samples_[static_cast<std::size_t>(i)];
+    q_(i) = m.position_rad;
+    dq_(i) = m.velocity_rad_s;
+  }
+  mark(Phase::kRead);
+  if (!monitor_.usable()) ++counters_.measurement_missing;
+}
+
+// What the mode after this frame's faults commands instead of the law: the safe hold's command,
+// or nothing once disabled (zero targets while a recovery walks the drives back, so that a
+// re-enabled drive starts from rest).
+template <int N>
+void Executive<N>::apply_safety_mode(fault::SafetyMode mode, bool velocity_mode, ExecutiveStatus& status, bool& send) {
+  if (mode == fault::SafetyMode::kSafeHold) {
+    hold_command(velocity_mode);
+    if (monitor_.check_command(command_)) ++counters_.commands_clamped;
+    send = true;
+    status = ExecutiveStatus::kSafeHold;
+  } else if (mode == fault::SafetyMode::kDisabled) {
+    send = recovery_ != Recovery::kNone;
+    if (send) command_.setZero();
+    status = ExecutiveStatus::kDisabled;
+  }
+}
+
+// The operator's recovery, one stage per frame: after the fault reset, the drives' re-enable; once
+// they are enabled and nothing is faulty, nominal again, holding the pose the arm has then (a path
+// of zero displacement from here).
+template <int N>
+void Executive<N>::recovery_step() {
+  if (recovery_ == Recovery::kFaultResetSent && ports_.drive_control != nullptr &&
+      ports_.drive_control->request(hal::DriveRequest::kEnableOperation) == hal::Status::kOk) {
+    ++counters_.drive_requests;
+    recovery_ = Recovery::kEnableRequested;
+  } else if (recovery_ == Recovery::kEnableRequested && monitor_.usable() && monitor_.faults().empty() && safety_.recover()) {
+    recovery_ = Recovery::kNone;
+    monitor_.reanchor();
+    control::PathSpec hold = config_.path;
+    hold.displacement.setZero();
+    hold.rotation_angle = 0.0;
+    config_.path = hold;
+    trajectory_ = control::StraightLineTrajectory{};
+    inner_loop_.reset();
+    have_momentum_ = false;
+    path_start_frame_ = frame_ + 1;
+  }
+}
+
+template <int N>
+void Executive<N>::write_command(bool velocity_mode, ExecutiveStatus& status) {
+  const hal::CommandMode cmode = velocity_mode ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
+  if (ports_.joints->write(cmode, std::span<const double>(command_.data(), N)) != hal::Status::kOk) {
+    ++counters_.write_failures;
+    if (status == ExecutiveStatus::kOk) status = ExecutiveStatus::kWriteFailed;
+  }
+  mark(Phase::kWrite);
 }
 
 template <int N>
@@ -243,25 +313,7 @@ ExecutiveStatus Executive<N>::step() {
   const bool velocity_mode = config_.mode == InputMode::kVelocity;
   if (ports_.phase_observer != nullptr) ports_.phase_observer->frame_begin();
 
-  read_measurements();
-  fault::MonitorInput in;
-  in.joint_status = joint_status_;
-  in.nav_status = nav_status_;
-  in.now_ns = record_.time_ns;
-  in.frame_period_s = config_.inner_period;
-  in.drives_should_be_enabled = safety_.mode() != fault::SafetyMode::kDisabled || recovery_ == Recovery::kEnableRequested;
-  in.link = ports_.link != nullptr ? &link_health_ : nullptr;
-  in.slip_run = slip_run_;
-  monitor_.evaluate(in, std::span<const hal::JointMeasurement>(joint_samples_), nav_sample_);
-  for (int i = 0; i < N; ++i) {
-    if (!monitor_.joint_usable(i)) continue;
-    const hal::JointMeasurement& m = joint_samples_[static_cast<std::size_t>(i)];
-    q_(i) = m.position_rad;
-    dq_(i) = m.velocity_rad_s;
-  }
-  mark(Phase::kRead);
-  if (!monitor_.usable()) ++counters_.measurement_missing;
-
+  detect_faults();
   bool send = false;
   const fault::SafetyMode before = safety_.mode();
   if (before == fault::SafetyMode::kNominal || before == fault::SafetyMode::kDegraded) {
@@ -275,47 +327,12 @@ ExecutiveStatus Executive<N>::step() {
     }
     if (send && monitor_.check_command(command_)) ++counters_.commands_clamped;
   }
-
   const fault::SafetyMode mode = safety_.update(frame_, record_.time_ns, monitor_.faults(), monitor_.at_rest());
-  if (mode == fault::SafetyMode::kSafeHold) {
-    hold_command(velocity_mode);
-    if (monitor_.check_command(command_)) ++counters_.commands_clamped;
-    send = true;
-    status = ExecutiveStatus::kSafeHold;
-  } else if (mode == fault::SafetyMode::kDisabled) {
-    // Nothing is commanded, except zero targets while the drives are walked back to Operation
-    // enabled (so that a re-enabled drive starts from rest).
-    send = recovery_ != Recovery::kNone;
-    if (send) command_.setZero();
-    status = ExecutiveStatus::kDisabled;
-  }
+  apply_safety_mode(mode, velocity_mode, status, send);
   drive_actions();
-  if (recovery_ == Recovery::kFaultResetSent && ports_.drive_control != nullptr &&
-      ports_.drive_control->request(hal::DriveRequest::kEnableOperation) == hal::Status::kOk) {
-    ++counters_.drive_requests;
-    recovery_ = Recovery::kEnableRequested;
-  } else if (recovery_ == Recovery::kEnableRequested && monitor_.usable() && monitor_.faults().empty() && safety_.recover()) {
-    // Back to nominal: hold the pose the arm has now (a path of zero displacement from here).
-    recovery_ = Recovery::kNone;
-    monitor_.reanchor();
-    control::PathSpec hold = config_.path;
-    hold.displacement.setZero();
-    hold.rotation_angle = 0.0;
-    config_.path = hold;
-    trajectory_ = control::StraightLineTrajectory{};
-    inner_loop_.reset();
-    have_momentum_ = false;
-    path_start_frame_ = frame_ + 1;
-  }
+  recovery_step();
+  if (send) write_command(velocity_mode, status);
 
-  if (send) {
-    const hal::CommandMode cmode = velocity_mode ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
-    if (ports_.joints->write(cmode, std::span<const double>(command_.data(), N)) != hal::Status::kOk) {
-      ++counters_.write_failures;
-      if (status == ExecutiveStatus::kOk) status = ExecutiveStatus::kWriteFailed;
-    }
-    mark(Phase::kWrite);
-  }
   record_.command = command_;
   record_.status = status;
   record_.mode = safety_.mode();

@@ -126,6 +126,10 @@ class Executive {
 
  private:
   void read_measurements();
+  void detect_faults();
+  void apply_safety_mode(fault::SafetyMode mode, bool velocity_mode, ExecutiveStatus& status, bool& send);
+  void recovery_step();
+  void write_command(bool velocity_mode, ExecutiveStatus& status);
   void control_step(ExecutiveStatus& status, bool is_outer, bool velocity_mode, bool& send);
   void hold_command(bool velocity_mode);
   void drive_actions();

@@ -13,17 +13,17 @@ constexpr std::array<FaultRule, kFaultCount> kRules{{
     FF_FAULTS(FF_FAULT_RULE)
 #undef FF_FAULT_RULE
 }};
-
-constexpr std::array<const char*, kFaultCount> kNames{{
-#define FF_FAULT_NAME(id, name, reaction, escalate_frames, reset_clears) name,
-    FF_FAULTS(FF_FAULT_NAME)
-#undef FF_FAULT_NAME
-}};
 }  // namespace
 
 const char* to_string(Fault f) {
-  const auto i = static_cast<std::size_t>(f);
-  return i < kNames.size() ? kNames[i] : "mode";  // Fault::kCount marks a mode change in the log
+  switch (f) {
+#define FF_FAULT_NAME(id, name, reaction, escalate_frames, reset_clears) \
+  case Fault::id: return name;
+    FF_FAULTS(FF_FAULT_NAME)
+#undef FF_FAULT_NAME
+    case Fault::kCount: break;
+  }
+  return "mode";  // Fault::kCount marks a mode change in the log
 }
 
 const char* to_string(SafetyMode m) {
@@ -42,9 +42,7 @@ void FaultLog::push(const FaultEvent& e) {
   slot.sequence = total_;
   ++total_;
   if (e.fault != Fault::kCount) {
-    const auto i = static_cast<std::size_t>(e.fault);
-    ++counts_[i];
-    if (first_frame_[i] == UINT64_MAX) first_frame_[i] = e.frame;
+    ++counts_[static_cast<std::size_t>(e.fault)];
   }
 }
 

@@ -138,19 +138,11 @@ class FaultLog {
   // The event with this sequence number, if still in the ring.
   [[nodiscard]] const FaultEvent* find(std::uint64_t sequence) const;
   [[nodiscard]] std::uint64_t count(Fault f) const { return counts_[static_cast<std::size_t>(f)]; }
-  // Frame of the first event of this fault; UINT64_MAX if it never happened.
-  [[nodiscard]] std::uint64_t first_frame(Fault f) const { return first_frame_[static_cast<std::size_t>(f)]; }
 
  private:
   std::array<FaultEvent, kCapacity> ring_{};
   std::uint64_t total_ = 0;
   std::array<std::uint64_t, kFaultCount> counts_{};
-  std::array<std::uint64_t, kFaultCount> first_frame_ = make_first();
-  static constexpr std::array<std::uint64_t, kFaultCount> make_first() {
-    std::array<std::uint64_t, kFaultCount> a{};
-    for (auto& x : a) x = UINT64_MAX;
-    return a;
-  }
 };
 
 // The safety mode machine. update() is called once per frame with that frame's faults; it logs

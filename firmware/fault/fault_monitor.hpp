@@ -63,7 +63,6 @@ struct MonitorInput {
   hal::Status joint_status = hal::Status::kNotReady;
   hal::Status nav_status = hal::Status::kNotReady;
   std::uint64_t now_ns = 0;
-  double frame_period_s = 0.001;
   bool drives_should_be_enabled = true;  // false while disabled on purpose (kDisabled)
   const hal::LinkHealth* link = nullptr;  // null: no bus
   int slip_run = 0;

@@ -89,7 +89,7 @@ SECTIONS
     __bss_end = .;
   } >RAM AT>RAM :ram
 
-  /* No heap: nothing may call malloc (tools/targets/check_heap.sh proves it from the symbols). */
+  /* No heap: nothing may call malloc (tools/targets/check_heap.py proves it from the symbols). */
   .stack (NOLOAD) : {
     . = ALIGN(8);
     __stack_limit = .;

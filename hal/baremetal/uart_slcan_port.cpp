@@ -39,10 +39,10 @@ void UartSlcanPort::poll() {
 bool UartSlcanPort::receive(CanFrame& out) {
   poll();
   // Bounded by the ring's content: every iteration consumes one byte.
+  CanFrame f;
   while (!rx_.empty()) {
     const std::uint8_t b = rx_.pop();
     if ((b == kCr || b == kBel) && lines_pending_ > 0) --lines_pending_;
-    CanFrame f;
     switch (decoder_.feed(static_cast<char>(b), f)) {
       case slcan::LineKind::kNone:
         break;
@@ -76,12 +76,11 @@ Status UartSlcanPort::send(const CanFrame& frame) {
   const std::size_t n = slcan::encode(frame, line.data(), line.size());
   if (n == 0) {
     ++errors_.tx_unencodable;
-    ++counters_.tx_would_block;
     return Status::kBusError;
   }
   write_pending();
-  for (std::uint32_t spin = 0; tx_.free() < n && spin < options_.tx_spin_limit; ++spin) write_pending();
-  if (tx_.free() < n) {
+  for (std::uint32_t spin = 0; tx_.space() < n && spin < options_.tx_spin_limit; ++spin) write_pending();
+  if (tx_.space() < n) {
     ++errors_.tx_refused;
     ++counters_.tx_would_block;
     return Status::kBusError;

@@ -328,7 +328,8 @@ bool SlcanPort::flush() {
     if (n < 0 && errno == EINTR) continue;
     if (n == 0 || errno == EAGAIN || errno == EWOULDBLOCK) break;  // the fd is full: keep the rest
     const int e = errno;
-    hang_up("write failed: " + errno_text(e), e);
+    const bool peer_gone = e == EIO || e == ECONNRESET || e == EPIPE || e == ENOTCONN;
+    hang_up(peer_gone ? "the peer hung up (write: " + errno_text(e) + ")" : "write failed: " + errno_text(e), e);
   }
   if (tx_begin_ == tx_end_) tx_begin_ = tx_end_ = 0;
   return fd_ >= 0;
@@ -399,7 +400,8 @@ int SlcanPort::read_chunk() {
   if (n < 0) {
     const int e = errno;
     if (e == EAGAIN || e == EWOULDBLOCK) return 0;
-    hang_up(e == EIO ? "the peer hung up (read: " + errno_text(e) + ")" : "read failed: " + errno_text(e), e);
+    const bool peer_gone = e == EIO || e == ECONNRESET || e == EPIPE || e == ENOTCONN;
+    hang_up(peer_gone ? "the peer hung up (read: " + errno_text(e) + ")" : "read failed: " + errno_text(e), e);
     return -1;
   }
   if (n == 0) {

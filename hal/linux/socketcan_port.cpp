@@ -11,6 +11,7 @@
 #include <sys/uio.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -63,6 +64,8 @@ SocketCanPort& SocketCanPort::operator=(SocketCanPort&& other) noexcept {
   tx_error_count_ = other.tx_error_count_;
   rx_error_count_ = other.rx_error_count_;
   last_times_ = other.last_times_;
+  user_filters_ = std::move(other.user_filters_);
+  without_ = std::move(other.without_);
   return *this;
 }
 
@@ -83,6 +86,13 @@ void SocketCanPort::reset_state() {
   tx_error_count_ = 0;
   rx_error_count_ = 0;
   last_times_ = RxTimes{};
+  user_filters_.clear();
+  without_.clear();
+}
+
+void SocketCanPort::note_without(const char* what) {
+  if (!without_.empty()) without_ += "; ";
+  without_ += what;
 }
 
 bool SocketCanPort::fail(std::string message) {
@@ -130,20 +140,35 @@ bool SocketCanPort::open(std::string_view ifname, const SocketCanOptions& option
   if (::ioctl(fd_, SIOCGIFFLAGS, &ifr) == 0 && (ifr.ifr_flags & IFF_UP) == 0)
     return fail("CAN interface '" + ifname_ + "' is down; bring it up with: ip link set up " + ifname_);
 
+  // ENOPROTOOPT for a CAN_RAW or time-stamp option: the socket is a real CAN socket but whoever
+  // translates the system calls does not know the option (qemu-user 7.2 refuses every SOL_CAN_RAW
+  // option and SO_TIMESTAMPNS; a kernel with CAN never does). The port then does without it where
+  // it can: the receive filter in user space, the kernel's defaults for loopback (on) and own
+  // messages (off), no error frames, stamps at read time. without() says what it did without.
   if (!options.filters.empty()) {
     std::vector<can_filter> f(options.filters.size());
     for (std::size_t i = 0; i < f.size(); ++i) f[i] = can_filter{options.filters[i].id, options.filters[i].mask};
-    if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, f.data(), static_cast<socklen_t>(f.size() * sizeof(can_filter))) < 0)
-      return fail("setsockopt(CAN_RAW_FILTER) on '" + ifname_ + "' failed: " + errno_text(errno));
+    if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, f.data(), static_cast<socklen_t>(f.size() * sizeof(can_filter))) < 0) {
+      if (errno != ENOPROTOOPT)
+        return fail("setsockopt(CAN_RAW_FILTER) on '" + ifname_ + "' failed: " + errno_text(errno));
+      user_filters_ = options.filters;
+      note_without("CAN_RAW_FILTER refused: filtering in user space");
+    }
   }
   if (options.error_frames) {
     const can_err_mask_t mask = kErrorMask;
-    if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &mask, sizeof(mask)) < 0)
-      return fail("setsockopt(CAN_RAW_ERR_FILTER) on '" + ifname_ + "' failed: " + errno_text(errno));
+    if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &mask, sizeof(mask)) < 0) {
+      if (errno != ENOPROTOOPT)
+        return fail("setsockopt(CAN_RAW_ERR_FILTER) on '" + ifname_ + "' failed: " + errno_text(errno));
+      note_without("CAN_RAW_ERR_FILTER refused: no error frames (bus state not seen)");
+    }
   }
-  if (!set_int_option(fd_, SOL_CAN_RAW, CAN_RAW_LOOPBACK, options.loopback ? 1 : 0))
+  // The kernel's defaults: loopback on, own messages off.
+  if (!set_int_option(fd_, SOL_CAN_RAW, CAN_RAW_LOOPBACK, options.loopback ? 1 : 0) &&
+      !(errno == ENOPROTOOPT && options.loopback))
     return fail("setsockopt(CAN_RAW_LOOPBACK) failed: " + errno_text(errno));
-  if (!set_int_option(fd_, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, options.receive_own ? 1 : 0))
+  if (!set_int_option(fd_, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, options.receive_own ? 1 : 0) &&
+      !(errno == ENOPROTOOPT && !options.receive_own))
     return fail("setsockopt(CAN_RAW_RECV_OWN_MSGS) failed: " + errno_text(errno));
   if (options.fd) {
     if (mtu_ != static_cast<int>(CANFD_MTU))
@@ -153,8 +178,10 @@ bool SocketCanPort::open(std::string_view ifname, const SocketCanOptions& option
       return fail("setsockopt(CAN_RAW_FD_FRAMES) on '" + ifname_ + "' failed: " + errno_text(errno));
     fd_frames_ = true;
   }
-  if (!set_int_option(fd_, SOL_SOCKET, SO_TIMESTAMPNS, 1))
-    return fail("setsockopt(SO_TIMESTAMPNS) failed: " + errno_text(errno));
+  if (!set_int_option(fd_, SOL_SOCKET, SO_TIMESTAMPNS, 1)) {
+    if (errno != ENOPROTOOPT) return fail("setsockopt(SO_TIMESTAMPNS) failed: " + errno_text(errno));
+    note_without("SO_TIMESTAMPNS refused: stamps at read time");
+  }
   set_int_option(fd_, SOL_SOCKET, SO_RXQ_OVFL, 1);  // best effort: drop counts
   if (options.sndbuf_bytes > 0) set_int_option(fd_, SOL_SOCKET, SO_SNDBUF, options.sndbuf_bytes);
   if (options.rcvbuf_bytes > 0) set_int_option(fd_, SOL_SOCKET, SO_RCVBUF, options.rcvbuf_bytes);
@@ -282,6 +309,7 @@ bool SocketCanPort::receive(CanFrame& out, RxTimes& times) {
       apply_error_frame(f);
       continue;
     }
+    if (!user_filters_.empty() && !passes_user_filter(f.id)) continue;
     const std::uint64_t kernel = times.kernel_realtime_ns;
     switch (stamp_clock_) {
       case StampClock::kKernelRealtime:
@@ -300,6 +328,15 @@ bool SocketCanPort::receive(CanFrame& out, RxTimes& times) {
     out = f;
     return true;
   }
+}
+
+bool SocketCanPort::passes_user_filter(std::uint32_t can_id) const {
+  // As the kernel's raw filter: any filter passes the frame; CAN_INV_FILTER in a filter's
+  // identifier inverts its match.
+  return std::ranges::any_of(user_filters_, [can_id](const CanFilter& f) {
+    const bool match = ((can_id ^ f.id) & f.mask & ~static_cast<std::uint32_t>(CAN_INV_FILTER)) == 0;
+    return match != ((f.id & CAN_INV_FILTER) != 0);
+  });
 }
 
 void SocketCanPort::apply_error_frame(const CanFrame& error_frame) {

@@ -27,12 +27,6 @@ inline Sym3 sym_from(const Matrix3d& m) {  // the symmetric part of m
           m(1, 1), 0.5 * (m(1, 2) + m(2, 1)), m(2, 2)};
 }
 
-inline Matrix3d skew(const Vector3d& v) {
-  Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
-
 // The rotation of a child frame in its parent's frame, R = F Rz(q): a constant F (often exactly
 // the identity, the fast path) times the joint's rotation about z. c2, s2: cos 2q, sin 2q.
 struct JointRotation {

@@ -80,10 +80,6 @@ constexpr bool fault_target_allowed(FaultType t, FaultTarget target) {
   if (t == FaultType::kNavDropout || t == FaultType::kNavNan) return target == FaultTarget::kNavigation;
   return target == FaultTarget::kJoint;
 }
-// Faults that happen once at `at` (the drive's state machine moves; `duration` then only says how
-// long the condition persists, see drives/bus_plant.hpp), as opposed to a window [at, at+duration).
-constexpr bool is_event_fault(FaultType t) { return t == FaultType::kDriveFault || t == FaultType::kLeaveOperation; }
-
 // Checks the fields `f.type` uses (and the target): true if valid; else false with `key` the YAML
 // key that is wrong ("node", "at", "duration", "rate", "burst", "delay_cycles", "mask", "can_id",
 // "frames_per_cycle", "emcy_code") and `problem` what is wrong with it ("must be in [0, 1]").

@@ -1,7 +1,8 @@
 # libFuzzer harnesses for every decoder and parser of hostile input (issue 6): CAN frames into the
 # CANopen master and into a drive emulator's NMT slave and SDO server, the CANopen codec, the
-# candump log reader, the scenario YAML and URDF loaders. Each harness checks properties, not only
-# that it does not crash (see the comment at the top of each file).
+# slcan (serial-line CAN) codec, the candump log reader, the scenario YAML and URDF loaders. Each
+# harness checks properties, not only that it does not crash (see the comment at the top of each
+# file).
 #
 #   FF_BUILD_FUZZERS=ON (clang): fuzz_<name>, a libFuzzer binary; tools/ci/fuzz.sh runs each for a
 #                               fixed time on tests/fuzz/corpus/<name>.
@@ -27,6 +28,7 @@ ff_add_fuzzer(fuzz_canopen_codec SOURCES fuzz_canopen_codec.cpp LIBS ff_canopen_
 ff_add_fuzzer(fuzz_canopen_master SOURCES fuzz_canopen_master.cpp LIBS ff_firmware)
 ff_add_fuzzer(fuzz_drive_slave SOURCES fuzz_drive_slave.cpp LIBS ff_emulators)
 ff_add_fuzzer(fuzz_candump SOURCES fuzz_candump.cpp LIBS ff_candump)
+ff_add_fuzzer(fuzz_slcan SOURCES fuzz_slcan.cpp LIBS ff_slcan)
 ff_add_fuzzer(fuzz_scenario_loader SOURCES fuzz_scenario_loader.cpp LIBS ff_description ff_hal)
 target_compile_definitions(fuzz_scenario_loader PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ff_add_fuzzer(fuzz_urdf_loader SOURCES fuzz_urdf_loader.cpp LIBS ff_description ff_hal)

@@ -8,9 +8,10 @@ repository's own files and from the candump log of a real run.
 
 The log's frames become the binary inputs of the CAN harnesses (the formats are those of the
 harnesses' readers: tests/fuzz/fuzz_common.hpp read_frame(), and the op codes at the end of each
-harness); its first lines are a seed of the candump reader. The scenario and URDF seeds are copies
-of sim/scenarios, sim/robots and the description tests' data. Inputs of fixed findings
-(corpus/<harness>/regression-*) are not touched.
+harness); its first lines are a seed of the candump reader. The slcan seeds are lines of every kind
+written here (and, for its encoder, a few frames in fuzz_slcan.cpp's binary form). The scenario and
+URDF seeds are copies of sim/scenarios, sim/robots and the description tests' data. Inputs of fixed
+findings (corpus/<harness>/regression-*) are not touched.
 """
 import pathlib
 import re
@@ -136,6 +137,53 @@ def candump_seeds(log_path):
     ]))
 
 
+def slcan_seeds():
+    """fuzz_slcan.cpp: a byte stream for the slcan decoder (the same bytes also make the encoder's
+    frames: control byte, u32 identifier, [flags byte,] length, size byte, data)."""
+    h = "fuzz_slcan"
+    frames = [
+        "t1233112233", "t0800", "t7FF8DEADBEEF0001ABCD", "t7ff8deadbeef0001abcd",
+        "T123456782ABCD", "T000000010", "T1FFFFFFF8F8F9FAFBFCFDFEFF",
+        "r7FF8", "r7010", "R1FFFFFFF0", "R00ABCDEF4",
+        "d12320102", "D000001230", "d1239" + bytes(range(12)).hex().upper(),
+        "b12320102", "B100000001FF", "bFFF0", "b456F" + bytes(range(64)).hex(),
+    ]
+    write(h, "seed-frames", b"".join(f.encode() + b"\r" for f in frames))
+    # Lawicel Z1: a 4-digit time stamp after the data (after the length digit of a remote frame).
+    stamped = ["t12321122BEEF", "t1230ffff", "r12380000", "T123456782ABCD1234", "R1FFFFFFF00001",
+               "d123201020A0B", "b12300000", "D1ABCDEF0F" + bytes(range(0x40, 0x80)).hex().upper() + "1234"]
+    write(h, "seed-z1-stamps", b"Z1\r\r" + b"".join(f.encode() + b"\r" for f in stamped))
+    write(h, "seed-crlf", b"".join(f.encode() + b"\r\n" for f in frames[:8]) + b"\r\n\r\n\nV1\r\n")
+    write(h, "seed-commands", b"".join(c + b"\r" for c in [
+        b"C", b"S8", b"S4", b"s011C", b"O", b"L", b"Z1", b"Z0", b"F", b"F00", b"V", b"V1013", b"N", b"NA123",
+        b"z", b"Z", b"M00000000", b"mFFFFFFFF", b"N A1"]) + b"\r\x07\x07t1230\r\x07")
+    write(h, "seed-bel-cuts-a-line", b"t12\x07t1230\rT1234\x07S8\x07\r")
+    write(h, "seed-overlong", b"T" + b"1" * 300 + b"\rt1230\r" + b"V" * 143 + b"\rt7FF0\r" +
+          b"t123\nB00x" * 40 + b"\r")
+    write(h, "seed-errors", b"".join(l + b"\r" for l in [
+        b"t8000", b"tFFF0", b"r8008", b"T200000000", b"RFFFFFFFF0", b"d8000",
+        b"t1239000000000000000000", b"r123F", b"t123111223", b"t12311AABBCCDD", b"r1230AB",
+        b"t", b"t12", b"t123", b"T1234567", b"T12345678", b"t123211", b"d1239" + b"0" * 22,
+        b"t12G0", b"t123G", b"t1232 1122", b"t1231\x001", b"1230", b"#", b"V1\x01", b"V1\x7f", b"\x7f", b"t1230\x1b",
+        b"\xf4\x01", b"t12\n30"]) + b"t22221234\r")
+    # The encoder's frames: (control, identifier, length, size byte, data); control bit 0 extended,
+    # 1 remote, 2 BRS, 3 FD, 4 ESI, 6 raw identifier and a flags byte, 7 raw length; a size byte
+    # with bit 7 set is the line's length - 1 + (bits 0-1).
+    enc = b""
+    for ctl, can_id, length, size, data in [
+            (0x00, 0x123, 3, 0x81, b"\x11\x22\x33"), (0x01, 0x1FFFFFFF, 8, 0x81, bytes(range(8))),
+            (0x02, 0x7FF, 8, 0x80, b""), (0x03, 0x00ABCDEF, 4, 0x82, b""),
+            (0x08, 0x123, 12, 0x81, bytes(range(12))), (0x0D, 0x1ABCDEF0, 64, 0x81, bytes(range(64))),
+            (0x18, 0x456, 2, 0x83, b"\x01\x02"), (0x0A, 0x123, 0, 0x81, b""), (0x00, 0x123, 5, 0x04, b"\xAA" * 5)]:
+        enc += struct.pack("<BIBB", ctl, can_id, length, size) + data
+    # Raw: an error frame, a 12-bit identifier without the extended flag, classic DLC 9, FD len 13.
+    for ctl, can_id, flags, length, size in [(0x40, 0x20000004, 0, 8, 0x81), (0x40, 0x800, 0, 0, 0x81),
+                                             (0xC0, 0x123, 0, 9, 0x81), (0xC0, 0x123, 0x80, 13, 0x81),
+                                             (0xC0, 0x80000123, 0x87, 255, 0x7F)]:
+        enc += struct.pack("<BIBBB", ctl, can_id, flags, length, size) + bytes(min(length, 64))
+    write(h, "seed-encoder-frames", enc)
+
+
 def copy_files(harness, paths):
     for p in paths:
         shutil.copyfile(p, CORPUS / harness / f"seed-{p.parent.name}-{p.name}")
@@ -154,6 +202,7 @@ def main():
     master_seeds(frames)
     slave_seeds(frames)
     candump_seeds(log)
+    slcan_seeds()
     (CORPUS / "fuzz_scenario_loader").mkdir(parents=True, exist_ok=True)
     copy_files("fuzz_scenario_loader", sorted((ROOT / "sim" / "scenarios").glob("*.yaml")))
     (CORPUS / "fuzz_urdf_loader").mkdir(parents=True, exist_ok=True)

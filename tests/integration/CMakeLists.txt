@@ -11,7 +11,7 @@ target_compile_definitions(paper_scenario_tests PRIVATE FF_SOURCE_DIR="${PROJECT
 
 ff_add_test(NAME cli_tests LABELS integration
   SOURCES cli_test.cpp
-  LIBS ff_description)
+  LIBS ff_description ff_json)
 target_compile_definitions(cli_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FF_FREEFLOAT_EXE="$<TARGET_FILE:freefloat>")
 add_dependencies(cli_tests freefloat)
@@ -23,7 +23,7 @@ ff_add_test(NAME bus_schedule_tests LABELS integration
 # The singularity claim (issue 6): the three runs are shared by the suite's cases, one process.
 ff_add_test(NAME singularity_tests LABELS integration WHOLE
   SOURCES singularity_test.cpp
-  LIBS ff_description ff_singularity)
+  LIBS ff_description ff_singularity ff_json)
 target_compile_definitions(singularity_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FF_SINGULARITY_EXE="$<TARGET_FILE:freefloat-singularity>")
 add_dependencies(singularity_tests freefloat-singularity)
@@ -31,7 +31,7 @@ add_dependencies(singularity_tests freefloat-singularity)
 # Every injectable fault in both input modes on the virtual CAN bus (issue 6), one ctest case each.
 ff_add_test(NAME fault_matrix_tests LABELS integration
   SOURCES fault_matrix_test.cpp
-  LIBS ff_description ff_runner)
+  LIBS ff_description ff_runner ff_json)
 target_compile_definitions(fault_matrix_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The project's fixed point: the five paper runs of tools/paper.sh, their log.csv and candump.log

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -77,7 +79,29 @@ TEST_F(BadInput, TheUnbrokenFixtureRuns) {
   const Outcome r = run(replaced(scenario_, "duration: 15", "duration: 0.05"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(fs::exists(dir_ / "out/log.csv"));
-  EXPECT_TRUE(fs::exists(dir_ / "out/summary.json"));
+  // summary.json: a JSON object with every key of the run summary.
+  const std::string text = read_file(dir_ / "out/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  ASSERT_TRUE(j.is_object()) << "summary.json is not a JSON object:\n" << text;
+  for (const char* key : {"scenario", "mode", "drive", "bus"}) EXPECT_TRUE(j.contains(key) && j[key].is_string()) << key;
+  for (const char* key : {"joints", "duration_s", "path_duration_s", "max_position_error_m", "position_error_at_tf_m",
+                          "position_error_at_end_m", "max_orientation_error_rad", "max_orientation_error_deg",
+                          "base_rotation_rad", "base_rotation_deg", "linear_momentum_drift_ns",
+                          "angular_momentum_drift_nms", "wall_time_s", "real_time_factor", "frames", "outer_steps",
+                          "measurement_missing", "write_failures"})
+    EXPECT_TRUE(j.contains(key) && j[key].is_number()) << key;
+  for (const char* key : {"max_abs_torque_nm", "max_abs_joint_velocity_rad_s"})
+    EXPECT_TRUE(j.contains(key) && j[key].is_array() && j[key].size() == 3u) << key;
+  EXPECT_EQ(j.value("frames", 0), 50);
+  EXPECT_EQ(j.value("bus", ""), "virtual");
+  ASSERT_TRUE(j.contains("fault_protection") && j["fault_protection"].is_object()) << text;
+  const nlohmann::json& fp = j["fault_protection"];
+  for (const char* key : {"final_mode", "telemetry_records", "telemetry_gaps", "fault_events", "fault_events_lost",
+                          "degraded_frame", "safe_hold_frame", "disabled_frame", "commands_clamped", "drive_requests",
+                          "detections"})
+    EXPECT_TRUE(fp.contains(key)) << key;
+  EXPECT_EQ(fp.value("final_mode", ""), "nominal");
+  EXPECT_TRUE(fp["detections"].is_array());
 }
 
 TEST_F(BadInput, MissingField) {

@@ -13,8 +13,11 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "robots.hpp"
 #include "runner.hpp"
+#include "summary_json.hpp"
 
 namespace ff {
 namespace {
@@ -161,6 +164,22 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
     for (const auto& d : s.detections) {
       EXPECT_GE(d.time, kFaultAt) << d.fault << " before the fault was injected";
     }
+  }
+  // The fault-protection JSON (freefloat-fw's fault_summary.json, summary.json's
+  // "fault_protection") says what the summary says.
+  const nlohmann::json fj = nlohmann::json::parse(tools::fault_summary_json(s), nullptr, false);
+  ASSERT_TRUE(fj.is_object());
+  EXPECT_EQ(fj.value("final_mode", ""), s.final_mode);
+  EXPECT_EQ(fj.value("telemetry_records", 0ull), s.telemetry_records);
+  EXPECT_EQ(fj.value("safe_hold_frame", -2LL), s.safe_hold_frame);
+  ASSERT_EQ(fj.value("detections", nlohmann::json::array()).size(), s.detections.size());
+  for (std::size_t i = 0; i < s.detections.size(); ++i) {
+    const nlohmann::json& d = fj["detections"][i];
+    EXPECT_EQ(d.value("fault", ""), s.detections[i].fault);
+    EXPECT_EQ(d.value("source", -2), s.detections[i].source);
+    EXPECT_EQ(d.value("frame", -2LL), s.detections[i].frame);
+    EXPECT_EQ(d.value("t_s", -1.0), s.detections[i].time);
+    EXPECT_EQ(d.value("latency_ms", -2.0), s.detections[i].latency_ms);
   }
   std::string seen;
   for (const auto& d : s.detections) seen += d.fault + "@" + std::to_string(d.latency_ms) + "ms ";

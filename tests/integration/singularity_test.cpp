@@ -16,7 +16,12 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "description/scenario.hpp"
 #include "singularity.hpp"
@@ -127,6 +132,37 @@ TEST_F(Singularity, TheBaselinesDemandExplodesAndIsClippedFromTheStretchOn) {
     EXPECT_DOUBLE_EQ(rmrc.peak_dq[i], result_->velocity_limit[i]) << "joint " << i + 1;
   // Reversing ±2 rad/s every 10 ms takes torques three orders of magnitude above Eq. (2)'s.
   EXPECT_GT(rmrc.peak_tau_norm, 1000.0 * run("transpose-torque").summary.peak_tau_norm);
+}
+
+// summary.json holds each law's figures under its name; a non-finite figure (the peak velocity
+// demand of the torque-input law, which has none) is null.
+TEST_F(Singularity, TheSummaryJsonHoldsEveryLaw) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "singularity_summary";
+  std::filesystem::create_directories(dir);
+  std::string error;
+  ASSERT_TRUE(write_singularity_outputs(*result_, dir.string(), error)) << error;
+  std::ifstream f(dir / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(f, nullptr, /*allow_exceptions=*/false);
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j.value("joints", 0), 3);
+  EXPECT_EQ(j.value("task_rows", std::vector<std::string>{}), (std::vector<std::string>{"v_x", "v_y", "w_z"}));
+  EXPECT_EQ(j.value("velocity_limit_rad_s", std::vector<double>{}), result_->velocity_limit);
+  ASSERT_TRUE(j.contains("laws") && j["laws"].is_object());
+  for (const LawRun& r : result_->runs) {
+    ASSERT_TRUE(j["laws"].contains(r.summary.name)) << r.summary.name;
+    const nlohmann::json& l = j["laws"][r.summary.name];
+    EXPECT_EQ(l.value("input", ""), r.summary.input);
+    EXPECT_EQ(l.value("eP_at_end_m", -1.0), r.summary.e_p_at_end);
+    EXPECT_EQ(l.value("clipped_steps", -1L), r.summary.clipped_steps);
+    EXPECT_EQ(l.value("law_steps", -1L), r.summary.law_steps);
+    ASSERT_TRUE(l.contains("peak_demand_norm_rad_s"));
+    if (std::isfinite(r.summary.peak_demand_norm))
+      EXPECT_EQ(l["peak_demand_norm_rad_s"].get<double>(), r.summary.peak_demand_norm);
+    else
+      EXPECT_TRUE(l["peak_demand_norm_rad_s"].is_null()) << r.summary.name;
+    EXPECT_EQ(l["first_clip_time_s"].is_null(), r.summary.first_clip_time < 0.0) << r.summary.name;
+  }
+  std::filesystem::remove_all(dir);
 }
 
 // The 7-joint arm stretched to the edge of its workspace (6×7 J*, minimum-norm RMRC). Here the

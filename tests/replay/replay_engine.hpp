@@ -18,6 +18,7 @@
 #include <cstdio>
 
 #include "app/controller.hpp"
+#include "app/stored_config.hpp"
 #include "canopen/master.hpp"
 #include "executive/executive.hpp"
 #include "ff/hal/can_port.hpp"
@@ -31,10 +32,13 @@ namespace ff::replay {
 
 inline constexpr std::uint8_t kSteppedUnknown = 0xFF;  // first pass of the host tool: no expectation yet
 
+// The replay input's header: its own magic and version, then the stored configuration's header
+// (joint count and mode).
 struct Header {
   std::uint32_t version = 0;
   std::uint32_t joints = 0;
   std::uint8_t mode = 0;  // 0 torque, 1 velocity
+  app::StoredConfigHeader config;
 };
 
 inline bool read_header(Reader& in, Header& h) {
@@ -42,69 +46,37 @@ inline bool read_header(Reader& in, Header& h) {
   in.bytes(magic, sizeof magic);
   if (!in.ok() || std::memcmp(magic, kMagic, sizeof magic) != 0) return false;
   h.version = in.u32();
-  h.joints = in.u32();
-  h.mode = in.u8();
-  return in.ok() && h.version == kVersion;
+  if (!in.ok() || h.version != kVersion) return false;
+  if (!app::read_config_header(in, h.config)) return false;
+  h.joints = h.config.joints;
+  h.mode = h.config.mode;
+  return true;
 }
 
+// The recorded run's configuration (everything the host run was built with: master, executive,
+// fault protection) and the number of records.
+template <int N>
 struct Setup {
-  canopen::MasterConfig master;
-  executive::ExecutiveConfig executive;
+  app::ControllerConfig<N> config;
   std::uint32_t startup_records = 0;
   std::uint32_t cycle_records = 0;
+  const char* error = nullptr;  // why read_setup refused the input (a static string)
 };
 
-inline void read_matrix3(Reader& in, Eigen::Matrix3d& m) {
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) m(r, c) = in.f64();
-}
-inline void read_vector3(Reader& in, Eigen::Vector3d& v) {
-  for (int i = 0; i < 3; ++i) v(i) = in.f64();
-}
-inline void read_body(Reader& in, model::BodyInertia& b) {
-  b.mass = in.f64();
-  read_vector3(in, b.com);
-  read_matrix3(in, b.inertia_com);
-}
-
-// After read_header: the configuration and the model.
+// After read_header: the configuration and the model (the stored configuration), then the record
+// counts. False with s.error set: another joint count, a configuration the firmware refuses, or
+// the input ended.
 template <int N>
-bool read_setup(Reader& in, const Header& h, Setup& s, model::ModelParams<N>& p) {
-  if (h.joints != static_cast<std::uint32_t>(N)) return false;
-  s.master = canopen::MasterConfig{};
-  s.master.mode = h.mode == 1 ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
-  s.master.rated_torque_mnm = in.u32();
-  s.master.cycle_period_s = in.f64();
-  executive::ExecutiveConfig& e = s.executive;
-  e = executive::ExecutiveConfig{};
-  e.mode = h.mode == 1 ? executive::InputMode::kVelocity : executive::InputMode::kTorque;
-  e.inner_period = in.f64();
-  e.minor_frames_per_outer = in.i32();
-  e.gains.kp = in.f64();
-  e.gains.ko = in.f64();
-  read_matrix3(in, e.gains.k_lv);
-  read_matrix3(in, e.gains.k_av);
-  e.gains.alpha_l = in.f64();
-  e.gains.alpha_a = in.f64();
-  e.gains.beta_l = in.f64();
-  e.gains.beta_a = in.f64();
-  read_vector3(in, e.path.displacement);
-  e.path.duration = in.f64();
-  read_vector3(in, e.path.rotation_axis);
-  e.path.rotation_angle = in.f64();
-  p = model::ModelParams<N>{};
-  read_body(in, p.base);
-  for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) {
-    read_matrix3(in, p.joint_placement[i].rotation);
-    read_vector3(in, p.joint_placement[i].translation);
-    read_vector3(in, p.joint_axis[i]);
-    read_body(in, p.link[i]);
-  }
-  read_matrix3(in, p.end_effector.rotation);
-  read_vector3(in, p.end_effector.translation);
+bool read_setup(Reader& in, const Header& h, Setup<N>& s, model::ModelParams<N>& p) {
+  s.error = nullptr;
+  if (!app::read_config<N>(in, h.config, s.config, p, s.error)) return false;
   s.startup_records = in.u32();
   s.cycle_records = in.u32();
-  return in.ok();
+  if (!in.ok()) {
+    s.error = "replay input: truncated before the record counts";
+    return false;
+  }
+  return true;
 }
 
 inline bool read_frame(Reader& in, hal::CanFrame& f) {
@@ -228,8 +200,8 @@ class CycleSink {
 template <int N>
 class Replay {
  public:
-  Replay(const model::ModelParams<N>& params, const Setup& setup)
-      : setup_(setup), controller_(params, controller_config(setup_), port_) {}
+  Replay(const model::ModelParams<N>& params, const Setup<N>& setup)
+      : setup_(setup), controller_(params, setup_.config, port_) {}
 
   // Runs every record of `in` (positioned after the setup). `timer`, `sink`: optional.
   Result run(Reader& in, StepTimer* timer = nullptr, CycleSink<N>* sink = nullptr) {
@@ -321,14 +293,6 @@ class Replay {
   [[nodiscard]] const app::Controller<N>& controller() const { return controller_; }
 
  private:
-  // The recorded configuration as the controller takes it (the fault protection at its defaults).
-  static app::ControllerConfig<N> controller_config(const Setup& s) {
-    app::ControllerConfig<N> c;
-    c.executive = s.executive;
-    c.master = s.master;
-    return c;
-  }
-
   static Result& fail(Result& r, const char* what) {
     r.error = what;
     return r;
@@ -364,7 +328,7 @@ class Replay {
     }
   }
 
-  Setup setup_;
+  Setup<N> setup_;
   std::array<hal::CanFrame, kMaxFramesPerRecord> expected_{};  // the record's recorded output
   ReplayPort port_;
   app::Controller<N> controller_;

@@ -17,7 +17,7 @@ add_dependencies(paper_vcan_tests freefloat freefloat-fw freefloat-sim)
 # the frame count, both summary.json files, and SCHED_FIFO granted or its warning path.
 ff_add_test(NAME realtime_vcan_tests LABELS vcan WHOLE
   SOURCES realtime_vcan_test.cpp
-  LIBS ff_hal)
+  LIBS ff_hal ff_json)
 target_compile_definitions(realtime_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FF_FW_EXE="$<TARGET_FILE:freefloat-fw>" FF_SIM_EXE="$<TARGET_FILE:freefloat-sim>"
   FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
@@ -27,7 +27,7 @@ add_dependencies(realtime_vcan_tests freefloat-fw freefloat-sim)
 # NaN navigation), two processes, the faults injected by freefloat-sim.
 ff_add_test(NAME fault_vcan_tests LABELS vcan WHOLE
   SOURCES fault_vcan_test.cpp
-  LIBS ff_hal)
+  LIBS ff_hal ff_json)
 target_compile_definitions(fault_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FF_FREEFLOAT_EXE="$<TARGET_FILE:freefloat>" FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
 add_dependencies(fault_vcan_tests freefloat freefloat-fw freefloat-sim)

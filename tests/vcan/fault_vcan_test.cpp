@@ -5,6 +5,8 @@
 // the firmware's telemetry, and the joints at rest at the end of the simulator's log.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "vcan_support.hpp"
 
 #include <sys/wait.h>
@@ -43,13 +45,6 @@ fs::path write_scenario(const fs::path& dir, const std::string& fault_yaml) {
   return p;
 }
 
-// The number after "key": in a JSON text, from `from` on.
-double number_after(const std::string& json, const std::string& key, std::size_t from = 0) {
-  const std::size_t k = json.find("\"" + key + "\":", from);
-  if (k == std::string::npos) return NAN;
-  return std::strtod(json.c_str() + k + key.size() + 3, nullptr);
-}
-
 struct VcanCase {
   std::string name, mode, fault_yaml, expected_fault;
   double bound_ms;
@@ -62,19 +57,24 @@ void run_case(const VcanCase& c) {
   std::string text;
   ASSERT_EQ(run("run " + yaml.string() + " --mode " + c.mode + " --bus vcan0 --out " + (out / "run").string(), text), 0)
       << text;
-  const std::string json = slurp(out / "run/fault_summary.json");
-  ASSERT_FALSE(json.empty()) << "no fault_summary.json; output:\n" << text;
-  std::printf("[ vcan fault ] %s %s: %s\n", c.name.c_str(), c.mode.c_str(), json.c_str());
-  EXPECT_NE(json.find("\"final_mode\": \"disabled\""), std::string::npos);
-  EXPECT_EQ(number_after(json, "telemetry_records"), 2600.0);
-  EXPECT_EQ(number_after(json, "telemetry_gaps"), 0.0);
-  EXPECT_EQ(number_after(json, "fault_events_lost"), 0.0);
+  const std::string text_json = slurp(out / "run/fault_summary.json");
+  ASSERT_FALSE(text_json.empty()) << "no fault_summary.json; output:\n" << text;
+  std::printf("[ vcan fault ] %s %s: %s\n", c.name.c_str(), c.mode.c_str(), text_json.c_str());
+  const nlohmann::json json = nlohmann::json::parse(text_json, nullptr, /*allow_exceptions=*/false);
+  ASSERT_TRUE(json.is_object()) << "fault_summary.json is not a JSON object:\n" << text_json;
+  EXPECT_EQ(json.value("final_mode", ""), "disabled");
+  EXPECT_EQ(json.value("telemetry_records", -1LL), 2600);
+  EXPECT_EQ(json.value("telemetry_gaps", -1LL), 0);
+  EXPECT_EQ(json.value("fault_events_lost", -1LL), 0);
+  ASSERT_TRUE(json.contains("detections") && json["detections"].is_array()) << text_json;
   // Nothing before the fault (frame 2000): every detection's frame is at or after it.
-  for (std::size_t at = json.find("\"frame\":"); at != std::string::npos; at = json.find("\"frame\":", at + 1))
-    EXPECT_GE(std::strtod(json.c_str() + at + 8, nullptr), 2000.0) << "a fault detected before it was injected";
-  const std::size_t d = json.find("\"fault\": \"" + c.expected_fault + "\"");
-  ASSERT_NE(d, std::string::npos) << c.expected_fault << " not detected";
-  const double latency = number_after(json, "latency_ms", d);
+  const nlohmann::json* detected = nullptr;
+  for (const nlohmann::json& d : json["detections"]) {
+    EXPECT_GE(d.value("frame", -1LL), 2000) << "a fault detected before it was injected: " << d.dump();
+    if (detected == nullptr && d.value("fault", "") == c.expected_fault) detected = &d;
+  }
+  ASSERT_NE(detected, nullptr) << c.expected_fault << " not detected";
+  const double latency = detected->value("latency_ms", -1.0);
   EXPECT_GE(latency, 0.0);
   EXPECT_LE(latency, c.bound_ms);
   // The telemetry: one row per frame, sequence numbers 0, 1, 2, ... without a gap.

@@ -7,6 +7,8 @@
 // about the timing is asserted.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "vcan_support.hpp"
 
 #include <fcntl.h>
@@ -16,12 +18,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -29,11 +32,19 @@ namespace fs = std::filesystem;
 
 using ff::vcan_test::slurp;
 
-// The integer value of "key": N in a flat JSON file; -1 if absent.
-long long json_int(const std::string& text, const std::string& key) {
-  const std::regex re("\"" + key + "\": (-?[0-9]+)");
-  std::smatch m;
-  return std::regex_search(text, m, re) ? std::stoll(m[1].str()) : -1;
+// A JSON file's object; null (and a test failure) if it is not one.
+nlohmann::json parse_object(const std::string& text, const fs::path& path) {
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object()) {
+    ADD_FAILURE() << path << " is not a JSON object:\n" << text;
+    return nullptr;
+  }
+  return j;
+}
+
+// The integer value of a top-level key; -1 if absent (or not an integer).
+long long json_int(const nlohmann::json& j, const std::string& key) {
+  return j.is_object() && j.contains(key) && j[key].is_number_integer() ? j[key].get<long long>() : -1;
 }
 
 struct Sim {
@@ -119,38 +130,43 @@ void realtime_run(const std::string& mode) {
   EXPECT_NE(fw_out.find("freefloat-fw: 1000 cycles on vcan0 (real time)"), std::string::npos) << fw_out;
 
   // The firmware's timing summary.
-  const std::string fw_json = slurp(out / "fw/summary.json");
-  ASSERT_FALSE(fw_json.empty()) << "no " << (out / "fw/summary.json");
+  const std::string fw_text = slurp(out / "fw/summary.json");
+  ASSERT_FALSE(fw_text.empty()) << "no " << (out / "fw/summary.json");
+  const nlohmann::json fw_json = parse_object(fw_text, out / "fw/summary.json");
+  ASSERT_TRUE(fw_json.is_object());
   EXPECT_EQ(json_int(fw_json, "frames"), 1000);
   EXPECT_EQ(json_int(fw_json, "period_ns"), 1'000'000);
   const long long cycles = json_int(fw_json, "cycles");
   EXPECT_GT(cycles, 1000);  // warm-up cycles at rest come first (until the SYNC counter wraps)
   EXPECT_LT(cycles, 1000 + 10 * 10 + 2);
   EXPECT_EQ(json_int(fw_json, "slips"), json_int(fw_json, "slips_own_compute") + json_int(fw_json, "slips_latency"));
-  EXPECT_NE(fw_json.find("\"status\": \"stopped\""), std::string::npos) << fw_json;  // the body ended the run
-  const std::regex latency_count("\"wake_latency\": \\{\"count\": ([0-9]+)");
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(fw_json, m, latency_count)) << fw_json;
-  EXPECT_EQ(std::stoll(m[1].str()), cycles);  // one wake-up latency per cycle
+  EXPECT_EQ(fw_json.value("status", ""), "stopped") << fw_text;  // the body ended the run
+  ASSERT_TRUE(fw_json.contains("metrics_ns") && fw_json["metrics_ns"].contains("wake_latency")) << fw_text;
+  EXPECT_EQ(json_int(fw_json["metrics_ns"]["wake_latency"], "count"), cycles);  // one wake-up latency per cycle
   // SCHED_FIFO obtained, or refused with the named warning (printed and recorded) and the run went on.
-  const bool fifo = fw_json.find("\"sched_fifo\": true") != std::string::npos;
+  const bool fifo = fw_json.value("sched_fifo", false);
+  const std::vector<std::string> warnings = fw_json.value("warnings", std::vector<std::string>{});
+  const bool refusal_recorded = std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) {
+    return w.find("SCHED_FIFO priority 80 refused (") != std::string::npos;
+  });
   if (fifo) {
-    EXPECT_NE(fw_json.find("\"policy\": \"SCHED_FIFO priority 80\""), std::string::npos) << fw_json;
+    EXPECT_EQ(fw_json.value("policy", ""), "SCHED_FIFO priority 80") << fw_text;
     EXPECT_EQ(fw_out.find("SCHED_FIFO priority 80 refused"), std::string::npos) << fw_out;
     std::printf("SCHED_FIFO priority 80 was granted\n");
   } else {
     EXPECT_NE(fw_out.find("warning: SCHED_FIFO priority 80 refused ("), std::string::npos) << fw_out;
-    EXPECT_NE(fw_json.find("SCHED_FIFO priority 80 refused ("), std::string::npos) << fw_json;
-    EXPECT_NE(fw_json.find("\"policy\": \"SCHED_OTHER\""), std::string::npos) << fw_json;
+    EXPECT_TRUE(refusal_recorded) << fw_text;
+    EXPECT_EQ(fw_json.value("policy", ""), "SCHED_OTHER") << fw_text;
     std::printf("SCHED_FIFO priority 80 was refused: the warning path ran\n");
   }
 
   // The simulator's run summary: the frames it saw (from the first RPDO1 to the NMT stop).
-  const std::string sim_json = slurp(out / "sim/summary.json");
-  ASSERT_FALSE(sim_json.empty()) << "no " << (out / "sim/summary.json");
+  const std::string sim_text = slurp(out / "sim/summary.json");
+  ASSERT_FALSE(sim_text.empty()) << "no " << (out / "sim/summary.json");
+  const nlohmann::json sim_json = parse_object(sim_text, out / "sim/summary.json");
   const long long sim_frames = json_int(sim_json, "frames");
-  EXPECT_GE(sim_frames, 999) << sim_json;
-  EXPECT_LE(sim_frames, 1001) << sim_json;
+  EXPECT_GE(sim_frames, 999) << sim_text;
+  EXPECT_LE(sim_frames, 1001) << sim_text;
   EXPECT_GT(fs::file_size(out / "sim/log.csv"), 10000u);
 }
 

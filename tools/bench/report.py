@@ -29,6 +29,11 @@ def read(path, default=""):
         return default
 
 
+def fmt_ratio(v):
+    """A ratio of jitter.json (a number, or null when cyclictest gave none) as the tables show it."""
+    return "n/a" if v is None else f"{float(v):.2f}"
+
+
 def load_json(path):
     try:
         with open(path) as f:
@@ -248,7 +253,7 @@ def main():
                      "sum of its measured phases, was longer than the period)")
         v = "; ".join(parts)
         r = jit.get("ratio", {})
-        ratios = ", ".join(f"{k} {r[k]}×" for k in ("p50", "p99", "p99_9", "max") if r.get(k) is not None)
+        ratios = ", ".join(f"{k} {r[k]:.2f}×" for k in ("p50", "p99", "p99_9", "max") if r.get(k) is not None)
         w(f"| firmware p99 wake-up latency within 1.2× of cyclictest's, zero slips caused by its own computation | "
           f"p99 {jit['firmware']['p99_us']:.0f} µs vs cyclictest {jit['cyclictest']['p99_us']:.0f} µs "
           f"(ratios {ratios}); {slips} slips: {own} from its own computation, {lat} from wake-up latency/preemption"
@@ -617,7 +622,7 @@ def main():
             for name, j in (("plant on its own thread", jit), ("plant inline", inl)):
                 f, r, oc = j["firmware"], j.get("ratio", {}), j.get("own_compute_us", j.get("compute_us", {}))
                 w(f"| {name} | {f['p50_us']:.0f} | {f['p99_us']:.0f} | {f['p99_9_us']:.0f} | {f['max_us']:.0f} | "
-                  + " / ".join(str(r.get(k)) for k in ("p50", "p99", "p99_9", "max")) + " | "
+                  + " / ".join(fmt_ratio(r.get(k)) for k in ("p50", "p99", "p99_9", "max")) + " | "
                   + f"{oc.get('p50', 0):.1f} / {oc.get('p99', 0):.1f} / {oc.get('max', 0):.1f} | "
                   + f"{j.get('slips_own_compute', j.get('overruns', 0))} / {j.get('slips_latency', 0)} | "
                   + f"{j.get('stale_measurements', 0)} |")

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Static analysis of firmware/ and hal/: clang-tidy 14 with the checked-in .clang-tidy and
-# cppcheck 2.10, on the translation units of the host build's compile_commands.json (only a
-# configure is needed, no build). Fails on any finding, except the known ones in
-# firmware/executive/ and firmware/canopen/ listed in tools/ci/static_known.txt (see
+# Static analysis of firmware/, hal/ and tools/realtime/: clang-tidy 14 with the checked-in
+# .clang-tidy and cppcheck 2.10, on the translation units of the host build's
+# compile_commands.json (only a configure is needed, no build). Fails on any finding, except the
+# known ones in firmware/executive/ and firmware/canopen/ listed in tools/ci/static_known.txt (see
 # docs/notes/static-findings-executive-canopen.md). Prints the time of each tool.
 # Environment: FF_BUILD (default build/host), FF_STATIC_OUT (default build/static),
 # FF_JOBS (default nproc).

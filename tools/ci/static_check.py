@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""clang-tidy over firmware/ and hal/ (tools/ci/static.sh runs it).
+"""clang-tidy over firmware/, hal/ and tools/realtime/ (tools/ci/static.sh runs it).
 
-Reads BUILD/compile_commands.json, keeps the translation units under firmware/ and hal/, writes them
-to OUT/compile_commands.json (cppcheck reads the same file), runs clang-tidy on them in parallel with
+Reads BUILD/compile_commands.json, keeps the translation units under firmware/, hal/ and
+tools/realtime/ (the real-time runtime's instrumentation and plant link), writes them to
+OUT/compile_commands.json (cppcheck reads the same file), runs clang-tidy on them in parallel with
 the checked-in .clang-tidy, and collects every diagnostic once (a header's findings come from every
 unit that includes it).
 
@@ -24,7 +25,7 @@ import subprocess
 import sys
 import time
 
-SCOPE = ("firmware/", "hal/")
+SCOPE = ("firmware/", "hal/", "tools/realtime/")
 BASELINE_SCOPE = ("firmware/executive/", "firmware/canopen/")
 DIAG = re.compile(r"^(?P<file>/[^:]+):(?P<line>\d+):(?P<col>\d+): (?:warning|error): (?P<msg>.*?) \[(?P<check>[^\]]+)\]$")
 

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "executive/executive.hpp"
-#include "runner.hpp"
+#include "run_summary.hpp"
 
 namespace ff::tools {
 

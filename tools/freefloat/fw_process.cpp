@@ -10,17 +10,18 @@
 #include <vector>
 
 #include "ff/hal/canopen/profile.hpp"
-#include "ff/hal/linux/cycle_stats.hpp"
 #include "ff/hal/linux/realtime.hpp"
 #include "ff/hal/linux/socketcan_port.hpp"
 #include "ff/hal/log/candump.hpp"
 #include "ff/joint_counts.hpp"
+#include "ff/tools/realtime/cycle_stats.hpp"
 #include "fault_telemetry.hpp"
+#include "summary_json.hpp"
 
 namespace ff::tools {
 
 namespace co = hal::canopen;
-namespace rt = hal::rt;
+namespace hrt = hal::rt;  // the runtime (a port); rt:: is ff::tools::rt, its statistics and report
 
 namespace {
 
@@ -122,7 +123,7 @@ class SocketCanCycle {
 // The real-time runtime's view of the cycle: the body runs it; the monitor feeds the statistics
 // and hands each cycle's slip to the controller (its run of slips reaches the fault monitor).
 template <int N>
-class RealtimeBody final : public rt::CycleBody, public rt::CycleMonitor {
+class RealtimeBody final : public hrt::CycleBody, public hrt::CycleMonitor {
  public:
   RealtimeBody(SocketCanCycle<N>& cycle, std::uint64_t& t, app::Controller<N>& c, rt::CycleStats& stats)
       : cycle_(cycle), t_(t), c_(c), stats_(stats) {}
@@ -131,7 +132,7 @@ class RealtimeBody final : public rt::CycleBody, public rt::CycleMonitor {
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
   }
-  bool cycle(const rt::CycleTiming& ct) override {
+  bool cycle(const hrt::CycleTiming& ct) override {
     cpu0_ = cpu_ns();
     next = cycle_(static_cast<long>(ct.index), t_);
     return next == Next::kGoOn;
@@ -139,7 +140,7 @@ class RealtimeBody final : public rt::CycleBody, public rt::CycleMonitor {
   // Own computation: the CPU time the thread used in the cycle, so that neither the wait for the
   // drives' frames nor a preemption counts as its own.
   [[nodiscard]] std::uint64_t own_compute_ns() const override { return cpu_ns() - cpu0_; }
-  void on_cycle(const rt::CycleTiming& ct) override {
+  void on_cycle(const hrt::CycleTiming& ct) override {
     stats_.on_cycle(ct);
     c_.cycle_ended(ct.slipped);
   }
@@ -154,14 +155,10 @@ class RealtimeBody final : public rt::CycleBody, public rt::CycleMonitor {
 };
 
 bool write_fault_summary(const std::string& dir, const RunSummary& s) {
-  const std::string path = dir + "/fault_summary.json";
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) {
-    std::fprintf(stderr, "freefloat-fw: error: %s: cannot be written\n", path.c_str());
-    return false;
-  }
-  std::fprintf(f, "%s\n", fault_json(s, "").c_str());
-  return std::fclose(f) == 0;
+  std::string error;
+  if (write_fault_summary_json(s, dir + "/fault_summary.json", error)) return true;
+  std::fprintf(stderr, "freefloat-fw: error: %s\n", error.c_str());
+  return false;
 }
 
 }  // namespace
@@ -217,9 +214,9 @@ int run_firmware_can(const model::ModelParams<N>& params, const app::ControllerC
   }
   SocketCanCycle<N> one_cycle(*controller, socket, o, t, t1_ns, frames, telemetry, fault_summary);
 
-  rt::RealtimeSetup setup;
-  rt::LoopCounters loop_counters;
-  rt::RunStatus run_status = rt::RunStatus::kCompleted;
+  hrt::RealtimeSetup setup;
+  hrt::LoopCounters loop_counters;
+  hrt::RunStatus run_status = hrt::RunStatus::kCompleted;
   std::unique_ptr<rt::CycleStats> stats;
   if (!o.realtime) {
     for (long cycle = 0;; ++cycle) {
@@ -231,9 +228,9 @@ int run_firmware_can(const model::ModelParams<N>& params, const app::ControllerC
     // SCHED_FIFO, mlockall, prefaulted stack (each refused setting is a named warning and the run
     // goes on), SYNC at absolute CLOCK_MONOTONIC deadlines, slips skipped and counted.
     stats = std::make_unique<rt::CycleStats>(std::vector<std::string>{});
-    rt::LinuxOs os;
-    rt::RealtimeRuntime runtime(os);
-    rt::RealtimeConfig rc;
+    hrt::LinuxOs os;
+    hrt::RealtimeRuntime runtime(os);
+    hrt::RealtimeConfig rc;
     rc.period_ns = t1_ns;
     rc.priority = o.priority;
     rc.cpu = o.cpu;
@@ -242,8 +239,8 @@ int run_firmware_can(const model::ModelParams<N>& params, const app::ControllerC
                 setup.memory_locked ? "locked" : "not locked");
     std::fflush(stdout);
     RealtimeBody<N> body(one_cycle, t, *controller, *stats);
-    rt::MonotonicClock mono;
-    rt::PeriodicTask task(mono, t1_ns);
+    hrt::MonotonicClock mono;
+    hrt::PeriodicTask task(mono, t1_ns);
     run_status = task.run(body, 0, &body);
     loop_counters = task.counters();
     if (body.next == Next::kFailed) return kExitRunFailed;

@@ -45,12 +45,16 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "description/scenario.hpp"
-#include "ff/hal/linux/cycle_stats.hpp"
 #include "ff/hal/linux/realtime.hpp"
+#include "ff/tools/realtime/cycle_stats.hpp"
 #include "rt_direct.hpp"
 
-namespace rt = ff::hal::rt;
+namespace hrt = ff::hal::rt;    // the runtime (a port)
+namespace rt = ff::tools::rt;   // its statistics, timing report and plant link
+using Json = nlohmann::ordered_json;  // the keys in the order written
 
 namespace {
 
@@ -84,10 +88,10 @@ struct Segment {
 };
 
 // Feeds each firmware cycle's latency into the current segment's histogram.
-class SegmentMonitor final : public rt::CycleMonitor {
+class SegmentMonitor final : public hrt::CycleMonitor {
  public:
   explicit SegmentMonitor(rt::Histogram& h) : h_(h) {}
-  void on_cycle(const rt::CycleTiming& t) override {
+  void on_cycle(const hrt::CycleTiming& t) override {
     const std::int64_t l = t.latency_ns();
     h_.add(l < 0 ? 0 : static_cast<std::uint64_t>(l));
   }
@@ -198,15 +202,12 @@ std::string ratio(double a, double b) {
   std::snprintf(s, sizeof s, "%.2f", a / b);
   return s;
 }
-std::string json_stats(const Stats& s) {
-  char b[256];
-  std::snprintf(b, sizeof b,
-                "{\"count\": %llu, \"min_us\": %.0f, \"mean_us\": %.2f, \"p50_us\": %.0f, \"p99_us\": %.0f, "
-                "\"p99_9_us\": %.0f, \"max_us\": %.0f}",
-                static_cast<unsigned long long>(s.count), s.min, s.mean, s.p50, s.p99, s.p999, s.max);
-  return b;
+Json json_stats(const Stats& s) {
+  return Json{{"count", s.count}, {"min_us", s.min},  {"mean_us", s.mean}, {"p50_us", s.p50},
+              {"p99_us", s.p99},  {"p99_9_us", s.p999}, {"max_us", s.max}};
 }
-std::string json_ratio(double a, double b) { return b > 0 ? ratio(a, b) : "null"; }
+// a / b, null when there is no b.
+Json json_ratio(double a, double b) { return b > 0 ? Json(a / b) : Json(nullptr); }
 
 }  // namespace
 
@@ -277,14 +278,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s: warning: %s not found (Debian: apt-get install rt-tests): firmware segments only\n", kName,
                  cyclictest.c_str());
 
-  rt::RealtimeConfig rc;
+  hrt::RealtimeConfig rc;
   rc.period_ns = period_ns;
   rc.priority = priority;
   rc.cpu = cpu;
   rc.cpu_dma_latency_zero = true;  // as cyclictest does by default
-  rt::LinuxOs os;
-  rt::MonotonicClock clock;
-  rt::PeriodicTask task(clock, period_ns);
+  hrt::LinuxOs os;
+  hrt::MonotonicClock clock;
+  hrt::PeriodicTask task(clock, period_ns);
 
   std::printf("%s: %d segments of %.2f s (%llu cycles at %llu us), alternating firmware (%s, %s input) and cyclictest\n"
               "  both %s; %s; load average %s\n",
@@ -297,7 +298,7 @@ int main(int argc, char** argv) {
 
   rt::Histogram fw_all(1000, sc.latency_bins), ct_all(1000, sc.latency_bins);
   std::vector<Segment> segs;
-  rt::RealtimeSetup setup;
+  hrt::RealtimeSetup setup;
   bool have_setup = false, ct_failed = ct_exe.empty();
   std::string ct_policy = "not run", ct_error;
   for (int i = 0; i < segments; ++i) {
@@ -306,13 +307,13 @@ int main(int argc, char** argv) {
     seg.firmware = i % 2 == 0;
     rt::Histogram h(1000, sc.latency_bins);
     if (seg.firmware) {
-      const rt::LoopCounters before = task.counters();
+      const hrt::LoopCounters before = task.counters();
       const std::uint64_t stale_before = loop->link() ? loop->link()->counters().stale + loop->link()->counters().missing : 0;
       // Its own thread: the set-up (SCHED_FIFO, affinity) stays off the main thread, which forks
       // cyclictest.
       std::thread t([&] {
-        rt::RealtimeRuntime runtime(os, have_setup ? nullptr : stderr);
-        const rt::RealtimeSetup& s = runtime.setup(rc);
+        hrt::RealtimeRuntime runtime(os, have_setup ? nullptr : stderr);
+        const hrt::RealtimeSetup& s = runtime.setup(rc);
         if (!have_setup) setup = s;
         SegmentMonitor m(h);
         loop->run(task, seg_cycles, &m);
@@ -367,8 +368,8 @@ int main(int argc, char** argv) {
   }
 
   const Stats fw = stats_of(fw_all), ct = stats_of(ct_all);
-  const rt::LoopCounters& lc = task.counters();
-  rt::TimingSummary ts = rt::make_summary(loop->stats(), lc, rt::RunStatus::kCompleted, setup, period_ns);
+  const hrt::LoopCounters& lc = task.counters();
+  rt::TimingSummary ts = rt::make_summary(loop->stats(), lc, hrt::RunStatus::kCompleted, setup, period_ns);
   ts.label = "freefloat-jitter: firmware loop, " + scenario.name + ", direct port";
   loop->stop_plant();
   ts.notes = ff::tools::direct_notes(*loop);
@@ -423,32 +424,48 @@ int main(int argc, char** argv) {
   const double seg_s = static_cast<double>(seg_cycles) * static_cast<double>(period_ns) * 1e-9;
   const bool goal = ct.count > 0 && fw.p99 <= 1.2 * ct.p99;
   {
+    Json j;
+    j["date"] = date;
+    j["kernel"] = kernel;
+    j["clocksource"] = clocksource;
+    j["scenario"] = scenario.name;
+    j["mode"] = run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque";
+    j["duration_s"] = duration;
+    j["load_average_before"] = load_before;
+    j["load_average_after"] = load_after;
+    j["plant"] = loop->plant_text();
+    j["segments"] = segments;
+    j["segment_s"] = seg_s;
+    j["interval_us"] = interval_us;
+    j["priority_requested"] = priority;
+    j["cpu"] = cpu;
+    j["firmware_policy"] = setup.policy_text();
+    j["cyclictest_policy"] = ct_policy;
+    j["firmware"] = json_stats(fw);
+    j["cyclictest"] = json_stats(ct);
+    j["ratio"] = Json{{"p50", json_ratio(fw.p50, ct.p50)}, {"p99", json_ratio(fw.p99, ct.p99)},
+                      {"p99_9", json_ratio(fw.p999, ct.p999)}, {"max", json_ratio(fw.max, ct.max)}};
+    j["p99_goal_1_2x_met"] = goal;
+    j["slips"] = lc.slips;
+    j["overruns"] = lc.overruns;
+    j["slips_own_compute"] = lc.overruns;
+    j["slips_latency"] = lc.latency_slips;
+    j["stale_measurements"] = stale;
+    j["missed_deadlines"] = lc.missed_deadlines;
+    j["own_compute_us"] = Json{{"p50", static_cast<double>(compute.p50_ns) / 1e3},
+                               {"p99", static_cast<double>(compute.p99_ns) / 1e3},
+                               {"max", static_cast<double>(compute.max_ns) / 1e3}};
+    Json detail = Json::array();
+    for (const Segment& s : segs)
+      detail.push_back(Json{{"index", s.index}, {"program", s.firmware ? "firmware" : "cyclictest"}, {"ok", s.ok},
+                            {"policy", s.policy}, {"latency", json_stats(s.latency)}, {"slips", s.slips},
+                            {"slips_own_compute", s.overruns}, {"stale_measurements", s.stale}});
+    j["segments_detail"] = std::move(detail);
+    j["cyclictest_error"] = ct_error;
     std::ofstream f(p_json);
-    f << "{\n  \"date\": \"" << date << "\",\n  \"kernel\": \"" << kernel << "\",\n  \"clocksource\": \"" << clocksource
-      << "\",\n  \"scenario\": \"" << scenario.name << "\",\n  \"mode\": \""
-      << (run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque") << "\",\n  \"duration_s\": " << duration
-      << ",\n  \"load_average_before\": \"" << load_before << "\",\n  \"load_average_after\": \"" << load_after
-      << "\",\n  \"plant\": \"" << loop->plant_text() << "\",\n  \"segments\": " << segments << ",\n  \"segment_s\": " << seg_s << ",\n  \"interval_us\": " << interval_us
-      << ",\n  \"priority_requested\": " << priority << ",\n  \"cpu\": " << cpu << ",\n  \"firmware_policy\": \""
-      << setup.policy_text() << "\",\n  \"cyclictest_policy\": \"" << ct_policy << "\",\n  \"firmware\": "
-      << json_stats(fw) << ",\n  \"cyclictest\": " << json_stats(ct) << ",\n  \"ratio\": {\"p50\": "
-      << json_ratio(fw.p50, ct.p50) << ", \"p99\": " << json_ratio(fw.p99, ct.p99) << ", \"p99_9\": "
-      << json_ratio(fw.p999, ct.p999) << ", \"max\": " << json_ratio(fw.max, ct.max) << "},\n  \"p99_goal_1_2x_met\": "
-      << (goal ? "true" : "false") << ",\n  \"slips\": " << lc.slips << ",\n  \"overruns\": " << lc.overruns
-      << ",\n  \"slips_own_compute\": " << lc.overruns << ",\n  \"slips_latency\": " << lc.latency_slips
-      << ",\n  \"stale_measurements\": " << stale
-      << ",\n  \"missed_deadlines\": " << lc.missed_deadlines << ",\n  \"own_compute_us\": {\"p50\": "
-      << static_cast<double>(compute.p50_ns) / 1e3 << ", \"p99\": " << static_cast<double>(compute.p99_ns) / 1e3
-      << ", \"max\": " << static_cast<double>(compute.max_ns) / 1e3 << "},\n  \"segments_detail\": [\n";
-    for (std::size_t i = 0; i < segs.size(); ++i) {
-      const Segment& s = segs[i];
-      f << "    {\"index\": " << s.index << ", \"program\": \"" << (s.firmware ? "firmware" : "cyclictest")
-        << "\", \"ok\": " << (s.ok ? "true" : "false") << ", \"policy\": \"" << s.policy
-        << "\", \"latency\": " << json_stats(s.latency) << ", \"slips\": " << s.slips
-        << ", \"slips_own_compute\": " << s.overruns << ", \"stale_measurements\": " << s.stale << "}"
-        << (i + 1 < segs.size() ? "," : "") << "\n";
-    }
-    f << "  ],\n  \"cyclictest_error\": \"" << ct_error << "\"\n}\n";
+    // The kernel's version string and cyclictest's message are outside text: invalid UTF-8 is replaced.
+    f << j.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+    if (!f) std::fprintf(stderr, "%s: error: %s: write failed\n", kName, p_json.c_str());
   }
   {
     std::ofstream f(p_md);

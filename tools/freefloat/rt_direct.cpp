@@ -20,7 +20,7 @@
 
 namespace ff::tools {
 
-namespace rt = hal::rt;
+namespace hrt = hal::rt;  // the runtime (a port); rt:: is ff::tools::rt, its statistics and plant link
 
 std::vector<std::string> direct_phase_names() {
   return {"read", "estimate", "outer_law", "inner_loop", "write", "bus", "plant"};
@@ -80,9 +80,9 @@ static_assert(static_cast<std::size_t>(executive::Phase::kWrite) == kPhWrite);
 class PhaseTimer final : public executive::PhaseObserver {
  public:
   explicit PhaseTimer(rt::CycleStats& stats) : stats_(stats) {}
-  void frame_begin() override { last_ = rt::monotonic_ns(); }
+  void frame_begin() override { last_ = hrt::monotonic_ns(); }
   void phase_end(executive::Phase p) override {
-    const std::uint64_t now = rt::monotonic_ns();
+    const std::uint64_t now = hrt::monotonic_ns();
     stats_.add_phase(static_cast<std::size_t>(p), now - last_);
     last_ = now;
   }
@@ -120,7 +120,7 @@ class SimPlantSide final : public rt::PlantSide {
 };
 
 template <int N>
-class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::CycleMonitor {
+class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::CycleMonitor {
  public:
   Loop(const description::Scenario& s, description::Mode mode, description::VelocityDrive drive,
        const model::ModelParams<N>& params, const rt::StatsConfig& sc, const DirectLoopOptions& o)
@@ -153,7 +153,7 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
     return true;
   }
 
-  rt::RunStatus run(rt::PeriodicTask& task, std::uint64_t cycles, rt::CycleMonitor* extra) override {
+  hrt::RunStatus run(hrt::PeriodicTask& task, std::uint64_t cycles, hrt::CycleMonitor* extra) override {
     extra_ = extra;
     return task.run(*this, cycles, this);
   }
@@ -170,7 +170,7 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   }
 
  private:
-  void on_cycle(const rt::CycleTiming& t) override {
+  void on_cycle(const hrt::CycleTiming& t) override {
     stats_.on_cycle(t);
     if (extra_ != nullptr) extra_->on_cycle(t);
     // The run of consecutive slips goes to the fault monitor (fault slip_run at its limit).
@@ -180,24 +180,24 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   // inline, the plant.
   std::uint64_t own_compute_ns() const override { return stats_.phase_sum_ns(); }
 
-  bool cycle(const rt::CycleTiming&) override {
+  bool cycle(const hrt::CycleTiming&) override {
     if (link_) return cycle_with_plant_thread();
-    const std::uint64_t a = rt::monotonic_ns();
+    const std::uint64_t a = hrt::monotonic_ns();
     publish_to_port(direct_->port(), *plant_, frame_ * t1_ns_);
-    stats_.add_phase(kPhBus, rt::monotonic_ns() - a);
+    stats_.add_phase(kPhBus, hrt::monotonic_ns() - a);
     step();
-    const std::uint64_t b = rt::monotonic_ns();
+    const std::uint64_t b = hrt::monotonic_ns();
     direct_->command(command_);
-    const std::uint64_t c = rt::monotonic_ns();
+    const std::uint64_t c = hrt::monotonic_ns();
     stats_.add_phase(kPhBus, c - b);
     plant_->advance(t1_, command_);
-    stats_.add_phase(kPhPlant, rt::monotonic_ns() - c);
+    stats_.add_phase(kPhPlant, hrt::monotonic_ns() - c);
     finish_frame();
     return true;
   }
 
   bool cycle_with_plant_thread() {
-    const std::uint64_t a = rt::monotonic_ns();
+    const std::uint64_t a = hrt::monotonic_ns();
     const rt::PlantMeasurement* m = nullptr;
     link_->take_measurement(frame_, m);
     hal::sim::LockstepPort& port = direct_->port();
@@ -206,9 +206,9 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
       port.publish_navigation(m->nav);
     }
     port.set_time_ns(frame_ * t1_ns_);
-    stats_.add_phase(kPhBus, rt::monotonic_ns() - a);
+    stats_.add_phase(kPhBus, hrt::monotonic_ns() - a);
     step();
-    const std::uint64_t b = rt::monotonic_ns();
+    const std::uint64_t b = hrt::monotonic_ns();
     rt::PlantCommand c;
     c.sequence = frame_;
     c.mode = port.command_mode();
@@ -216,7 +216,7 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
     const std::span<const double> cmd = port.command();
     for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) c.value[i] = cmd[i];
     link_->send_command(c);
-    stats_.add_phase(kPhBus, rt::monotonic_ns() - b);
+    stats_.add_phase(kPhBus, hrt::monotonic_ns() - b);
     finish_frame();
     return true;
   }
@@ -245,7 +245,7 @@ class Loop final : public DirectRtLoop, private rt::CycleBody, private rt::Cycle
   std::uint64_t frame_ = 0;
   std::uint64_t faults_ = 0;
   double max_error_ = 0.0;
-  rt::CycleMonitor* extra_ = nullptr;
+  hrt::CycleMonitor* extra_ = nullptr;
 };
 
 template <int N>
@@ -259,7 +259,7 @@ std::unique_ptr<DirectRtLoop> make_loop(const description::Scenario& s, descript
   return loop;
 }
 
-rt::PeriodicTask* g_task = nullptr;
+hrt::PeriodicTask* g_task = nullptr;
 void on_signal(int) {
   if (g_task != nullptr) g_task->request_stop();
 }
@@ -295,11 +295,11 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
       return 2;
     }
   }
-  rt::LinuxOs os;
-  rt::RealtimeRuntime runtime(os);
-  rt::RealtimeConfig rc = o.rt;
+  hrt::LinuxOs os;
+  hrt::RealtimeRuntime runtime(os);
+  hrt::RealtimeConfig rc = o.rt;
   rc.period_ns = loop->period_ns();
-  const rt::RealtimeSetup& setup = runtime.setup(rc);
+  const hrt::RealtimeSetup& setup = runtime.setup(rc);
   const double duration = o.duration_s > 0.0 ? o.duration_s : scenario.duration;
   const auto cycles = static_cast<std::uint64_t>(std::llround(duration * 1e9 / static_cast<double>(rc.period_ns)));
   std::printf("freefloat-fw: %s on the direct port in real time: %llu cycles of %.3f ms, %s; %s\n",
@@ -307,14 +307,14 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
               setup.policy_text().c_str(), loop->plant_text().c_str());
   std::fflush(stdout);
 
-  rt::MonotonicClock clock;
-  rt::PeriodicTask task(clock, rc.period_ns, rc.max_consecutive_slips);
+  hrt::MonotonicClock clock;
+  hrt::PeriodicTask task(clock, rc.period_ns, rc.max_consecutive_slips);
   g_task = &task;
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  const rt::RunStatus status = loop->run(task, cycles);
+  const hrt::RunStatus status = loop->run(task, cycles);
   g_task = nullptr;
   loop->stop_plant();
   log.stop();
@@ -338,9 +338,9 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
     std::printf("  wrote %s/summary.json, %s/cycles.csv (%llu records)\n", o.out_dir.c_str(), o.out_dir.c_str(),
                 static_cast<unsigned long long>(log.written()));
   }
-  if (status == rt::RunStatus::kSlipFault) {
+  if (status == hrt::RunStatus::kSlipFault) {
     std::fflush(stdout);
-    std::fprintf(stderr, "freefloat-fw: error: %s after %llu cycles\n", rt::to_string(status),
+    std::fprintf(stderr, "freefloat-fw: error: %s after %llu cycles\n", hrt::to_string(status),
                  static_cast<unsigned long long>(task.counters().cycles));
     return 1;
   }

@@ -4,7 +4,7 @@
 // direct --realtime` and freefloat-jitter.
 //
 // Where the plant runs (DirectLoopOptions::plant):
-//   kThread (default): on a plant thread beside the loop (hal::rt::PlantLink: SPSC rings both
+//   kThread (default): on a plant thread beside the loop (rt::PlantLink: SPSC rings both
 //     ways, SCHED_OTHER, optionally pinned to another CPU), as real drives run beside the
 //     controller. One real-time cycle: take the newest measurement from the link and publish it on
 //     the lockstep port ("bus"), Executive::step() (phases read, estimate, outer_law, inner_loop,
@@ -25,9 +25,9 @@
 #include <vector>
 
 #include "description/scenario.hpp"
-#include "ff/hal/linux/cycle_stats.hpp"
-#include "ff/hal/linux/plant_link.hpp"
 #include "ff/hal/linux/realtime.hpp"
+#include "ff/tools/realtime/cycle_stats.hpp"
+#include "ff/tools/realtime/plant_link.hpp"
 
 namespace ff::tools {
 
@@ -40,7 +40,7 @@ enum class PlantPlacement : std::uint8_t { kThread, kInline };
 
 struct DirectLoopOptions {
   PlantPlacement plant = PlantPlacement::kThread;
-  hal::rt::PlantLinkConfig link;  // kThread: the plant thread's CPU, the bounded wait (0: none)
+  rt::PlantLinkConfig link;  // kThread: the plant thread's CPU, the bounded wait (0: none)
 };
 
 // The other CPU for the plant thread when the loop is pinned to `loop_cpu` (-1 if there is none).
@@ -53,13 +53,13 @@ class DirectRtLoop {
   // the plant thread (kThread; call it from a thread that is not real-time). Null with `error` set
   // if the scenario does not fit this build or the thread cannot start.
   static std::unique_ptr<DirectRtLoop> create(const description::Scenario& scenario, description::Mode mode,
-                                              description::VelocityDrive drive, const hal::rt::StatsConfig& stats,
+                                              description::VelocityDrive drive, const rt::StatsConfig& stats,
                                               std::string& error, const DirectLoopOptions& options = {});
   // Runs `cycles` cycles on `task` (on the calling thread), carrying on the simulation where the
   // previous call stopped. `extra` (optional) sees every cycle's timing after stats().
   virtual hal::rt::RunStatus run(hal::rt::PeriodicTask& task, std::uint64_t cycles,
                                  hal::rt::CycleMonitor* extra = nullptr) = 0;
-  [[nodiscard]] virtual hal::rt::CycleStats& stats() = 0;
+  [[nodiscard]] virtual rt::CycleStats& stats() = 0;
   [[nodiscard]] virtual std::uint64_t frames() const = 0;
   [[nodiscard]] virtual double max_position_error() const = 0;   // m, over the frames run
   [[nodiscard]] virtual double last_position_error() const = 0;  // m
@@ -67,7 +67,7 @@ class DirectRtLoop {
   [[nodiscard]] virtual std::uint64_t period_ns() const = 0;
   [[nodiscard]] virtual PlantPlacement plant_placement() const = 0;
   // kThread: the link's counters (stale / missing measurements, ...); null inline.
-  [[nodiscard]] virtual const hal::rt::PlantLink* link() const = 0;
+  [[nodiscard]] virtual const rt::PlantLink* link() const = 0;
   // The hand-off counters for TimingSummary::extra_counters (empty inline), and a one-line
   // description of where the plant ran.
   [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> handoff_counters() const;

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "setup.hpp"
+#include "summary_json.hpp"
 
 namespace ff::tools {
 

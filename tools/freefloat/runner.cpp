@@ -2,8 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <memory>
 
 #include "description/converters.hpp"
@@ -85,73 +83,6 @@ const char* to_string(Bus b) {
     case Bus::kVirtual: return "virtual";
   }
   return "unknown";
-}
-
-std::string fault_json(const RunSummary& s, const std::string& indent) {
-  char buf[1024];
-  const char* in = indent.c_str();
-  std::snprintf(buf, sizeof buf,
-                "{\n%s  \"final_mode\": \"%s\",\n%s  \"telemetry_records\": %llu,\n"
-                "%s  \"telemetry_gaps\": %llu,\n%s  \"fault_events\": %llu,\n%s  \"fault_events_lost\": %llu,\n"
-                "%s  \"degraded_frame\": %lld,\n%s  \"safe_hold_frame\": %lld,\n%s  \"disabled_frame\": %lld,\n"
-                "%s  \"commands_clamped\": %llu,\n%s  \"drive_requests\": %llu,\n%s  \"detections\": [",
-                in, s.final_mode.c_str(), in, s.telemetry_records, in, s.telemetry_gaps, in, s.fault_events, in,
-                s.fault_events_lost, in, s.degraded_frame, in, s.safe_hold_frame, in, s.disabled_frame, in,
-                s.commands_clamped, in, s.drive_requests, in);
-  std::string out = buf;
-  for (std::size_t i = 0; i < s.detections.size(); ++i) {
-    const RunSummary::Detection& d = s.detections[i];
-    std::snprintf(buf, sizeof buf, "%s\n%s    {\"fault\": \"%s\", \"source\": %d, \"frame\": %lld, \"t_s\": %.6f, \"latency_ms\": %.3f}",
-                  i ? "," : "", in, d.fault.c_str(), d.source, d.frame, d.time, d.latency_ms);
-    out += buf;
-  }
-  out += s.detections.empty() ? "]\n" : "\n" + indent + "  ]\n";
-  return out + indent + "}";
-}
-
-bool write_summary_json(const RunSummary& s, const std::string& path, std::string& error) {
-  std::ofstream f(path);
-  if (!f) {
-    error = path + ": cannot write";
-    return false;
-  }
-  auto list = [](const std::vector<double>& v) {
-    std::string out = "[";
-    char buf[32];
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%s%.9g", i ? ", " : "", v[i]);
-      out += buf;
-    }
-    return out + "]";
-  };
-  char buf[2048];
-  std::snprintf(buf, sizeof buf,
-                "{\n"
-                "  \"scenario\": \"%s\",\n  \"mode\": \"%s\",\n  \"drive\": \"%s\",\n  \"bus\": \"%s\",\n  \"joints\": %d,\n"
-                "  \"duration_s\": %.9g,\n  \"path_duration_s\": %.9g,\n"
-                "  \"max_position_error_m\": %.9g,\n  \"position_error_at_tf_m\": %.9g,\n"
-                "  \"position_error_at_end_m\": %.9g,\n  \"max_orientation_error_rad\": %.9g,\n"
-                "  \"max_orientation_error_deg\": %.9g,\n  \"base_rotation_rad\": %.9g,\n  \"base_rotation_deg\": %.9g,\n",
-                s.scenario.c_str(), s.mode.c_str(), s.drive.c_str(), s.bus.c_str(), s.joints, s.duration, s.path_duration,
-                s.max_position_error, s.position_error_at_tf, s.position_error_at_end, s.max_orientation_error,
-                s.max_orientation_error * 180.0 / M_PI, s.base_rotation, s.base_rotation * 180.0 / M_PI);
-  f << buf;
-  f << "  \"max_abs_torque_nm\": " << list(s.max_abs_torque) << ",\n";
-  f << "  \"max_abs_joint_velocity_rad_s\": " << list(s.max_abs_velocity) << ",\n";
-  std::snprintf(buf, sizeof buf,
-                "  \"linear_momentum_drift_ns\": %.9g,\n  \"angular_momentum_drift_nms\": %.9g,\n"
-                "  \"wall_time_s\": %.6g,\n  \"real_time_factor\": %.6g,\n"
-                "  \"frames\": %llu,\n  \"outer_steps\": %llu,\n  \"measurement_missing\": %llu,\n"
-                "  \"write_failures\": %llu,\n",
-                s.linear_momentum_drift, s.angular_momentum_drift, s.wall_time, s.real_time_factor, s.frames,
-                s.outer_steps, s.measurement_missing, s.write_failures);
-  f << buf;
-  f << "  \"fault_protection\": " << fault_json(s, "  ") << "\n}\n";
-  if (!f) {
-    error = path + ": write failed";
-    return false;
-  }
-  return true;
 }
 
 RunResult run_scenario(const Scenario& scenario, const RunOptions& options) {

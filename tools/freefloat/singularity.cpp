@@ -9,7 +9,10 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include <Eigen/Geometry>
 
@@ -286,14 +289,6 @@ std::string fmt(const char* f, double x) {
   return buf;
 }
 
-std::string json_list(const std::vector<double>& v) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + (std::isfinite(v[i]) ? fmt("%.9g", v[i]) : "null");
-  return out + "]";
-}
-
-std::string json_number(double x) { return std::isfinite(x) ? fmt("%.9g", x) : "null"; }
-
 }  // namespace
 
 SingularityResult run_singularity(const Scenario& scenario, const SingularityOptions& options) {
@@ -377,45 +372,56 @@ bool write_singularity_outputs(const SingularityResult& r, const std::string& di
       return false;
     }
   }
+  // nlohmann/json writes a non-finite number (a peak demand of a torque-input law) as null.
+  using Json = nlohmann::ordered_json;  // the keys in the order written
+  Json j;
+  j["scenario"] = r.scenario;
+  j["joints"] = r.joints;
+  Json rows = Json::array();
+  for (const int row : r.task_rows) rows.push_back(kRowNames[row]);
+  j["task_rows"] = std::move(rows);
+  j["velocity_limit_rad_s"] = r.velocity_limit;
+  j["rmrc_gain_per_s"] = r.rmrc_gain;
+  j["rmrc_period_s"] = r.rmrc_period;
+  j["outer_period_s"] = r.outer_period;
+  j["inner_period_s"] = r.inner_period;
+  j["duration_s"] = r.duration;
+  j["path_duration_s"] = r.path_duration;
+  j["wall_time_s"] = r.wall_time;
+  Json laws = Json::object();
+  for (const LawRun& run : r.runs) {
+    const LawSummary& m = run.summary;
+    Json l;
+    l["input"] = m.input;
+    l["min_sigma"] = m.min_sigma;
+    l["t_min_sigma_s"] = m.t_min_sigma;
+    l["peak_demand_rad_s"] = m.peak_demand;
+    l["peak_demand_norm_rad_s"] = m.peak_demand_norm;
+    l["peak_dq_rad_s"] = m.peak_dq;
+    l["peak_dq_norm_rad_s"] = m.peak_dq_norm;
+    l["peak_tau_nm"] = m.peak_tau;
+    l["peak_tau_norm_nm"] = m.peak_tau_norm;
+    l["max_eP_m"] = m.max_e_p;
+    l["t_max_eP_s"] = m.t_max_e_p;
+    l["max_eP_until_min_sigma_m"] = m.max_e_p_until_min_sigma;
+    l["eP_at_end_m"] = m.e_p_at_end;
+    l["max_eO_deg"] = m.max_e_o * 180.0 / std::numbers::pi;
+    l["law_steps"] = m.law_steps;
+    l["clipped_steps"] = m.clipped_steps;
+    l["first_clip_time_s"] = m.first_clip_time < 0.0 ? Json(nullptr) : Json(m.first_clip_time);
+    l["singular_steps"] = m.singular_steps;
+    l["over_limit_frames"] = m.over_limit_frames;
+    laws[m.name] = std::move(l);
+  }
+  j["laws"] = std::move(laws);
   const std::string path = dir + "/summary.json";
   std::ofstream f(path);
   if (!f) {
     error = path + ": cannot write";
     return false;
   }
-  std::vector<double> rows(r.task_rows.begin(), r.task_rows.end());
-  f << "{\n  \"scenario\": \"" << r.scenario << "\",\n  \"joints\": " << r.joints << ",\n  \"task_rows\": [";
-  for (std::size_t i = 0; i < r.task_rows.size(); ++i) f << (i ? ", " : "") << '"' << kRowNames[r.task_rows[i]] << '"';
-  f << "],\n  \"velocity_limit_rad_s\": " << json_list(r.velocity_limit) << ",\n  \"rmrc_gain_per_s\": "
-    << json_number(r.rmrc_gain) << ",\n  \"rmrc_period_s\": " << json_number(r.rmrc_period) << ",\n  \"outer_period_s\": " << json_number(r.outer_period)
-    << ",\n  \"inner_period_s\": " << json_number(r.inner_period) << ",\n  \"duration_s\": " << json_number(r.duration)
-    << ",\n  \"path_duration_s\": " << json_number(r.path_duration) << ",\n  \"wall_time_s\": " << json_number(r.wall_time)
-    << ",\n  \"laws\": {\n";
-  for (std::size_t k = 0; k < r.runs.size(); ++k) {
-    const LawSummary& m = r.runs[k].summary;
-    f << "    \"" << m.name << "\": {\n"
-      << "      \"input\": \"" << m.input << "\",\n"
-      << "      \"min_sigma\": " << json_number(m.min_sigma) << ",\n"
-      << "      \"t_min_sigma_s\": " << json_number(m.t_min_sigma) << ",\n"
-      << "      \"peak_demand_rad_s\": " << json_list(m.peak_demand) << ",\n"
-      << "      \"peak_demand_norm_rad_s\": " << json_number(m.peak_demand_norm) << ",\n"
-      << "      \"peak_dq_rad_s\": " << json_list(m.peak_dq) << ",\n"
-      << "      \"peak_dq_norm_rad_s\": " << json_number(m.peak_dq_norm) << ",\n"
-      << "      \"peak_tau_nm\": " << json_list(m.peak_tau) << ",\n"
-      << "      \"peak_tau_norm_nm\": " << json_number(m.peak_tau_norm) << ",\n"
-      << "      \"max_eP_m\": " << json_number(m.max_e_p) << ",\n"
-      << "      \"t_max_eP_s\": " << json_number(m.t_max_e_p) << ",\n"
-      << "      \"max_eP_until_min_sigma_m\": " << json_number(m.max_e_p_until_min_sigma) << ",\n"
-      << "      \"eP_at_end_m\": " << json_number(m.e_p_at_end) << ",\n"
-      << "      \"max_eO_deg\": " << json_number(m.max_e_o * 180.0 / M_PI) << ",\n"
-      << "      \"law_steps\": " << m.law_steps << ",\n"
-      << "      \"clipped_steps\": " << m.clipped_steps << ",\n"
-      << "      \"first_clip_time_s\": " << (m.first_clip_time < 0.0 ? std::string("null") : json_number(m.first_clip_time)) << ",\n"
-      << "      \"singular_steps\": " << m.singular_steps << ",\n"
-      << "      \"over_limit_frames\": " << m.over_limit_frames << "\n"
-      << "    }" << (k + 1 < r.runs.size() ? "," : "") << "\n";
-  }
-  f << "  }\n}\n";
+  f << j.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+  f.close();
   if (!f) {
     error = path + ": write failed";
     return false;

@@ -52,7 +52,7 @@ summary() {
 stage "install"
 pkgs=(gcc-arm-none-eabi binutils-arm-none-eabi picolibc-arm-none-eabi libstdc++-arm-none-eabi-picolibc
       g++-aarch64-linux-gnu g++-s390x-linux-gnu qemu-user-static qemu-system-arm googletest libeigen3-dev
-      cmake ninja-build python3)
+      cmake ninja-build python3 libcli11-dev nlohmann-json3-dev)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -110,11 +110,14 @@ for target in $targets; do
         --json "$out/replay-$mode.json" | tee "$out/replay-$mode.txt" || fail "replay ($mode)"
     done
 
-    stage "cortex-m7: processor in the loop (qemu + freefloat-sim)"
+    stage "cortex-m7: PIL (qemu + freefloat-sim)"
     for mode in torque velocity; do
-      FF_HOST_BUILD=$host_build bash tools/targets/pil.sh --mode "$mode" --out "$out/pil-$mode" >"$out/pil-$mode.txt" 2>&1 ||
+      if FF_HOST_BUILD=$host_build bash tools/targets/pil.sh --mode "$mode" --out "$out/pil-$mode" >"$out/pil-$mode.txt" 2>&1; then
+        sed -n '/^| PIL/,$p' "$out/pil-$mode.txt"
+      else
+        grep -v '^(' "$out/pil-$mode.txt" | tail -40
         fail "processor in the loop ($mode)"
-      sed -n '/^| PIL/,$p' "$out/pil-$mode.txt"
+      fi
     done
     ;;
   aarch64 | s390x)

@@ -83,6 +83,11 @@ def kind(can_id, length):
     return f"id 0x{can_id:03X}", None
 
 
+def is_control(kind_name):
+    """The frames of the control loop: SYNC, PDOs, navigation (not NMT, SDO, heartbeat, EMCY)."""
+    return kind_name.startswith(("SYNC", "TPDO", "RPDO", "navigation"))
+
+
 def read_log(path):
     frames = []
     with open(path) as f:
@@ -169,6 +174,9 @@ def compare(a, b):
                     o = objects.setdefault(obj, {"count": 0, "max_quanta": 0, "unit": unit, "first_cycle": ci})
                     o["count"] += 1
                     o["max_quanta"] = max(o["max_quanta"], abs(x - y))
+    control_unpaired = sum(n for k, n in list(only_a.items()) + list(only_b.items()) if is_control(k))
+    report["control_payloads_equal"] = not objects and not any(is_control(k) for k in raw)
+    report["control_frames_unpaired"] = control_unpaired
     report.update({"first_different_cycle": first_difference, "reordered_cycles": reordered,
                    "objects": objects, "raw_payload_differences": dict(raw),
                    "only_in_a": dict(only_a), "only_in_b": dict(only_b)})
@@ -197,6 +205,9 @@ def main():
         print(f"candump comparison: DIFFERENT: {r['cycles_a']} / {r['cycles_b']} SYNC cycles, first difference in "
               f"cycle {r['first_different_cycle']} (0 = start-up); {r['reordered_cycles']} cycles with the same frames "
               f"in another order")
+        print(f"candump comparison: control frames (SYNC, PDOs, navigation): payloads "
+              f"{'EQUAL in every pair' if r['control_payloads_equal'] else 'DIFFERENT'}, "
+              f"{r['control_frames_unpaired']} without a partner")
         for name, o in r["objects"].items():
             print(f"  {name}: {o['count']} frames differ, max |difference| {o['max_quanta']} x {o['unit']} "
                   f"(first in cycle {o['first_cycle']})")

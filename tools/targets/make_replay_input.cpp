@@ -3,7 +3,12 @@
 // the host firmware first: the host must reproduce its own run frame for frame, which proves the
 // cut into cycles; the host's commands (doubles) go into the file for the target's tolerance report.
 //
-//   ff-replay-input --scenario sim/scenarios/paper.yaml --mode velocity --candump DIR/candump.log --out FILE
+//   ff-replay-input --scenario sim/scenarios/paper.yaml --mode velocity [--drive ideal|pi]
+//                   --candump DIR/candump.log --out FILE
+//
+// The configuration in the file is the run's stored configuration (freefloat config: master,
+// executive, fault protection, model), for the mode and drive of the recorded run (--drive: the
+// scenario's by default, as `freefloat run` without --drive).
 //
 // Cutting the log (the loop of tools/freefloat/bus_run.cpp):
 //  - the firmware's frames are NMT, SDO requests (0x600+n), SYNC and RPDOs; every other frame is a
@@ -27,6 +32,7 @@
 #include "ff/joint_counts.hpp"
 #include "replay_engine.hpp"
 #include "setup.hpp"
+#include "stored_config_writer.hpp"
 
 namespace {
 
@@ -62,38 +68,11 @@ class Writer {
     const auto* b = static_cast<const std::uint8_t*>(p);
     bytes.insert(bytes.end(), b, b + n);
   }
-  void m3(const Eigen::Matrix3d& m) {
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) f64(m(r, c));
-  }
-  void v3(const Eigen::Vector3d& v) {
-    for (int i = 0; i < 3; ++i) f64(v(i));
-  }
-  void body(const ff::model::BodyInertia& b) {
-    f64(b.mass);
-    v3(b.com);
-    m3(b.inertia_com);
-  }
   void frame(const CanFrame& f) {
     u32(f.id);
     u8(f.len);
     raw(f.data.data(), f.len);
   }
-};
-
-class MemorySource final : public ff::replay::ByteSource {
- public:
-  explicit MemorySource(const std::vector<std::uint8_t>& b) : b_(b) {}
-  bool read(void* out, std::size_t size) override {
-    if (pos_ + size > b_.size()) return false;
-    std::memcpy(out, b_.data() + pos_, size);
-    pos_ += size;
-    return true;
-  }
-
- private:
-  const std::vector<std::uint8_t>& b_;
-  std::size_t pos_ = 0;
 };
 
 bool sent_by_firmware(const CanFrame& f) {
@@ -165,40 +144,14 @@ bool cut(const std::vector<ff::hal::log::CandumpRecord>& log, std::vector<Record
   return true;
 }
 
-template <int N>
-std::vector<std::uint8_t> serialize(const ff::model::ModelParams<N>& p, const ff::replay::Setup& s, std::uint8_t mode,
-                                    const std::vector<Record>& startup, const std::vector<Record>& cycles) {
+// The replay input: header, the run's stored configuration (`config`, written by
+// tools/freefloat/stored_config_writer), the records.
+std::vector<std::uint8_t> serialize(const std::vector<std::uint8_t>& config, const std::vector<Record>& startup,
+                                    const std::vector<Record>& cycles) {
   Writer w;
   w.raw(ff::replay::kMagic, sizeof ff::replay::kMagic);
   w.u32(ff::replay::kVersion);
-  w.u32(static_cast<std::uint32_t>(N));
-  w.u8(mode);
-  w.u32(s.master.rated_torque_mnm);
-  w.f64(s.master.cycle_period_s);
-  const auto& e = s.executive;
-  w.f64(e.inner_period);
-  w.u32(static_cast<std::uint32_t>(e.minor_frames_per_outer));
-  w.f64(e.gains.kp);
-  w.f64(e.gains.ko);
-  w.m3(e.gains.k_lv);
-  w.m3(e.gains.k_av);
-  w.f64(e.gains.alpha_l);
-  w.f64(e.gains.alpha_a);
-  w.f64(e.gains.beta_l);
-  w.f64(e.gains.beta_a);
-  w.v3(e.path.displacement);
-  w.f64(e.path.duration);
-  w.v3(e.path.rotation_axis);
-  w.f64(e.path.rotation_angle);
-  w.body(p.base);
-  for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) {
-    w.m3(p.joint_placement[i].rotation);
-    w.v3(p.joint_placement[i].translation);
-    w.v3(p.joint_axis[i]);
-    w.body(p.link[i]);
-  }
-  w.m3(p.end_effector.rotation);
-  w.v3(p.end_effector.translation);
+  w.raw(config.data(), config.size());
   w.u32(static_cast<std::uint32_t>(startup.size()));
   w.u32(static_cast<std::uint32_t>(cycles.size()));
   for (const auto* list : {&startup, &cycles})
@@ -250,30 +203,19 @@ void print_result(const ff::replay::Result& r) {
 }
 
 template <int N>
-int make(const ff::description::Scenario& scenario, ff::description::Mode mode, std::vector<Record>& startup,
-         std::vector<Record>& cycles, const std::string& out_path) {
-  ff::model::ModelParams<N> params;
-  std::string error;
-  if (!ff::description::to_model_params<N>(scenario.robot, params, error)) {
-    std::fprintf(stderr, "ff-replay-input: %s\n", error.c_str());
-    return 2;
-  }
-  ff::replay::Setup setup;
-  setup.master.mode = mode == ff::description::Mode::kVelocity ? ff::hal::CommandMode::kVelocity : ff::hal::CommandMode::kTorque;
-  setup.master.cycle_period_s = scenario.rates.inner_period;  // as tools/freefloat/bus_run.cpp
-  setup.executive = ff::tools::executive_config(scenario, mode);
-  const std::uint8_t mode_byte = mode == ff::description::Mode::kVelocity ? 1 : 0;
-
+int make(const std::vector<std::uint8_t>& config, std::vector<Record>& startup, std::vector<Record>& cycles,
+         const std::string& out_path) {
   // First pass on the host firmware: the frames must come back equal; collect the commands.
-  std::vector<std::uint8_t> bytes = serialize<N>(params, setup, mode_byte, startup, cycles);
+  std::vector<std::uint8_t> bytes = serialize(config, startup, cycles);
   {
-    MemorySource src(bytes);
+    ff::app::MemorySource src(bytes.data(), bytes.size());
     ff::replay::Reader in(src);
     ff::replay::Header h;
-    ff::replay::Setup s;
+    ff::replay::Setup<N> s;
     ff::model::ModelParams<N> p;
     if (!ff::replay::read_header(in, h) || !ff::replay::read_setup<N>(in, h, s, p)) {
-      std::fprintf(stderr, "ff-replay-input: internal error: cannot read back the input\n");
+      std::fprintf(stderr, "ff-replay-input: internal error: cannot read back the input (%s)\n",
+                   s.error != nullptr ? s.error : "header");
       return 1;
     }
     auto replay = std::make_unique<ff::replay::Replay<N>>(p, s);
@@ -285,7 +227,7 @@ int make(const ff::description::Scenario& scenario, ff::description::Mode mode, 
       return 1;
     }
   }
-  bytes = serialize<N>(params, setup, mode_byte, startup, cycles);
+  bytes = serialize(config, startup, cycles);
   std::FILE* f = std::fopen(out_path.c_str(), "wb");
   if (!f || std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size() || std::fclose(f) != 0) {
     std::fprintf(stderr, "ff-replay-input: %s: cannot write\n", out_path.c_str());
@@ -297,18 +239,20 @@ int make(const ff::description::Scenario& scenario, ff::description::Mode mode, 
 }
 
 int usage() {
-  std::fprintf(stderr, "usage: ff-replay-input --scenario YAML --mode torque|velocity --candump LOG --out FILE\n");
+  std::fprintf(stderr,
+               "usage: ff-replay-input --scenario YAML --mode torque|velocity [--drive ideal|pi] --candump LOG --out FILE\n");
   return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scenario_path, mode_text, candump_path, out_path;
+  std::string scenario_path, mode_text, drive_text, candump_path, out_path;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--scenario") scenario_path = v;
     else if (k == "--mode") mode_text = v;
+    else if (k == "--drive") drive_text = v;
     else if (k == "--candump") candump_path = v;
     else if (k == "--out") out_path = v;
     else return usage();
@@ -325,6 +269,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ff-replay-input: %s\n", error.c_str());
     return 2;
   }
+  ff::description::VelocityDrive drive = scenario.drives.velocity_drive;
+  if (!drive_text.empty() && !ff::description::parse_velocity_drive(drive_text, drive)) {
+    std::fprintf(stderr, "ff-replay-input: --drive: '%s' is not ideal or pi\n", drive_text.c_str());
+    return 2;
+  }
+  std::vector<std::uint8_t> config;
+  if (!ff::tools::write_stored_config(scenario, mode, drive, config, error)) {
+    std::fprintf(stderr, "ff-replay-input: %s\n", error.c_str());
+    return 2;
+  }
   std::vector<ff::hal::log::CandumpRecord> log;
   if (!ff::hal::log::read_candump(candump_path, log, error)) {
     std::fprintf(stderr, "ff-replay-input: %s\n", error.c_str());
@@ -337,7 +291,7 @@ int main(int argc, char** argv) {
   }
   const std::size_t n = scenario.robot.joints.size();
 #define FF_DISPATCH(N) \
-  if (n == N) return make<N>(scenario, mode, startup, cycles, out_path);
+  if (n == N) return make<N>(config, startup, cycles, out_path);
   FF_FOR_EACH_JOINT_COUNT(FF_DISPATCH)
 #undef FF_DISPATCH
   std::fprintf(stderr, "ff-replay-input: %zu joints: the firmware is not built for that N\n", n);

@@ -44,16 +44,18 @@ tolerance=${FF_PIL_TOLERANCE_M:-1e-6}
 qemu=${FF_QEMU:-qemu-system-arm}
 wall_limit=${FF_PIL_WALL_LIMIT_S:-1800}
 
-# ---- 1. build ----
-if [[ ! -f $m7_build/build.ninja ]]; then
-  (cd "$root" && cmake --preset cortex-m7 >/dev/null)
+# ---- 1. build (FF_PIL_NO_BUILD=1: take the binaries as they are) ----
+if [[ ${FF_PIL_NO_BUILD:-0} != 1 ]]; then
+  if [[ ! -f $m7_build/build.ninja ]]; then
+    (cd "$root" && cmake --preset cortex-m7 >/dev/null)
+  fi
+  cmake --build "$m7_build" --target freefloat-fw >/dev/null
+  if [[ ! -f $host_build/build.ninja ]]; then
+    cmake -S "$root" -B "$host_build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+  fi
+  cmake --build "$host_build" --target freefloat freefloat-sim >/dev/null
 fi
-cmake --build "$m7_build" --target freefloat-fw >/dev/null
 elf=$m7_build/tools/targets/images/freefloat-fw.elf
-if [[ ! -f $host_build/build.ninja ]]; then
-  cmake -S "$root" -B "$host_build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-fi
-cmake --build "$host_build" --target freefloat freefloat-sim >/dev/null
 freefloat=$host_build/tools/freefloat/freefloat
 sim=$host_build/tools/freefloat/freefloat-sim
 

@@ -4,17 +4,19 @@
 # The generated init script (RUN_DIR/init.sh) execs this with a clean environment (env -i) that holds
 # PATH, HOME, the passed-through variables and these:
 #   VCAN_RUN_DIR     host directory (seen through hostfs) for this run's files
-#   VCAN_BUILD_DIR   the ctest build directory
+#   VCAN_BUILD_DIR   the directory the program runs in (the ctest build directory)
 #   VCAN_MODULE_DIR  /usr/lib/uml/modules/<version>/kernel
 #   VCAN_INTERFACES  interfaces to create, e.g. "vcan0"
-#   VCAN_CTEST       the ctest binary
-# and the ctest arguments as "$@".
+#   VCAN_CTEST       the program to run: ctest (run_vcan_tests.sh), or another one
+#                    (tools/targets/aarch64_loop.sh runs its loop script)
+#   VCAN_LOG_NAME    its output's file name in VCAN_RUN_DIR (default ctest.log)
+# and the program's arguments as "$@"; it runs in VCAN_BUILD_DIR.
 #
 # It writes into VCAN_RUN_DIR:
 #   guest.log      what this script did (also on the console)
 #   timing         epoch seconds of: init start, setup done, ctest start, ctest end
-#   ctest.log      ctest's output
-#   exit_status    ctest's exit status (written only once ctest has run)
+#   ctest.log      the program's output (VCAN_LOG_NAME)
+#   exit_status    the program's exit status (written only once it has run)
 #   setup_error    one line saying why the guest could not run ctest (written instead of exit_status)
 #
 # The root file system is the HOST's, through hostfs, and the guest runs as root: every write lands on
@@ -100,8 +102,8 @@ stamp  # setup done
 log "running: $VCAN_CTEST $*"
 stamp  # ctest start
 # Output goes both to the console (the host's console.log, written live, so that a guest that times
-# out still shows how far it got) and to ctest.log (complete, once synced).
-"$VCAN_CTEST" "$@" </dev/null 2>&1 | tee "$run/ctest.log"
+# out still shows how far it got) and to ctest.log or VCAN_LOG_NAME (complete, once synced).
+"$VCAN_CTEST" "$@" </dev/null 2>&1 | tee "$run/${VCAN_LOG_NAME:-ctest.log}"
 rc=${PIPESTATUS[0]}
 stamp  # ctest end
 log "ctest exited with status $rc"

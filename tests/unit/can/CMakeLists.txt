@@ -24,3 +24,15 @@ ff_add_test(NAME slcan_tests LABELS unit
 ff_add_test(NAME slcan_port_tests LABELS unit
   SOURCES slcan_port_test.cpp
   LIBS ff_hal_slcan)
+
+# freefloat-sim on an slcan line (--bus slcan:PATH): the test plays the firmware over a Unix socket
+# and a pty. Needs the tools.
+if(TARGET freefloat-sim)
+  ff_add_test(NAME slcan_sim_tests LABELS integration
+    SOURCES slcan_sim_test.cpp
+    LIBS ff_hal_slcan ff_candump ff_canopen_protocol)
+  target_compile_definitions(slcan_sim_tests PRIVATE
+    FF_SIM_EXE="$<TARGET_FILE:freefloat-sim>"
+    FF_SCENARIO="${PROJECT_SOURCE_DIR}/sim/scenarios/paper.yaml")
+  add_dependencies(slcan_sim_tests freefloat-sim)
+endif()

@@ -11,4 +11,5 @@ target_compile_definitions(description_tests PRIVATE
 ff_add_test(NAME stored_config_tests LABELS unit
   SOURCES test_stored_config.cpp
   LIBS ff_runner ff_description ff_firmware)
-target_compile_definitions(stored_config_tests PRIVATE FF_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios")
+target_compile_definitions(stored_config_tests PRIVATE FF_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios"
+  FF_STORED_CONFIG_GOLDEN="${PROJECT_SOURCE_DIR}/tests/data/stored_config/paper-velocity.cfg")

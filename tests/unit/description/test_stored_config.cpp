@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -56,9 +57,6 @@ void expect_same(const ff::executive::ExecutiveConfig& a, const ff::executive::E
   EXPECT_SAME(a.path.duration, b.path.duration);
   expect_same_matrix(a.path.rotation_axis, b.path.rotation_axis, "path.rotation_axis");
   EXPECT_SAME(a.path.rotation_angle, b.path.rotation_angle);
-  EXPECT_EQ(b.phase_observer, nullptr);
-  EXPECT_EQ(b.drive_control, nullptr);
-  EXPECT_EQ(b.link, nullptr);
 }
 
 template <int N>
@@ -100,6 +98,15 @@ void expect_same(const ff::model::ModelParams<N>& a, const ff::model::ModelParam
   expect_same_matrix(a.end_effector.rotation, b.end_effector.rotation, "end effector rotation");
   expect_same_matrix(a.end_effector.translation, b.end_effector.translation, "end effector translation");
 }
+
+// A tripwire: a field added to one of the stored structs must be added to the stored
+// configuration (writer, reader, layout comment, version) and to the comparisons above; then update
+// these sizes (x86-64).
+static_assert(sizeof(ff::canopen::MasterConfig) == 40, "MasterConfig changed: store the new field");
+static_assert(sizeof(ff::executive::ExecutiveConfig) == 280, "ExecutiveConfig changed: store the new field");
+static_assert(sizeof(ff::fault::FaultConfig<3>) == 216, "FaultConfig changed: store the new field");
+static_assert(sizeof(ff::fault::FaultConfig<7>) == 376, "FaultConfig changed: store the new field");
+static_assert(sizeof(ff::app::ControllerConfig<3>) == 544, "ControllerConfig changed: store the new field");
 
 // The layout's size (stored_config.hpp): header, master, executive, warm-up, faults, model, end.
 constexpr std::size_t layout_size(int n) {
@@ -428,6 +435,20 @@ TEST(StoredConfig, DecoderRefusesTrailingBytes) {
   std::string error;
   EXPECT_FALSE(ff::tools::decode_stored_config<3>(b, "x.cfg", c, p, error));
   EXPECT_NE(error.find("x.cfg: 1 bytes after the end"), std::string::npos) << error;
+}
+
+// The golden block the firmware's cross tests decode (stored_config_reader_tests) is what the
+// writer gives today: regenerate it with `freefloat config sim/scenarios/paper.yaml --mode
+// velocity --out tests/data/stored_config/paper-velocity.cfg` when the layout changes.
+TEST(StoredConfig, WriterGivesTheGoldenBlock) {
+  const std::vector<std::uint8_t> bytes = paper_bytes(Mode::kVelocity);
+  std::vector<std::uint8_t> golden;
+  std::FILE* f = std::fopen(FF_STORED_CONFIG_GOLDEN, "rb");
+  ASSERT_NE(f, nullptr) << FF_STORED_CONFIG_GOLDEN;
+  std::uint8_t block[512];
+  for (std::size_t k; (k = std::fread(block, 1, sizeof block, f)) > 0;) golden.insert(golden.end(), block, block + k);
+  std::fclose(f);
+  EXPECT_TRUE(bytes == golden) << "the writer's bytes differ from " << FF_STORED_CONFIG_GOLDEN;
 }
 
 }  // namespace

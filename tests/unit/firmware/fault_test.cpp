@@ -61,8 +61,6 @@ TEST(FaultLog, KeepsSequenceCountsAndFirstFrameAcrossWrap) {
   EXPECT_EQ(log.find(10)->frame, 110u);
   EXPECT_EQ(log.find(log.total()), nullptr);  // not yet written
   EXPECT_EQ(log.count(Fault::kEmcy), (FaultLog::kCapacity + 10) / 2);
-  EXPECT_EQ(log.first_frame(Fault::kEmcy), 101u);
-  EXPECT_EQ(log.first_frame(Fault::kBusOff), UINT64_MAX);
 }
 
 TEST(SafetyManager, DegradedFaultDegradesAndEscalatesWhenItPersists) {

@@ -6,10 +6,12 @@
 #include <cstdio>
 #include <string>
 
-#include "ff/hal/linux/cycle_stats.hpp"
+#include "ff/tools/realtime/cycle_stats.hpp"
 
-namespace ff::hal::rt {
+namespace ff::tools::rt {
 namespace {
+
+using hal::rt::CycleTiming;
 
 void run_cycles(CycleStats& s, int n) {
   for (int k = 0; k < n; ++k) {
@@ -51,4 +53,4 @@ TEST(CycleLogWriter, GoodFileIsNotFailed) {
 }
 
 }  // namespace
-}  // namespace ff::hal::rt
+}  // namespace ff::tools::rt

@@ -5,10 +5,17 @@
 #include <fstream>
 #include <string>
 
-#include "ff/hal/linux/cycle_stats.hpp"
+#include <nlohmann/json.hpp>
 
-namespace ff::hal::rt {
+#include "ff/tools/realtime/cycle_stats.hpp"
+
+namespace ff::tools::rt {
 namespace {
+
+using hal::rt::CycleTiming;
+using hal::rt::LoopCounters;
+using hal::rt::RealtimeSetup;
+using hal::rt::RunStatus;
 
 TEST(Histogram, BinEdgesAndOverflow) {
   Histogram h(1000, 10);  // [0,1000) ... [9000,10000), overflow >= 10000
@@ -184,15 +191,28 @@ TEST(Summary, JsonHasThePercentilesSlipsAndPolicy) {
   std::string error;
   ASSERT_TRUE(write_summary_json(path, sum, error)) << error;
   std::ifstream f(path);
-  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("\"slips\": 3"), std::string::npos);
-  EXPECT_NE(text.find("\"overruns\": 1"), std::string::npos);
-  EXPECT_NE(text.find("\"slips_own_compute\": 1"), std::string::npos);
-  EXPECT_NE(text.find("\"slips_latency\": 2"), std::string::npos);
-  EXPECT_NE(text.find("\"stale_measurements\": 4"), std::string::npos);
-  EXPECT_NE(text.find("\"policy\": \"SCHED_OTHER\""), std::string::npos);
-  EXPECT_NE(text.find("\"p99_9\": 999000"), std::string::npos);
-  EXPECT_NE(text.find("running SCHED_OTHER"), std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(f, nullptr, /*allow_exceptions=*/false);
+  ASSERT_FALSE(j.is_discarded()) << path << " is not JSON";
+  EXPECT_EQ(j.value("period_ns", 0u), 1'000'000u);
+  EXPECT_EQ(j.value("status", ""), "completed");
+  EXPECT_EQ(j.value("cycles", 0u), 1000u);
+  EXPECT_EQ(j.value("slips", 0u), 3u);
+  EXPECT_EQ(j.value("overruns", 0u), 1u);
+  EXPECT_EQ(j.value("slips_own_compute", 0u), 1u);
+  EXPECT_EQ(j.value("slips_latency", 0u), 2u);
+  EXPECT_EQ(j.value("stale_measurements", 0u), 4u);
+  EXPECT_EQ(j.value("policy", ""), "SCHED_OTHER");
+  EXPECT_FALSE(j.value("sched_fifo", true));
+  ASSERT_TRUE(j.contains("warnings") && j["warnings"].is_array() && j["warnings"].size() == 1u) << j.dump();
+  EXPECT_NE(j["warnings"][0].get<std::string>().find("running SCHED_OTHER"), std::string::npos);
+  ASSERT_TRUE(j.contains("metrics_ns")) << j.dump();
+  const nlohmann::json& latency = j["metrics_ns"]["wake_latency"];
+  EXPECT_EQ(latency.value("count", 0u), 1000u);
+  EXPECT_EQ(latency.value("p50", 0u), 500'000u);
+  EXPECT_EQ(latency.value("p99", 0u), 990'000u);
+  EXPECT_EQ(latency.value("p99_9", 0u), 999'000u);
+  EXPECT_TRUE(j["metrics_ns"].contains("own_compute"));
+  EXPECT_TRUE(j["metrics_ns"].contains("read"));
   std::remove(path.c_str());
 }
 
@@ -222,4 +242,4 @@ TEST(CycleLogWriter, WritesEveryRecordFromItsOwnThread) {
 }
 
 }  // namespace
-}  // namespace ff::hal::rt
+}  // namespace ff::tools::rt

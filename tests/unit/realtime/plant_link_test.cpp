@@ -13,12 +13,19 @@
 
 #include "description/scenario.hpp"
 #include "fakes.hpp"
-#include "ff/hal/linux/plant_link.hpp"
 #include "ff/hal/linux/realtime.hpp"
+#include "ff/tools/realtime/plant_link.hpp"
 #include "rt_direct.hpp"
 
-namespace ff::hal::rt {
+namespace ff::tools::rt {
 namespace {
+
+using hal::JointHealth;
+using hal::rt::monotonic_ns;
+using hal::rt::MonotonicClock;
+using hal::rt::PeriodicTask;
+using hal::rt::RunStatus;
+namespace test = hal::rt::test;
 
 // A plant whose state is one number per joint: advance() adds the command to it; the
 // measurement reports it as the position. Optionally each advance() waits for the test to open a
@@ -293,4 +300,4 @@ TEST(DirectLoopPlantThread, OwnComputeIsTheSumOfThePhases) {
 }
 
 }  // namespace
-}  // namespace ff::hal::rt
+}  // namespace ff::tools::rt

@@ -10,9 +10,9 @@
 
 #include "executive/executive.hpp"
 #include "fakes.hpp"
-#include "ff/hal/linux/cycle_stats.hpp"
-#include "ff/hal/linux/plant_link.hpp"
 #include "ff/hal/linux/realtime.hpp"
+#include "ff/tools/realtime/cycle_stats.hpp"
+#include "ff/tools/realtime/plant_link.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "test_robots.hpp"
 
@@ -20,6 +20,16 @@
 
 namespace ff::hal::rt {
 namespace {
+
+// The loop's instrumentation and the plant link are tools beside the runtime.
+using tools::rt::CycleStats;
+using tools::rt::Freshness;
+using tools::rt::PlantCommand;
+using tools::rt::PlantLink;
+using tools::rt::PlantLinkConfig;
+using tools::rt::PlantMeasurement;
+using tools::rt::PlantSide;
+using tools::rt::StatsConfig;
 
 class PhaseTimer final : public executive::PhaseObserver {
  public:

@@ -177,14 +177,22 @@ std::uint32_t stack_used_bytes() {
   return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(&__stack_top) - reinterpret_cast<std::uintptr_t>(p));
 }
 
-// Polls the UART until a complete line is waiting or `timeout_ns` of timer time has passed.
+// Polls the UART until a complete line is waiting or `timeout_ns` of timer time has passed. Between
+// polls that found nothing it spins a little without touching a peripheral: under qemu every UART
+// access takes the emulator's global lock, which the thread that feeds the UART from the socket
+// needs too, so polling flat out would slow the link down. (On hardware the pause is far shorter
+// than a character time.)
+constexpr int kIdleSpins = 256;
 bool wait_for_line(std::uint64_t timeout_ns) {
   const std::uint64_t until = timer_clock.now_ns() + timeout_ns;
   for (;;) {
+    const std::uint64_t before = port.rx_bytes();
+    port.poll();
     if (port.frame_pending()) return true;
     if (port.link_errors().total() != 0) return false;
     if (timer_clock.now_ns() >= until) return false;
-    port.poll();
+    if (port.rx_bytes() == before)
+      for (int i = 0; i < kIdleSpins; ++i) asm volatile("nop");
   }
 }
 
@@ -379,6 +387,3 @@ int main() {
   paint_stack();
   return run();
 }
-// TEMP-STANDIN (remove when firmware/app/stored_config.cpp includes <Eigen/LU>)
-#include <Eigen/LU>
-template Eigen::MatrixBase<Eigen::Matrix3d>::Scalar Eigen::MatrixBase<Eigen::Matrix3d>::determinant() const;

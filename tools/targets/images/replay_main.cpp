@@ -78,7 +78,7 @@ class TimerSource final : public rp::StepTimer {
 alignas(rp::Replay<kJoints>) std::uint8_t replay_storage[sizeof(rp::Replay<kJoints>)];
 SemihostFile input;
 ff::model::ModelParams<kJoints> params;
-rp::Setup setup;
+rp::Setup<kJoints> setup;
 
 // Fills the unused stack with a pattern; the high-water mark is where it stops.
 __attribute__((noinline)) void paint_stack() {
@@ -120,8 +120,12 @@ int main() {
   }
   rp::Reader in(input);
   rp::Header header;
-  if (!rp::read_header(in, header) || header.joints != kJoints || !rp::read_setup<kJoints>(in, header, setup, params)) {
-    print("replay: %s is not a replay input for N = %d (version %u)\n", path, kJoints, rp::kVersion);
+  if (!rp::read_header(in, header)) {
+    print("replay: %s is not a replay input of version %u\n", path, rp::kVersion);
+    return 2;
+  }
+  if (!rp::read_setup<kJoints>(in, header, setup, params)) {
+    print("replay: %s: %s (this image: N = %d)\n", path, setup.error, kJoints);
     return 2;
   }
   print("replay: %s, %s input, N = %d: %u start-up polls, %u cycles\n", path, header.mode == 1 ? "velocity" : "torque",

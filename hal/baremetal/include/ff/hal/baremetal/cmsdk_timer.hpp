@@ -4,7 +4,7 @@
 //
 // Under qemu with -icount shift=0 the emulated clock advances exactly 1 ns per executed
 // instruction, so ticks × 40 ns is the number of instructions executed (to within one tick, 40
-// instructions): tools/targets/run_replay.sh uses that as the per-step instruction count.
+// instructions): the images (tools/targets/images) use that as the per-step instruction count.
 #include <cstdint>
 
 #include "ff/hal/clock.hpp"

@@ -1,7 +1,7 @@
 #pragma once
 // ARM semihosting (the "Angel" interface, BKPT 0xAB on M-profile): the bare-metal image's console,
 // file input and exit status when it runs under a debugger or qemu -semihosting. Only what the
-// replay needs: open/read/close a host file, write to the console, exit with a status.
+// images need: open/read/close a host file, write to the console, the command line, exit with a status.
 #include <cstddef>
 #include <cstdint>
 

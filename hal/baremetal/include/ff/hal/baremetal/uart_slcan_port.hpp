@@ -35,7 +35,7 @@ class ByteRing {
 
  public:
   [[nodiscard]] std::size_t size() const { return head_ - tail_; }
-  [[nodiscard]] std::size_t free() const { return Capacity - size(); }
+  [[nodiscard]] std::size_t space() const { return Capacity - size(); }
   [[nodiscard]] bool empty() const { return head_ == tail_; }
   bool push(std::uint8_t b) {
     if (size() == Capacity) return false;
@@ -80,6 +80,7 @@ class UartSlcanPort final : public CanPort {
 
   Status send(const CanFrame& frame) override;
   bool receive(CanFrame& out) override;
+  // A serial line has no fault confinement: always error-active. Its faults are link_errors().
   [[nodiscard]] BusState state() const override { return BusState::kErrorActive; }
   [[nodiscard]] const CanCounters& counters() const override { return counters_; }
 

@@ -18,6 +18,10 @@
 //   frame's three times are available from last_rx_times(). Without a kernel stamp the read time
 //   is used (on CLOCK_REALTIME for kKernelRealtime).
 // - CAN FD (CAN_RAW_FD_FRAMES) when asked for; it needs an interface MTU of 72 (CANFD_MTU).
+// - Under a system-call translator that refuses CAN_RAW options with ENOPROTOOPT (qemu-user 7.2;
+//   a kernel with CAN never does), open() does without them: the receive filter in user space,
+//   the kernel's defaults for loopback and own messages (other values fail), no error frames,
+//   stamps at read time; without() names what it did without ("" on a real kernel).
 //
 // Not thread-safe; one port per thread (several ports may share an interface).
 #include <cstdint>
@@ -97,6 +101,8 @@ class SocketCanPort final : public CanPort {
   [[nodiscard]] std::uint8_t tx_error_count() const { return tx_error_count_; }
   [[nodiscard]] std::uint8_t rx_error_count() const { return rx_error_count_; }
   [[nodiscard]] const RxTimes& last_rx_times() const { return last_times_; }
+  // What open() had to do without (see above); empty when every option was set.
+  [[nodiscard]] const std::string& without() const { return without_; }
 
   // Applies an error frame (can_id with CanFrame::kErrorFlag, 8 data bytes) to state and counters.
   // receive() calls it; public so that the decoding can be tested without a CAN bus.
@@ -105,6 +111,8 @@ class SocketCanPort final : public CanPort {
  private:
   bool fail(std::string message);
   void reset_state();
+  void note_without(const char* what);
+  [[nodiscard]] bool passes_user_filter(std::uint32_t can_id) const;
 
   int fd_ = -1;
   bool fd_frames_ = false;
@@ -120,6 +128,8 @@ class SocketCanPort final : public CanPort {
   std::uint8_t tx_error_count_ = 0;
   std::uint8_t rx_error_count_ = 0;
   RxTimes last_times_{};
+  std::vector<CanFilter> user_filters_;  // the receive filter, when the kernel's was refused
+  std::string without_;
 };
 
 }  // namespace ff::hal::socketcan

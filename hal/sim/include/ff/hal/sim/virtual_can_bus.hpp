@@ -83,7 +83,6 @@ class VirtualCanBus {
     // with kBusError, never on the wire), as a controller whose frames are never acknowledged.
     void set_tx_timeout(bool on) { tx_timeout_ = on; }
     [[nodiscard]] std::size_t pending_tx() const { return tx_.size(); }
-    [[nodiscard]] std::size_t rx_available() const { return rx_count_; }
     // True if the filters accept this identifier.
     [[nodiscard]] bool accepts(std::uint32_t id) const;
 

@@ -1,7 +1,9 @@
 #pragma once
-// The plant beside the real-time loop (issue 4): a plant thread that exchanges commands and
-// measurements with the real-time thread through two lock-free SPSC rings, the way real drives
-// run beside the controller. The real-time thread then does only the firmware's own work.
+// The plant beside the real-time loop: a plant thread that exchanges commands and measurements
+// with the real-time thread through two lock-free SPSC rings, the way real drives run beside the
+// controller. The real-time thread then does only the firmware's own work. A host tool (the
+// simulator's side of the direct real-time run), not a port: it carries the HAL's measurement
+// types (ff/hal/joint_io.hpp, ff/hal/navigation.hpp) by value.
 //
 // The plant thread (SCHED_OTHER unless PlantLinkConfig::priority says otherwise, optionally
 // pinned to a CPU of its own) steps the plant once per
@@ -31,10 +33,10 @@
 #include <thread>
 
 #include "ff/hal/joint_io.hpp"
-#include "ff/hal/linux/spsc_ring.hpp"
 #include "ff/hal/navigation.hpp"
+#include "ff/tools/realtime/spsc_ring.hpp"
 
-namespace ff::hal::rt {
+namespace ff::tools::rt {
 
 inline constexpr std::size_t kLinkMaxJoints = 16;
 
@@ -42,13 +44,13 @@ struct PlantMeasurement {
   std::uint64_t sequence = 0;  // the frame it is for: the state after commands 0..sequence-1
   std::uint64_t stamp_ns = 0;  // the plant's time when it was taken
   std::uint32_t joint_count = 0;
-  std::array<JointMeasurement, kLinkMaxJoints> joints{};
-  BaseNavState nav{};
+  std::array<hal::JointMeasurement, kLinkMaxJoints> joints{};
+  hal::BaseNavState nav{};
 };
 
 struct PlantCommand {
   std::uint64_t sequence = 0;  // the frame that computed it
-  CommandMode mode = CommandMode::kTorque;
+  hal::CommandMode mode = hal::CommandMode::kTorque;
   std::uint32_t joint_count = 0;
   std::array<double, kLinkMaxJoints> value{};
 };
@@ -149,4 +151,4 @@ class PlantLink {
   std::atomic<bool> settled_{false};  // the plant thread has applied its policy and affinity
 };
 
-}  // namespace ff::hal::rt
+}  // namespace ff::tools::rt

@@ -1,4 +1,4 @@
-#include "ff/hal/linux/plant_link.hpp"
+#include "ff/tools/realtime/plant_link.hpp"
 
 #include <linux/futex.h>
 #include <sched.h>
@@ -11,7 +11,7 @@
 
 #include "ff/hal/linux/realtime.hpp"
 
-namespace ff::hal::rt {
+namespace ff::tools::rt {
 
 namespace {
 
@@ -161,9 +161,9 @@ Freshness PlantLink::take_measurement(std::uint64_t sequence, const PlantMeasure
   drain();
   if ((!have_latest_ || latest_.sequence < sequence) && config_.max_wait_ns > 0) {
     ++counters_.waits;
-    const std::uint64_t until = monotonic_ns() + config_.max_wait_ns;
+    const std::uint64_t until = hal::rt::monotonic_ns() + config_.max_wait_ns;
     for (unsigned spin = 0; !have_latest_ || latest_.sequence < sequence; ++spin) {
-      if (monotonic_ns() >= until) break;
+      if (hal::rt::monotonic_ns() >= until) break;
       cpu_relax();
       // Let a plant thread on this CPU run (when this thread is not SCHED_FIFO above it).
       if ((spin & 63u) == 63u) sched_yield();
@@ -198,4 +198,4 @@ bool PlantLink::send_command(const PlantCommand& command) {
   return true;
 }
 
-}  // namespace ff::hal::rt
+}  // namespace ff::tools::rt

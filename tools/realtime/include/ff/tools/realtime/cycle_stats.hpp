@@ -1,5 +1,7 @@
 #pragma once
-// Per-cycle instrumentation of the real-time loop (issue 4), with no allocation in the loop.
+// Per-cycle instrumentation of the real-time loop, with no allocation in the loop, and the timing
+// report (printed table, summary.json). A tool beside the runtime (ff/hal/linux/realtime.hpp): it
+// sees each cycle through hal::rt::CycleMonitor and the runtime does not depend on it.
 //
 // Everything is allocated by the constructors: fixed-bin histograms, a ring of the last cycles'
 // records, and optionally a lock-free SPSC ring that a non-real-time thread (CycleLogWriter)
@@ -21,9 +23,9 @@
 #include <vector>
 
 #include "ff/hal/linux/realtime.hpp"
-#include "ff/hal/linux/spsc_ring.hpp"
+#include "ff/tools/realtime/spsc_ring.hpp"
 
-namespace ff::hal::rt {
+namespace ff::tools::rt {
 
 class Histogram {
  public:
@@ -87,7 +89,7 @@ struct StatsConfig {
   std::size_t log_capacity = 0;         // SPSC ring for the per-cycle log; 0: no log
 };
 
-class CycleStats final : public CycleMonitor {  // NOLINT(cppcoreguidelines-virtual-class-destructor): final, and CycleMonitor's destructor is protected: never deleted through a base pointer
+class CycleStats final : public hal::rt::CycleMonitor {  // NOLINT(cppcoreguidelines-virtual-class-destructor): final, and CycleMonitor's destructor is protected: never deleted through a base pointer
  public:
   CycleStats(std::vector<std::string> phase_names, const StatsConfig& config = {});
 
@@ -108,7 +110,7 @@ class CycleStats final : public CycleMonitor {  // NOLINT(cppcoreguidelines-virt
     return sum;
   }
   // Closes the current cycle: histograms, history, log ring.
-  void on_cycle(const CycleTiming& t) override;
+  void on_cycle(const hal::rt::CycleTiming& t) override;
 
   // ---- after (or from another thread: log() only) ----
   [[nodiscard]] const Histogram& latency() const { return latency_; }
@@ -154,17 +156,18 @@ struct MetricSummary {
 struct TimingSummary {
   std::string label;                 // what ran (e.g. "freefloat-fw paper, direct port")
   std::uint64_t period_ns = 0;
-  RunStatus status = RunStatus::kCompleted;
-  LoopCounters counters;
-  RealtimeSetup setup;
+  hal::rt::RunStatus status = hal::rt::RunStatus::kCompleted;
+  hal::rt::LoopCounters counters;
+  hal::rt::RealtimeSetup setup;
   std::vector<MetricSummary> metrics;  // wake_latency, compute, own_compute, then the phases
   std::uint64_t log_dropped = 0;
   // More counters of the run (e.g. the plant hand-off's), printed and written as they are.
   std::vector<std::pair<std::string, std::uint64_t>> extra_counters;
   std::string notes;                 // free text (e.g. what a phase includes)
 };
-[[nodiscard]] TimingSummary make_summary(const CycleStats& stats, const LoopCounters& counters, RunStatus status,
-                                         const RealtimeSetup& setup, std::uint64_t period_ns);
+[[nodiscard]] TimingSummary make_summary(const CycleStats& stats, const hal::rt::LoopCounters& counters,
+                                         hal::rt::RunStatus status, const hal::rt::RealtimeSetup& setup,
+                                         std::uint64_t period_ns);
 void print_summary(std::FILE* out, const TimingSummary& s);
 bool write_summary_json(const std::string& path, const TimingSummary& s, std::string& error);
 
@@ -195,4 +198,4 @@ class CycleLogWriter {
   std::atomic<std::uint64_t> written_{0};
 };
 
-}  // namespace ff::hal::rt
+}  // namespace ff::tools::rt

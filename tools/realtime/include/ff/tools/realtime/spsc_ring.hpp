@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <memory>
 
-namespace ff::hal::rt {
+namespace ff::tools::rt {
 
 template <typename T>
 class SpscRing {  // NOLINT(clang-analyzer-optin.performance.Padding): the padding is the point: head, tail and dropped on their own cache lines (no false sharing)
@@ -55,4 +55,4 @@ class SpscRing {  // NOLINT(clang-analyzer-optin.performance.Padding): the paddi
   alignas(64) std::atomic<std::uint64_t> dropped_{0};
 };
 
-}  // namespace ff::hal::rt
+}  // namespace ff::tools::rt

@@ -1,13 +1,17 @@
-#include "ff/hal/linux/cycle_stats.hpp"
+#include "ff/tools/realtime/cycle_stats.hpp"
 
 #include <sched.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <utility>
 
-namespace ff::hal::rt {
+#include <nlohmann/json.hpp>
+
+namespace ff::tools::rt {
 
 // ---- Histogram ----
 
@@ -83,7 +87,7 @@ CycleStats::CycleStats(std::vector<std::string> phase_names, const StatsConfig& 
   for (std::size_t i = 0; i < names_.size(); ++i) phases_.emplace_back(c.time_bin_ns, c.time_bins);
 }
 
-void CycleStats::on_cycle(const CycleTiming& t) {
+void CycleStats::on_cycle(const hal::rt::CycleTiming& t) {
   CycleSample& s = current_;
   s.index = t.index;
   s.deadline_ns = t.deadline_ns;
@@ -141,8 +145,8 @@ MetricSummary summarize(const std::string& name, const Histogram& h) {
   return m;
 }
 
-TimingSummary make_summary(const CycleStats& stats, const LoopCounters& counters, RunStatus status,
-                           const RealtimeSetup& setup, std::uint64_t period_ns) {
+TimingSummary make_summary(const CycleStats& stats, const hal::rt::LoopCounters& counters, hal::rt::RunStatus status,
+                           const hal::rt::RealtimeSetup& setup, std::uint64_t period_ns) {
   TimingSummary s;
   s.period_ns = period_ns;
   s.status = status;
@@ -187,67 +191,45 @@ void print_summary(std::FILE* out, const TimingSummary& s) {
   if (!s.notes.empty()) (void)std::fprintf(out, "  %s\n", s.notes.c_str());
 }
 
-namespace {
-std::string json_escape(const std::string& in) {
-  std::string out;
-  for (const char c : in) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      (void)std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-}  // namespace
-
 bool write_summary_json(const std::string& path, const TimingSummary& s, std::string& error) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) {
+  // ordered_json: the keys stay in the order written here (what a reader of the file expects).
+  nlohmann::ordered_json j;
+  j["label"] = s.label;
+  j["period_ns"] = s.period_ns;
+  j["status"] = to_string(s.status);
+  j["policy"] = s.setup.policy_text();
+  j["sched_fifo"] = s.setup.fifo;
+  j["priority"] = s.setup.priority;
+  j["memory_locked"] = s.setup.memory_locked;
+  j["stack_prefaulted_kib"] = s.setup.stack_prefaulted_kib;
+  j["cpu"] = s.setup.cpu;
+  j["cpu_dma_latency_held"] = s.setup.cpu_dma_latency_held;
+  j["warnings"] = s.setup.warnings;
+  j["cycles"] = s.counters.cycles;
+  j["slips"] = s.counters.slips;
+  j["slips_own_compute"] = s.counters.overruns;
+  j["slips_latency"] = s.counters.latency_slips;
+  j["overruns"] = s.counters.overruns;
+  j["missed_deadlines"] = s.counters.missed_deadlines;
+  j["max_consecutive_slips"] = s.counters.max_consecutive_slips;
+  j["log_dropped"] = s.log_dropped;
+  j["notes"] = s.notes;
+  for (const auto& [name, value] : s.extra_counters) j[name] = value;
+  nlohmann::ordered_json metrics = nlohmann::ordered_json::object();
+  for (const MetricSummary& m : s.metrics)
+    metrics[m.name] = {{"count", m.count}, {"min", m.min_ns},   {"mean", m.mean_ns}, {"p50", m.p50_ns},
+                       {"p99", m.p99_ns},  {"p99_9", m.p999_ns}, {"max", m.max_ns}};
+  j["metrics_ns"] = std::move(metrics);
+
+  std::ofstream f(path);
+  if (!f) {
     error = path + ": cannot write: " + std::strerror(errno);
     return false;
   }
-  (void)std::fprintf(f, "{\n  \"label\": \"%s\",\n  \"period_ns\": %llu,\n  \"status\": \"%s\",\n", json_escape(s.label).c_str(),
-               static_cast<unsigned long long>(s.period_ns), to_string(s.status));
-  (void)std::fprintf(f,
-               "  \"policy\": \"%s\",\n  \"sched_fifo\": %s,\n  \"priority\": %d,\n  \"memory_locked\": %s,\n"
-               "  \"stack_prefaulted_kib\": %zu,\n  \"cpu\": %d,\n  \"cpu_dma_latency_held\": %s,\n  \"warnings\": [",
-               s.setup.policy_text().c_str(), s.setup.fifo ? "true" : "false", s.setup.priority,
-               s.setup.memory_locked ? "true" : "false", s.setup.stack_prefaulted_kib, s.setup.cpu,
-               s.setup.cpu_dma_latency_held ? "true" : "false");
-  for (std::size_t i = 0; i < s.setup.warnings.size(); ++i)
-    (void)std::fprintf(f, "%s\"%s\"", i != 0 ? ", " : "", json_escape(s.setup.warnings[i]).c_str());
-  (void)std::fprintf(f,
-               "],\n  \"cycles\": %llu,\n  \"slips\": %llu,\n  \"slips_own_compute\": %llu,\n  \"slips_latency\": %llu,\n"
-               "  \"overruns\": %llu,\n  \"missed_deadlines\": %llu,\n"
-               "  \"max_consecutive_slips\": %u,\n  \"log_dropped\": %llu,\n  \"notes\": \"%s\",\n",
-               static_cast<unsigned long long>(s.counters.cycles), static_cast<unsigned long long>(s.counters.slips),
-               static_cast<unsigned long long>(s.counters.overruns),
-               static_cast<unsigned long long>(s.counters.latency_slips),
-               static_cast<unsigned long long>(s.counters.overruns),
-               static_cast<unsigned long long>(s.counters.missed_deadlines), s.counters.max_consecutive_slips,
-               static_cast<unsigned long long>(s.log_dropped), json_escape(s.notes).c_str());
-  for (const auto& [name, value] : s.extra_counters)
-    (void)std::fprintf(f, "  \"%s\": %llu,\n", json_escape(name).c_str(), static_cast<unsigned long long>(value));
-  (void)std::fprintf(f, "  \"metrics_ns\": {\n");
-  for (std::size_t i = 0; i < s.metrics.size(); ++i) {
-    const MetricSummary& m = s.metrics[i];
-    (void)std::fprintf(f,
-                 "    \"%s\": {\"count\": %llu, \"min\": %llu, \"mean\": %.1f, \"p50\": %llu, \"p99\": %llu, "
-                 "\"p99_9\": %llu, \"max\": %llu}%s\n",
-                 json_escape(m.name).c_str(), static_cast<unsigned long long>(m.count),
-                 static_cast<unsigned long long>(m.min_ns), m.mean_ns, static_cast<unsigned long long>(m.p50_ns),
-                 static_cast<unsigned long long>(m.p99_ns), static_cast<unsigned long long>(m.p999_ns),
-                 static_cast<unsigned long long>(m.max_ns), i + 1 < s.metrics.size() ? "," : "");
-  }
-  (void)std::fprintf(f, "  }\n}\n");
-  const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok) {
+  // Invalid UTF-8 in a text (a label from a file name) is replaced, not thrown on.
+  f << j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << '\n';
+  f.close();
+  if (!f) {
     error = path + ": write failed";
     return false;
   }
@@ -317,4 +299,4 @@ void CycleLogWriter::stop() {
   }
 }
 
-}  // namespace ff::hal::rt
+}  // namespace ff::tools::rt
