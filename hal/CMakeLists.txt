@@ -25,7 +25,7 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   return()
 endif()
 
-# ---- CAN ports (issue 3) ----
+# ---- CAN ports ----
 # In-process virtual CAN bus: N endpoints, arbitration by identifier, frame timing from
 # ff_canopen_protocol's bus timing model. Host/simulation code.
 add_library(ff_hal_virtual_can STATIC sim/virtual_can_bus.cpp)
@@ -49,7 +49,7 @@ add_library(ff_candump STATIC log/candump.cpp)
 target_include_directories(ff_candump PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/log/include)
 target_link_libraries(ff_candump PUBLIC ff_hal PRIVATE ff_warnings)
 
-# ---- Real-time runtime (issue 4) ----
+# ---- Real-time runtime ----
 # The periodic task at absolute CLOCK_MONOTONIC deadlines (SCHED_FIFO, mlockall, prefaulted stack,
 # affinity, slip policy). Linux code; the firmware reaches it only through the executive's optional
 # PhaseObserver. Its instrumentation (cycle statistics, the timing report) and the plant thread's

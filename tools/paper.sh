@@ -30,7 +30,7 @@ ff_stage figures
 /usr/bin/python3 "$FF_ROOT/tools/plot/results_table.py" "$out/torque" "$out/velocity" "$out/pi"
 /usr/bin/python3 "$FF_ROOT/tools/plot/paper_figures.py" --torque "$out/torque" --velocity "$out/velocity" \
   --pi "$out/pi" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}"
-# The singularity claim (issue 6): the transpose law beside the RMRC baseline on a path through the
+# The singularity claim: the transpose law beside the RMRC baseline on a path through the
 # stretched-out arm, planar and 7-joint; writes out/singularity{,-arm7} and
 # docs/figures/singularity{,_arm7}.png.
 ff_stage singularity

@@ -86,9 +86,9 @@ void Controller<N>::describe_failure(char* out, std::size_t size) const {
   if (failed()) {
     canopen::describe(master_->fault(), out, size);
   } else if (!operational()) {
-    std::snprintf(out, size, "start-up did not finish after %llu ms", static_cast<unsigned long long>(startup_ticks_));
+    (void)std::snprintf(out, size, "start-up did not finish after %llu ms", static_cast<unsigned long long>(startup_ticks_));
   } else if (!running_ && warmup_cycles_ > config_.warmup_cycle_limit) {
-    std::snprintf(out, size, "warm-up: the measurements were not complete after %u cycles",
+    (void)std::snprintf(out, size, "warm-up: the measurements were not complete after %u cycles",
                   static_cast<unsigned>(warmup_cycles_));
   } else {
     out[0] = '\0';

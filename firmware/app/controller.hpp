@@ -75,8 +75,12 @@ class Controller {
   // clock unless `ports.clock` is set.
   Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config, const executive::Ports& ports);
 
+  // Placed once and never moved: the executive holds references into it.
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
+  Controller(Controller&&) = delete;
+  Controller& operator=(Controller&&) = delete;
+  ~Controller() = default;
 
   // Checks the configuration; call once before the first tick.
   [[nodiscard]] executive::ExecutiveStatus init();

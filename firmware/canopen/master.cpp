@@ -192,7 +192,10 @@ void CanopenMaster<N>::run_startup(std::uint64_t now_ns) {
       }
       // The nodes are operational from this command on; their next heartbeat confirms it (or tells
       // otherwise). Waiting for it would start the run at a time set by the heartbeat phases.
-      for (int i = 0; i < node_count_; ++i) nodes_[static_cast<std::size_t>(i)].nmt = co::NmtState::kOperational;
+      for (int i = 0; i < node_count_; ++i) {
+        nodes_[static_cast<std::size_t>(i)].nmt = co::NmtState::kOperational;
+        nodes_[static_cast<std::size_t>(i)].start_confirmed = false;
+      }
       phase_ = MasterPhase::kEnable;
       enable_joint_ = 0;
       phase_start_ns_ = now_ns;
@@ -284,7 +287,11 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
         NodeState& n = nodes_[static_cast<std::size_t>(i)];
         if (n.id != node) continue;
         if (state == co::NmtState::kBootUp) n.booted = true;
-        n.nmt = state;
+        if (state == co::NmtState::kOperational) n.start_confirmed = true;
+        // A Pre-operational heartbeat that crossed the NMT start on the bus is not news.
+        const bool crossed_start = phase_ >= MasterPhase::kEnable && !n.start_confirmed &&
+                                   state == co::NmtState::kPreOperational;
+        if (!crossed_start) n.nmt = state;
         n.lost = false;
         n.last_heartbeat_ns = now_ns;
         n.heartbeat_seen = true;

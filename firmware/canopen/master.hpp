@@ -147,6 +147,9 @@ class CanopenMaster final : public hal::JointIo,
     std::uint64_t last_heartbeat_ns = 0;
     bool heartbeat_seen = false;
     hal::canopen::NmtState nmt = hal::canopen::NmtState::kBootUp;
+    // After NMT start: false until a heartbeat reports Operational. A Pre-operational heartbeat
+    // before that was sent before the node handled the start (its heartbeat timer is its own).
+    bool start_confirmed = false;
     bool lost = false;         // heartbeat consumer time exceeded, not seen since
     bool emcy_active = false;  // an EMCY with an error code, not reset since
   };

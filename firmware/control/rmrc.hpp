@@ -1,5 +1,5 @@
 #pragma once
-// The resolved-motion-rate baseline (issue 6): the controller that inverts the GJM, the one the
+// The resolved-motion-rate baseline: the controller that inverts the GJM, the one the
 // paper's introduction warns about,
 //   q̇_d = J*⁻¹ (ẋ_d + K e),   e = [e_P; e_O] (e_O as in Eq. (2)), ẋ_d = [v_Ed; ω_Ed],
 // on M task rows of J* (6×N): for the planar robot the rows x, y and rotation about z (M = 3 = N,

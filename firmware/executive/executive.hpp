@@ -176,19 +176,19 @@ class Executive {
   fault::FaultMonitor<N> monitor_;
   fault::SafetyManager safety_;
   hal::LinkHealth link_health_{};
-  hal::Status joint_status_ = hal::Status::kNotReady;
-  hal::Status nav_status_ = hal::Status::kNotReady;
-  int slip_run_ = 0;
-  fault::SafetyManager::Action pending_action_ = fault::SafetyManager::Action::kNone;
-  // The operator's recovery from disabled: fault reset sent, then the drives' re-enable requested,
-  // then back to nominal once every drive is enabled and nothing is faulty.
-  enum class Recovery : std::uint8_t { kNone, kFaultResetSent, kEnableRequested };
-  Recovery recovery_ = Recovery::kNone;
   std::uint64_t path_start_frame_ = 0;  // frame at which the trajectory's time is 0
 
   CycleRecord<N> record_{};
   ExecutiveCounters counters_{};
   std::uint64_t frame_ = 0;
+  int slip_run_ = 0;
+  hal::Status joint_status_ = hal::Status::kNotReady;
+  hal::Status nav_status_ = hal::Status::kNotReady;
+  fault::SafetyManager::Action pending_action_ = fault::SafetyManager::Action::kNone;
+  // The operator's recovery from disabled: fault reset sent, then the drives' re-enable requested,
+  // then back to nominal once every drive is enabled and nothing is faulty.
+  enum class Recovery : std::uint8_t { kNone, kFaultResetSent, kEnableRequested };
+  Recovery recovery_ = Recovery::kNone;
   bool initialised_ = false;
 };
 

@@ -1,5 +1,5 @@
 #pragma once
-// Optional per-phase timing hook of the executive (issue 4, instrumentation).
+// Optional per-phase timing hook of the executive.
 //
 // The executive calls the observer, when one is set in ExecutiveConfig, at the start of a minor
 // frame and at the end of each phase that ran in it. The observer owns the time source (a host

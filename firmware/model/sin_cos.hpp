@@ -1,5 +1,5 @@
 #pragma once
-// sin and cos of one angle together, for the joint rotations (issue 4: the model's cost was a
+// sin and cos of one angle together, for the joint rotations (the model's cost was a
 // quarter sin/cos). Plain double arithmetic, inline, no table, no branch on the data within the
 // range below, the same instructions on every target (with -ffp-contract=off, bit-identical results
 // on x86-64, aarch64, s390x and the Cortex-M7, whose C libraries' sin and cos differ).

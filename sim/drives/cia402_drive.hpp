@@ -58,8 +58,8 @@
 //     other joints hold zero velocity. In CST it is a damping torque -b·q̇ (kTorque), with
 //     b = brake_damping_nms and q̇ the velocity of the drive's last sample (held over the cycle).
 //     Without a mode (neither CSV nor CST) it stays torque off. This stands for a real servo's
-//     fault reaction: a quick-stop ramp to zero velocity, then the holding brake. (Before issue 6
-//     a faulted drive was torque off: the joint kept its speed.) The same brake holds whenever the
+//     fault reaction: a quick-stop ramp to zero velocity, then the holding brake (torque off would
+//     leave the joint at its speed). The same brake holds whenever the
 //     power stage is off (Not ready to switch on .. Switched on) if the drive has a fail-safe
 //     holding brake (brake_when_disabled), and in CST quick stop (the drive stops the joint itself).
 //   * SYNC loss. A drive in Operation enabled that has received a SYNC in Operation enabled and

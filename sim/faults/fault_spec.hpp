@@ -1,6 +1,6 @@
 #pragma once
 // A fault the simulator injects, on a schedule given in the scenario YAML (`faults:`), so that the
-// firmware's fault protection can be tested against the faults it must detect (issue 6).
+// firmware's fault protection can be tested against the faults it must detect.
 //
 // Times are relative to the start of the run (the executive's frame 0), so a schedule means the
 // same thing on the in-process virtual bus and over vcan. Host code (sim/ and tools/).

@@ -1,4 +1,4 @@
-# The singularity scenario with the 7-joint arm (issue 6): from arm7_reach's q0 the tool frame
+# The singularity scenario with the 7-joint arm: from arm7_reach's q0 the tool frame
 # moves, holding its orientation, 0.45 m along the line from joint 2 to joint 6 at q0 (the
 # shoulder-to-wrist direction), which stretches the arm to the edge of its workspace, where the
 # 6x7 GJM loses rank, and on ~30 mm past it. Gains, rates and drives as arm7_reach.

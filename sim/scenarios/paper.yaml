@@ -1,4 +1,4 @@
-# The paper scenario (issue 2, "The paper scenario"): the 3-link planar robot holding a 100 kg
+# The paper scenario: the 3-link planar robot holding a 100 kg
 # object moves the object's CoM (the point of interest, Sigma_E) in a straight line by
 # (-1.5, +1.5, 0) m in Sigma_I over 10 s with quintic time scaling, holding its orientation.
 # Torque input; `freefloat run --mode velocity` switches to velocity input (ideal drive).

@@ -1,4 +1,4 @@
-# The singularity scenario (issue 6): the paper's planar robot and gains, with a path that drives
+# The singularity scenario: the paper's planar robot and gains, with a path that drives
 # the arm through its stretched-out configuration, where the GJM J* (task rows v_x, v_y, w_z) is
 # singular. From q0 = (45, -90, 45) deg the object's CoM (Sigma_E) moves radially outward, along
 # +x of Sigma_I, by 1.5 m over 10 s, holding its orientation. Links 1 and 2 are fully stretched

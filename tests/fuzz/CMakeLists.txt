@@ -1,4 +1,4 @@
-# libFuzzer harnesses for every decoder and parser of hostile input (issue 6): CAN frames into the
+# libFuzzer harnesses for every decoder and parser of hostile input: CAN frames into the
 # CANopen master and into a drive emulator's NMT slave and SDO server, the CANopen codec, the
 # slcan (serial-line CAN) codec, the candump log reader, the scenario YAML and URDF loaders. Each
 # harness checks properties, not only that it does not crash (see the comment at the top of each

@@ -20,7 +20,7 @@ ff_add_test(NAME bus_schedule_tests LABELS integration
   SOURCES bus_schedule_test.cpp
   LIBS ff_runner)
 
-# The singularity claim (issue 6): the three runs are shared by the suite's cases, one process.
+# The singularity claim: the three runs are shared by the suite's cases, one process.
 ff_add_test(NAME singularity_tests LABELS integration WHOLE
   SOURCES singularity_test.cpp
   LIBS ff_description ff_singularity ff_json)
@@ -28,7 +28,7 @@ target_compile_definitions(singularity_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SO
   FF_SINGULARITY_EXE="$<TARGET_FILE:freefloat-singularity>")
 add_dependencies(singularity_tests freefloat-singularity)
 
-# Every injectable fault in both input modes on the virtual CAN bus (issue 6), one ctest case each.
+# Every injectable fault in both input modes on the virtual CAN bus, one ctest case each.
 ff_add_test(NAME fault_matrix_tests LABELS integration
   SOURCES fault_matrix_test.cpp
   LIBS ff_description ff_runner ff_json)

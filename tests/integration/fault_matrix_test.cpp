@@ -1,4 +1,4 @@
-// The fault matrix (issue 6): every fault the simulator can inject, in torque and in velocity input,
+// The fault matrix: every fault the simulator can inject, in torque and in velocity input,
 // on the in-process virtual CAN bus (CANopen master ↔ CiA 402 drive and navigation emulators), in
 // the paper scenario while the arm is moving. Each case asserts that the fault is detected within
 // its stated bound, that the reaction is the stated one (the safe state is reached and the joints

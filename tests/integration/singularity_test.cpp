@@ -1,4 +1,4 @@
-// The paper's singularity claim on sim/scenarios/singular.yaml (issue 6): the path drives the
+// The paper's singularity claim on sim/scenarios/singular.yaml: the path drives the
 // planar arm through its stretched-out configuration, where J* is singular, and on out of reach.
 //   - the transpose law (through the executive; velocity and torque input): its joint-velocity
 //     demand and torque stay bounded, well inside the drive's limit; its tracking error stays
@@ -167,7 +167,7 @@ TEST_F(Singularity, TheSummaryJsonHoldsEveryLaw) {
 
 // The 7-joint arm stretched to the edge of its workspace (6×7 J*, minimum-norm RMRC). Here the
 // claim holds relatively: the transpose law's self-motion near the singularity exceeds the drive's
-// velocity limit (issue 6's notes), but the baseline is far worse in demand and in error.
+// velocity limit (docs/notes/singularity.md), but the baseline is far worse in demand and in error.
 TEST(SingularityArm7, TheBaselineFailsFarWorseThanTheTransposeLaw) {
   description::Scenario s;
   std::string error;

@@ -572,7 +572,7 @@ TEST(CanMaster, DriveFaultInTheRunIsReportedWithinOneCycle) {
   for (std::size_t b = 0; b < 8; ++b) EXPECT_EQ(emcy->frame.data[b], expected[b]) << b;
   ASSERT_NE(tpdo1, nullptr);
   EXPECT_EQ(co::get_u16(&tpdo1->frame.data[4]), 0x0208);
-  // The faulted drive brakes (issue 6: no longer torque off): in CSV it demands velocity 0, so with
+  // The faulted drive brakes (not torque off): in CSV it demands velocity 0, so with
   // the others still in CSV the plant stays in the velocity kind with joint 1 held at rest.
   EXPECT_EQ(rig.plant_->last_kind(), sim::DriveKind::kVelocityIdeal);
   EXPECT_EQ(rig.plant_->last_command()(1), 0.0);
@@ -812,6 +812,41 @@ TEST(CanMaster, StartUpWalksDrivesInQuickStopActiveToOperationEnabled) {
                                           co::controlword::kSwitchOn, co::controlword::kEnableOperation}))
         << "joint " << i;
   }
+}
+
+// A heartbeat that a node sent before it handled the NMT start can reach the master after the
+// start: it still says Pre-operational. The node's PDOs and statuswords say it runs, so the master
+// does not take that heartbeat's state; a Pre-operational heartbeat after the node's first
+// Operational one is a node that left Operational.
+TEST(CanMaster, APreOperationalHeartbeatThatCrossedTheStartIsNotALossOfOperational) {
+  canopen::MasterConfig mc;
+  Rig rig(mc);
+  rig.plant_->boot(rig.t_);
+  for (int ms = 0; ms < kStartupLimitMs && rig.master_->phase() < canopen::MasterPhase::kEnable; ++ms, rig.t_ += kMs) {
+    rig.bus_.advance_to(rig.t_);
+    rig.master_->poll(rig.t_);
+    rig.bus_.deliver_all();
+    while (rig.plant_->poll(rig.t_)) {
+    }
+    rig.bus_.deliver_all();
+  }
+  ASSERT_EQ(rig.master_->phase(), canopen::MasterPhase::kEnable);
+  ASSERT_EQ(rig.tester_->send(co::encode_heartbeat(2, co::NmtState::kPreOperational)), hal::Status::kOk);
+  rig.bus_.deliver_all();
+  ASSERT_LT(rig.startup(false), kStartupLimitMs);
+  ASSERT_EQ(rig.master_->phase(), canopen::MasterPhase::kOperational);
+  std::array<hal::JointMeasurement, kJoints> m{};
+  for (int k = 0; k < 250; ++k) {
+    rig.cycle(std::array<double, kJoints>{0.0, 0.0, 0.0}, &m);
+    for (const auto& j : m) ASSERT_NE(j.health, JointHealth::kNotOperational) << "cycle " << k;
+  }
+  // Every node has reported Operational by now (heartbeats every 100 ms): a Pre-operational
+  // heartbeat is believed.
+  ASSERT_EQ(rig.tester_->send(co::encode_heartbeat(2, co::NmtState::kPreOperational)), hal::Status::kOk);
+  rig.bus_.deliver_all();
+  rig.cycle(std::array<double, kJoints>{0.0, 0.0, 0.0}, &m);
+  EXPECT_EQ(m[1].health, JointHealth::kNotOperational);
+  EXPECT_EQ(m[0].health, JointHealth::kOk);
 }
 
 }  // namespace

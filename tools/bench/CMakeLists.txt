@@ -1,4 +1,4 @@
-# Benchmarks (issue 4, "3. Benchmarks"): programs that print numbers, not timed tests. Built only when
+# Benchmarks: programs that print numbers, not timed tests. Built only when
 # their Debian packages are there (libbenchmark-dev, liborocos-kdl-dev, valgrind); tools/bench/run_all.sh
 # installs them and runs everything. Host code.
 find_package(benchmark QUIET)

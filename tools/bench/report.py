@@ -2,7 +2,7 @@
 """Writes docs/benchmarks.md from the outputs of tools/bench/run_all.sh (its --out directory).
 
 Every number in the page comes from that directory; nothing is typed in by hand. The goals are the
-ones of issue 4, each with MET or MISSED by how much.
+ones set for them, each with MET or MISSED by how much.
 """
 import argparse
 import glob
@@ -13,7 +13,7 @@ import re
 import subprocess
 import sys
 
-# Goals of issue 4.
+# The goals.
 OUTER_GOAL_NS = 5000.0
 INNER_GOAL_NS = 2000.0
 KDL_GOAL = 5.0
@@ -225,7 +225,7 @@ def main():
     jit = load_json(os.path.join(out, "jitter", "jitter.json"))
     jit_md = read(os.path.join(out, "jitter", "jitter.md"))
 
-    w("## Goals (issue 4)")
+    w("## Goals")
     w("")
     w("| goal | measured | verdict |")
     w("|---|---|---|")

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs every benchmark of the project and writes docs/benchmarks.md (issue 4, "3. Benchmarks"):
+# Runs every benchmark of the project and writes docs/benchmarks.md:
 #   microbench  freefloat-microbench: the model's pieces, whole outer and inner frames, the CANopen
 #               cycle (N = 3 and 7) and Orocos KDL side by side (N = 7), median of REPETITIONS runs;
 #   callgrind   instructions per call of each piece, per step over the whole paper run (both inputs:
@@ -147,5 +147,13 @@ stage report
 { date -u +%Y-%m-%dT%H:%M:%SZ; cat /proc/loadavg; } >"$out/end.txt"
 python3 "$here/report.py" --out "$out" --doc "$doc" --jitter-seconds "$jitter_s" --repetitions "$reps" \
   --min-time "$min_time"
+# The image's instructions per frame, from the processor-in-the-loop runs of the targets stage
+# (tools/targets/ci_targets.sh, or tools/targets/pil.sh by hand) when their outputs are there.
+pil=${FF_PIL_OUT:-$FF_ROOT/build/targets-out}
+if [ -f "$pil/pil-torque/pil.json" ] && [ -f "$pil/pil-velocity/pil.json" ]; then
+  python3 "$here/pil_section.py" "$pil/pil-torque" "$pil/pil-velocity" --insert "$doc"
+else
+  echo "no processor-in-the-loop runs in $pil (run tools/targets/ci_targets.sh first): section 6 not written"
+fi
 stage
 echo "wrote $doc"

@@ -35,7 +35,7 @@ target_compile_definitions(freefloat-sim PRIVATE FF_PROCESS_SIM)
 target_link_libraries(freefloat-sim PRIVATE ff_runner CLI11::CLI11 ff_warnings)
 add_dependencies(freefloat freefloat-fw freefloat-sim)
 
-# ---- Real time (issue 4) ----
+# ---- Real time ----
 # The firmware loop on the hal::rt runtime against the in-process simulator: freefloat-fw --bus
 # direct --realtime, and the jitter benchmark beside cyclictest.
 add_library(ff_rt_direct STATIC rt_direct.cpp)
@@ -51,7 +51,7 @@ target_compile_definitions(freefloat-jitter PRIVATE
   FF_JITTER_PLOT="${CMAKE_CURRENT_SOURCE_DIR}/jitter_plot.py")
 target_link_libraries(freefloat-jitter PRIVATE ff_rt_direct ff_json CLI11::CLI11 ff_warnings)
 
-# ---- The singularity claim (issue 6) ----
+# ---- The singularity claim ----
 # The transpose law (through the executive) beside the RMRC baseline (control::RmrcLaw) in the same
 # plant: freefloat-singularity SCENARIO --out DIR.
 add_library(ff_singularity STATIC singularity.cpp)

@@ -1,5 +1,5 @@
 #pragma once
-// The firmware loop in real time against the in-process simulator (issue 4): the executive at
+// The firmware loop in real time against the in-process simulator: the executive at
 // the scenario's minor-frame rate on the hal::rt runtime. Host code, shared by `freefloat-fw --bus
 // direct --realtime` and freefloat-jitter.
 //

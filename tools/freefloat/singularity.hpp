@@ -1,5 +1,5 @@
 #pragma once
-// The paper's singularity claim, side by side (issue 6): one scenario whose path goes through a
+// The paper's singularity claim, side by side: one scenario whose path goes through a
 // singular configuration of the GJM, run
 //   - with the project's transpose law (Eq. 2) through the firmware executive, velocity input
 //     (Eq. 5, ideal velocity drive) and, optionally, torque input, as `freefloat run --bus direct`;

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The singularity figure (issue 6) from a freefloat-singularity output directory.
+"""The singularity figure from a freefloat-singularity output directory.
 
     singularity.py DIR --out FIGURE.png
 

@@ -110,9 +110,13 @@ for target in $targets; do
         --json "$out/replay-$mode.json" | tee "$out/replay-$mode.txt" || fail "replay ($mode)"
     done
 
+    # The PIL runs are shortened in CI (FF_PIL_DURATION s of the 15 s paper run, default 4: the
+    # qemu UART hands the image one character per main-loop pass, and the full runs take 4-5 min
+    # each); the full runs are `tools/targets/pil.sh --mode M --out DIR`.
     stage "cortex-m7: PIL (qemu + freefloat-sim)"
     for mode in torque velocity; do
-      if FF_HOST_BUILD=$host_build bash tools/targets/pil.sh --mode "$mode" --out "$out/pil-$mode" >"$out/pil-$mode.txt" 2>&1; then
+      if FF_HOST_BUILD=$host_build bash tools/targets/pil.sh --mode "$mode" --duration "${FF_PIL_DURATION:-4}" \
+        --out "$out/pil-$mode" >"$out/pil-$mode.txt" 2>&1; then
         sed -n '/^| PIL/,$p' "$out/pil-$mode.txt"
       else
         grep -v '^(' "$out/pil-$mode.txt" | tail -40
@@ -123,6 +127,32 @@ for target in $targets; do
   aarch64 | s390x)
     stage "$target: build + tests (qemu-user)"
     bash tools/targets/cross_tests.sh "$target" || fail "$target tests"
+    if [[ $target == aarch64 ]]; then
+      # The aarch64 freefloat-fw (from a stored configuration, statically linked) under
+      # qemu-aarch64-static inside user-mode Linux, against the x86 freefloat-sim over vcan0, in
+      # lockstep: its log must equal the first FF_A64_DURATION s (default 3) of the host's
+      # virtual-bus run of the paper scenario, byte for byte.
+      stage "aarch64: in the loop over vcan0"
+      a64_fw=$root/build/aarch64/tools/freefloat/freefloat-fw
+      sim_exe=$(find "$host_build" -path '*tools/freefloat/freefloat-sim' -type f | head -1)
+      ff_exe=$(find "$host_build" -path '*tools/freefloat/freefloat' -type f | head -1)
+      for mode in torque velocity; do
+        "$ff_exe" config "$scenario" --mode "$mode" --out "$out/a64-$mode.cfg" >/dev/null || { fail "config ($mode)"; continue; }
+        [[ -f $out/run-$mode/log.csv ]] || "$ff_exe" run "$scenario" --mode "$mode" --bus virtual --out "$out/run-$mode" >/dev/null
+        if bash tools/targets/aarch64_loop.sh --fw "$a64_fw" --sim "$sim_exe" --scenario "$scenario" --mode "$mode" \
+          --config "$out/a64-$mode.cfg" --duration "${FF_A64_DURATION:-3}" --out "$out/a64-$mode" >"$out/a64-$mode.txt" 2>&1; then
+          rows=$(wc -l <"$out/a64-$mode/log.csv")
+          if head -n "$rows" "$out/run-$mode/log.csv" | cmp -s - "$out/a64-$mode/log.csv"; then
+            echo "aarch64 ($mode): log.csv ($rows rows) equal to the x86 virtual-bus run's, byte for byte"
+          else
+            fail "aarch64 ($mode): log.csv differs from the x86 run's: $(head -n "$rows" "$out/run-$mode/log.csv" | cmp - "$out/a64-$mode/log.csv")"
+          fi
+        else
+          tail -30 "$out/a64-$mode.txt"
+          fail "aarch64 in the loop ($mode)"
+        fi
+      done
+    fi
     ;;
   *)
     fail "unknown target $target"

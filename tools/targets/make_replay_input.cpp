@@ -1,5 +1,5 @@
 // ff-replay-input: turns a host CAN run (candump -L log of `freefloat run ... --bus virtual`) into
-// the replay input of the bare-metal image (tests/replay/replay_format.hpp), and replays it once on
+// the replay input of the bare-metal image (tools/targets/images/replay_format.hpp), and replays it once on
 // the host firmware first: the host must reproduce its own run frame for frame, which proves the
 // cut into cycles; the host's commands (doubles) go into the file for the target's tolerance report.
 //

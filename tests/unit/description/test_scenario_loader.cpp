@@ -272,7 +272,7 @@ TEST(ScenarioNames, ModeAndDriveRoundTrip) {
 }
 
 // ------------------------------------------------------------------------------------------------
-// faults: (issue 6)
+// faults:
 
 namespace {
 

@@ -211,7 +211,7 @@ TEST_F(BusPlantTest, CstDrivesFeedTheTorqueDrive) {
 
 
 // ------------------------------------------------------------------------------------------------
-// Fault injection (issue 6).
+// Fault injection.
 
 TEST_F(BusPlantTest, WithoutBusPlantFaultsNothingChangesByteForByte) {
   const Eigen::Vector3d cmd(0.01, -0.02, 0.03);

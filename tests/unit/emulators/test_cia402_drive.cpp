@@ -491,7 +491,7 @@ TEST_F(DriveTest, DefaultEventDrivenTpdoSendsTheStatuswordOnChange) {
   EXPECT_EQ(bytes(out[0]), (Bytes{0x31, 0x02}));
 }
 
-// ---------------------------------------------------------------- drive protection (issue 6)
+// ---------------------------------------------------------------- drive protection
 
 std::int32_t counts(double rad) {
   bool saturated = false;

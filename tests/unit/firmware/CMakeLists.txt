@@ -9,7 +9,7 @@ ff_add_test(NAME no_heap_tests LABELS unit
   LIBS ff_firmware ff_hal_sim)
 target_include_directories(no_heap_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 
-# The RMRC baseline (issue 6). Its own binary: it replaces the allocator.
+# The RMRC baseline. Its own binary: it replaces the allocator.
 ff_add_test(NAME rmrc_tests LABELS unit
   SOURCES rmrc_test.cpp
   LIBS ff_firmware)

@@ -3,7 +3,7 @@
 # (whose regions are the budgets: 256 KiB flash, 64 KiB static RAM, 16 KiB stack):
 #
 #   freefloat-replay.elf  (N = 3) the CANopen master and the executive on the recorded frames of a
-#                         host run (tests/replay/replay_engine.hpp); tools/targets/run_replay.py
+#                         host run (tools/targets/images/replay_engine.hpp); tools/targets/run_replay.py
 #   freefloat-fw.elf      (N = 3) the controller application (ff::app::Controller) on the UART,
 #                         speaking slcan to freefloat-sim: processor in the loop; tools/targets/pil.sh
 #   freefloat-fw-n7.elf   (N = 7) the same application for the 7-joint arm: linked and size-checked
@@ -17,7 +17,7 @@ function(ff_add_image name)
 endfunction()
 
 ff_add_image(freefloat-replay replay_main.cpp)
-target_include_directories(freefloat-replay PRIVATE ${PROJECT_SOURCE_DIR}/tests/replay)
+target_include_directories(freefloat-replay PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(freefloat-replay PRIVATE ff_firmware ff_canopen_protocol)
 
 ff_add_image(freefloat-fw fw_main.cpp)

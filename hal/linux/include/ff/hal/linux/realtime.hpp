@@ -1,5 +1,5 @@
 #pragma once
-// The real-time runtime on Linux (issue 4): a periodic task at absolute deadlines.
+// The real-time runtime on Linux: a periodic task at absolute deadlines.
 //
 // Set-up (RealtimeRuntime::setup, on the thread that will run the loop, before the loop):
 //   - SCHED_FIFO at RealtimeConfig::priority (sched_setscheduler on the calling thread);
