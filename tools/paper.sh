@@ -35,8 +35,8 @@ ff_stage figures
 # docs/figures/singularity{,_arm7}.png.
 ff_stage singularity
 sing_out=${FF_OUT_SINGULARITY:-$FF_ROOT/out/singularity}
-"$FF_BUILD/tools/freefloat/freefloat-singularity" "$FF_ROOT/sim/scenarios/singular.yaml" --out "$sing_out"
+"$FF_BUILD/tools/studies/freefloat-singularity" "$FF_ROOT/sim/scenarios/singular.yaml" --out "$sing_out"
 /usr/bin/python3 "$FF_ROOT/tools/plot/singularity.py" "$sing_out" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}/singularity.png"
-"$FF_BUILD/tools/freefloat/freefloat-singularity" "$FF_ROOT/sim/scenarios/arm7_singular.yaml" --out "$sing_out-arm7"
+"$FF_BUILD/tools/studies/freefloat-singularity" "$FF_ROOT/sim/scenarios/arm7_singular.yaml" --out "$sing_out-arm7"
 /usr/bin/python3 "$FF_ROOT/tools/plot/singularity.py" "$sing_out-arm7" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}/singularity_arm7.png"
 ff_stage

@@ -39,3 +39,11 @@ endif()
 target_link_libraries(freefloat-steps PRIVATE ff_runner ff_firmware ff_description ff_sim ff_hal_sim ff_warnings)
 # Bind every symbol at load time: no lazy binding in the first calls of step() to count.
 target_link_options(freefloat-steps PRIVATE LINKER:-z,now)
+
+# freefloat-jitter [--duration S] [--segments K] [--priority P] [--cpu C] [--scenario FILE] --out DIR:
+# the firmware loop on the real-time runtime (tools/freefloat/rt_direct.hpp) beside cyclictest.
+add_executable(freefloat-jitter jitter_bench.cpp)
+target_compile_definitions(freefloat-jitter PRIVATE
+  FF_DEFAULT_SCENARIO="${PROJECT_SOURCE_DIR}/sim/scenarios/paper.yaml"
+  FF_JITTER_PLOT="${CMAKE_CURRENT_SOURCE_DIR}/jitter_plot.py")
+target_link_libraries(freefloat-jitter PRIVATE ff_rt_direct ff_json CLI11::CLI11 ff_warnings)

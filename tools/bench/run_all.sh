@@ -127,7 +127,7 @@ else
 fi
 
 stage jitter
-jitter=$FF_BUILD/tools/freefloat/freefloat-jitter
+jitter=$FF_BUILD/tools/bench/freefloat-jitter
 if [ "$have_jitter_target" = 1 ] && [ -x "$jitter" ]; then
   "$jitter" --duration "$jitter_s" --out "$out/jitter" || echo "freefloat-jitter exited with $?" | tee "$out/jitter.failed"
   # The same with the simulator inline on the real-time thread (the old way), for comparison.

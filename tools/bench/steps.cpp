@@ -83,12 +83,20 @@ struct Run {
   std::uint64_t t1_ns = 0;
 };
 
+// The firmware as the direct run has it (the fault protection at its defaults: the benchmark times
+// the law, whatever the limits), initialised.
 template <int N>
-int record(const Run& r, const std::string& file) {
+std::unique_ptr<tools::DirectTransport<N>> make_direct(const Run& r) {
   app::ControllerConfig<N> config;
   config.executive = tools::executive_config(r.scenario, r.mode);
-  const auto direct = std::make_unique<tools::DirectTransport<N>>(model_params_or_die<N>(r.scenario.robot), config);
+  auto direct = std::make_unique<tools::DirectTransport<N>>(model_params_or_die<N>(r.scenario.robot), config);
   if (direct->init() != executive::ExecutiveStatus::kOk) die("the executive refused the scenario's configuration");
+  return direct;
+}
+
+template <int N>
+int record(const Run& r, const std::string& file) {
+  const auto direct = make_direct<N>(r);
   hal::sim::LockstepPort& port = direct->port();
   const executive::Executive<N>& exec = direct->executive();
   const std::unique_ptr<sim::Plant> plant = tools::make_plant(r.scenario, r.mode, r.scenario.drives.velocity_drive);
@@ -144,10 +152,7 @@ int replay(const Run& r, const std::string& file) {
   std::fclose(in);
   if (!ok) die(file + ": truncated");
 
-  app::ControllerConfig<N> config;
-  config.executive = tools::executive_config(r.scenario, r.mode);
-  const auto direct = std::make_unique<tools::DirectTransport<N>>(model_params_or_die<N>(r.scenario.robot), config);
-  if (direct->init() != executive::ExecutiveStatus::kOk) die("the executive refused the scenario's configuration");
+  const auto direct = make_direct<N>(r);
   hal::sim::LockstepPort& port = direct->port();
   const executive::Executive<N>& exec = direct->executive();
   const bool under_valgrind = RUNNING_ON_VALGRIND != 0;

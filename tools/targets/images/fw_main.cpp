@@ -37,6 +37,7 @@
 #include "ff/hal/baremetal/cmsdk_timer.hpp"
 #include "ff/hal/baremetal/cmsdk_uart.hpp"
 #include "ff/hal/baremetal/semihosting.hpp"
+#include "image_io.hpp"
 #include "ff/hal/baremetal/uart_slcan_port.hpp"
 #include "fault/fault.hpp"
 
@@ -51,6 +52,8 @@ extern "C" std::uint32_t __stack_limit, __stack_top;
 
 namespace {
 
+using ff::images::print;
+
 constexpr int kJoints = FF_IMAGE_JOINTS;
 constexpr std::uint32_t kStackPaint = 0xA5A5A5A5u;
 constexpr std::uint64_t kMs = 1'000'000;
@@ -62,47 +65,7 @@ constexpr std::uint32_t kUartBaudDiv = 16;
 // timeouts are shorter; this bounds a master that keeps waiting).
 constexpr std::uint64_t kStartupLimitNs = 10'000 * kMs;
 
-void print(const char* fmt, auto... args) {
-  char line[240];
-  const int n = std::snprintf(line, sizeof line, fmt, args...);
-  if (n > 0) sh::write(line, static_cast<std::size_t>(n) < sizeof line ? static_cast<std::size_t>(n) : sizeof line - 1);
-}
 
-// The stored configuration through semihosting, read in blocks.
-class SemihostFile final : public ff::app::ByteSource {
- public:
-  bool open(const char* path) {
-    handle_ = sh::open_read(path);
-    return handle_ >= 0;
-  }
-  bool read(void* out, std::size_t size) override {
-    auto* p = static_cast<std::uint8_t*>(out);
-    while (size > 0) {
-      if (pos_ == len_) {
-        const long n = sh::read(handle_, buffer_, sizeof buffer_);
-        if (n <= 0) return false;
-        len_ = static_cast<std::size_t>(n);
-        pos_ = 0;
-      }
-      std::size_t k = len_ - pos_;
-      if (k > size) k = size;
-      std::memcpy(p, buffer_ + pos_, k);
-      pos_ += k;
-      p += k;
-      size -= k;
-    }
-    return true;
-  }
-  void close() {
-    if (handle_ >= 0) sh::close(handle_);
-    handle_ = -1;
-  }
-
- private:
-  int handle_ = -1;
-  std::uint8_t buffer_[512];
-  std::size_t len_ = 0, pos_ = 0;
-};
 
 struct TimingStats {
   std::uint64_t count = 0, sum = 0;
@@ -156,7 +119,7 @@ int split_words(char* line, const char* (&words)[kMaxWords]) {
 
 // Static storage without static constructors or destructors: constructed in place once.
 alignas(ff::app::Controller<kJoints>) std::uint8_t controller_storage[sizeof(ff::app::Controller<kJoints>)];
-SemihostFile config_file;
+ff::images::SemihostFile<512> config_file;
 ff::app::ControllerConfig<kJoints> config;
 ff::model::ModelParams<kJoints> params;
 bm::CmsdkTimer timer(bm::board::kTimer0Base, bm::board::kSysclkHz);

@@ -14,6 +14,7 @@
 #include "ff/hal/baremetal/board.hpp"
 #include "ff/hal/baremetal/cmsdk_timer.hpp"
 #include "ff/hal/baremetal/semihosting.hpp"
+#include "image_io.hpp"
 #include "replay_engine.hpp"
 
 namespace sh = ff::hal::baremetal::semihosting;
@@ -24,46 +25,12 @@ extern "C" std::uint32_t __stack_limit, __stack_top;
 
 namespace {
 
+using ff::images::print;
+
 constexpr int kJoints = 3;
 constexpr std::uint32_t kStackPaint = 0xA5A5A5A5u;
 
-void print(const char* fmt, auto... args) {
-  char line[200];
-  const int n = std::snprintf(line, sizeof line, fmt, args...);
-  if (n > 0) sh::write(line, static_cast<std::size_t>(n) < sizeof line ? static_cast<std::size_t>(n) : sizeof line - 1);
-}
 
-// The input file through semihosting, read in blocks.
-class SemihostFile final : public rp::ByteSource {
- public:
-  bool open(const char* path) {
-    handle_ = sh::open_read(path);
-    return handle_ >= 0;
-  }
-  bool read(void* out, std::size_t size) override {
-    auto* p = static_cast<std::uint8_t*>(out);
-    while (size > 0) {
-      if (pos_ == len_) {
-        const long n = sh::read(handle_, buffer_, sizeof buffer_);
-        if (n <= 0) return false;
-        len_ = static_cast<std::size_t>(n);
-        pos_ = 0;
-      }
-      std::size_t k = len_ - pos_;
-      if (k > size) k = size;
-      std::memcpy(p, buffer_ + pos_, k);
-      pos_ += k;
-      p += k;
-      size -= k;
-    }
-    return true;
-  }
-
- private:
-  int handle_ = -1;
-  std::uint8_t buffer_[4096];
-  std::size_t len_ = 0, pos_ = 0;
-};
 
 class TimerSource final : public rp::StepTimer {
  public:
@@ -76,7 +43,7 @@ class TimerSource final : public rp::StepTimer {
 
 // Static storage without static constructors or destructors: constructed in place once.
 alignas(rp::Replay<kJoints>) std::uint8_t replay_storage[sizeof(rp::Replay<kJoints>)];
-SemihostFile input;
+ff::images::SemihostFile<4096> input;
 ff::model::ModelParams<kJoints> params;
 rp::Setup<kJoints> setup;
 
