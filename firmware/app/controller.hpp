@@ -107,7 +107,6 @@ class Controller {
   [[nodiscard]] bool running() const { return running_; }
   [[nodiscard]] std::uint32_t warmup_cycles() const { return warmup_cycles_; }
   [[nodiscard]] const executive::Executive<N>& executive() const { return executive_; }
-  [[nodiscard]] const model::Model<N>& model() const { return model_; }
   // On a bus only.
   [[nodiscard]] const canopen::CanopenMaster<N>& master() const { return *master_; }
 
