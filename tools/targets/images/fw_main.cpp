@@ -48,14 +48,13 @@
 namespace sh = ff::hal::baremetal::semihosting;
 namespace bm = ff::hal::baremetal;
 
-extern "C" std::uint32_t __stack_limit, __stack_top;
-
 namespace {
 
+using ff::images::paint_stack;
 using ff::images::print;
+using ff::images::stack_used_bytes;
 
 constexpr int kJoints = FF_IMAGE_JOINTS;
-constexpr std::uint32_t kStackPaint = 0xA5A5A5A5u;
 constexpr std::uint64_t kMs = 1'000'000;
 constexpr int kExitOk = 0, kExitRunFailed = 1, kExitBadInput = 2;
 // UART0 at PCLK / 16 (1.5625 Mbaud on the MPS2's 25 MHz): the fastest the CMSDK UART allows, above
@@ -127,18 +126,6 @@ bm::TimerClock timer_clock(timer);
 bm::CmsdkUart uart(bm::board::kUart0Base);
 bm::UartSlcanPort port(uart, &timer_clock);
 char cmdline[256] = {};
-
-// Fills the unused stack with a pattern; the high-water mark is where it stops.
-__attribute__((noinline)) void paint_stack() {
-  std::uint32_t* p = &__stack_limit;
-  auto* sp = static_cast<std::uint32_t*>(__builtin_frame_address(0)) - 64;
-  while (p < sp) *p++ = kStackPaint;
-}
-std::uint32_t stack_used_bytes() {
-  const std::uint32_t* p = &__stack_limit;
-  while (*p == kStackPaint) ++p;
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(&__stack_top) - reinterpret_cast<std::uintptr_t>(p));
-}
 
 // Polls the UART until a complete line is waiting or `timeout_ns` of timer time has passed. Between
 // polls that found nothing it spins a little without touching a peripheral: under qemu every UART

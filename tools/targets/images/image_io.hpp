@@ -11,7 +11,25 @@
 #include "app/byte_reader.hpp"
 #include "ff/hal/baremetal/semihosting.hpp"
 
+// The stack's bounds, from the linker script (hal/baremetal/mps2_an500.ld).
+extern "C" std::uint32_t __stack_limit, __stack_top;  // NOLINT(bugprone-reserved-identifier): the linker's names
+
 namespace ff::images {
+
+inline constexpr std::uint32_t kStackPaint = 0xA5A5A5A5u;
+
+// Fills the unused stack with a pattern; the high-water mark is where it stops.
+__attribute__((noinline)) inline void paint_stack() {
+  std::uint32_t* p = &__stack_limit;
+  auto* sp = static_cast<std::uint32_t*>(__builtin_frame_address(0)) - 64;
+  while (p < sp) *p++ = kStackPaint;
+}
+// Bytes of stack used since paint_stack(): from the top down to the first untouched word.
+inline std::uint32_t stack_used_bytes() {
+  const std::uint32_t* p = &__stack_limit;
+  while (*p == kStackPaint) ++p;
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(&__stack_top) - reinterpret_cast<std::uintptr_t>(p));
+}
 
 // printf to the host's console, one line of at most kMax characters (longer ones are cut).
 template <typename... Args>

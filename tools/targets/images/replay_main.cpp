@@ -21,14 +21,14 @@ namespace sh = ff::hal::baremetal::semihosting;
 namespace bm = ff::hal::baremetal;
 namespace rp = ff::replay;
 
-extern "C" std::uint32_t __stack_limit, __stack_top;
 
 namespace {
 
+using ff::images::paint_stack;
 using ff::images::print;
+using ff::images::stack_used_bytes;
 
 constexpr int kJoints = 3;
-constexpr std::uint32_t kStackPaint = 0xA5A5A5A5u;
 
 
 
@@ -46,18 +46,6 @@ alignas(rp::Replay<kJoints>) std::uint8_t replay_storage[sizeof(rp::Replay<kJoin
 ff::images::SemihostFile<4096> input;
 ff::model::ModelParams<kJoints> params;
 rp::Setup<kJoints> setup;
-
-// Fills the unused stack with a pattern; the high-water mark is where it stops.
-__attribute__((noinline)) void paint_stack() {
-  std::uint32_t* p = &__stack_limit;
-  auto* sp = static_cast<std::uint32_t*>(__builtin_frame_address(0)) - 64;
-  while (p < sp) *p++ = kStackPaint;
-}
-std::uint32_t stack_used_bytes() {
-  const std::uint32_t* p = &__stack_limit;
-  while (*p == kStackPaint) ++p;
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(&__stack_top) - reinterpret_cast<std::uintptr_t>(p));
-}
 
 void print_timing(const char* what, const rp::TimingStats& s, std::uint32_t ns_per_tick) {
   if (s.count == 0) return;
