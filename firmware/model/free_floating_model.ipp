@@ -1,7 +1,7 @@
 // Definitions of Model<N>; included only by free_floating_model.cpp, which instantiates them for the
 // configured joint counts under the firmware rules (no exceptions, no RTTI, EIGEN_NO_MALLOC).
 //
-// Written for speed (issue 4): the joint rotations use one sin/cos pair (model/sin_cos.hpp) and
+// Written for speed: the joint rotations use one sin/cos pair (model/sin_cos.hpp) and
 // what the constructor precomputed of each joint (coordinate axes turn two columns, no 3×3 product
 // for the usual joint placements), every inertia is symmetric (6 unique entries), and the passes
 // keep their running quantities in locals, written to Data once.

@@ -38,6 +38,7 @@
 #include "ff/hal/baremetal/cmsdk_uart.hpp"
 #include "ff/hal/baremetal/semihosting.hpp"
 #include "image_io.hpp"
+#include "timing_stats.hpp"
 #include "ff/hal/baremetal/uart_slcan_port.hpp"
 #include "fault/fault.hpp"
 
@@ -65,17 +66,7 @@ constexpr std::uint32_t kUartBaudDiv = 16;
 constexpr std::uint64_t kStartupLimitNs = 10'000 * kMs;
 
 
-
-struct TimingStats {
-  std::uint64_t count = 0, sum = 0;
-  std::uint32_t max = 0, min = 0xFFFFFFFFu;
-  void add(std::uint32_t t) {
-    ++count;
-    sum += t;
-    if (t > max) max = t;
-    if (t < min) min = t;
-  }
-};
+using ff::images::TimingStats;
 
 // A non-negative decimal number ("15", "2.5"); false if `s` is not one.
 bool parse_seconds(const char* s, double& out) {

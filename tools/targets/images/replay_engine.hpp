@@ -27,6 +27,7 @@
 #include "ff/hal/clock.hpp"
 #include "model/free_floating_model.hpp"
 #include "replay_format.hpp"
+#include "timing_stats.hpp"
 
 namespace ff::replay {
 
@@ -145,16 +146,7 @@ class StepTimer {
   ~StepTimer() = default;
 };
 
-struct TimingStats {
-  std::uint64_t count = 0, sum = 0;
-  std::uint32_t max = 0, min = 0xFFFFFFFFu;
-  void add(std::uint32_t t) {
-    ++count;
-    sum += t;
-    if (t > max) max = t;
-    if (t < min) min = t;
-  }
-};
+using images::TimingStats;
 
 struct Mismatch {
   std::uint32_t record = 0;
