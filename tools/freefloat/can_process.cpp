@@ -19,33 +19,27 @@
 namespace ff::tools {
 
 template <int N>
-int firmware_from_scenario(const description::Scenario& scenario, const CanProcessOptions& o) {
+int firmware_from_scenario(const description::Scenario& scenario, description::Mode mode, description::VelocityDrive drive,
+                           FirmwareRunOptions f) {
   model::ModelParams<N> params;
   std::string error;
   if (!description::to_model_params<N>(scenario.robot, params, error)) {
     std::fprintf(stderr, "freefloat-fw: error: %s\n", error.c_str());
     return kExitBadInput;
   }
-  FirmwareRunOptions f;
-  f.interface_name = o.interface_name;
   f.label = scenario.name;
-  f.candump = o.candump;
-  f.telemetry_dir = o.telemetry_dir;
-  f.realtime = o.realtime;
-  f.priority = o.priority;
-  f.cpu = o.cpu;
-  f.timing_dir = o.fw_out_dir;
-  f.duration_s = o.duration_s > 0.0 ? o.duration_s : scenario.duration;
-  f.timeout_s = o.timeout_s;
+  if (f.duration_s <= 0.0) f.duration_s = scenario.duration;
   f.faults_injected = !scenario.faults.empty();
   for (const sim::FaultSpec& fs : scenario.faults)
     if (f.first_fault_s < 0.0 || fs.at_s < f.first_fault_s) f.first_fault_s = fs.at_s;
-  return run_firmware_can<N>(params, controller_config<N>(scenario, o.mode, o.drive), f);
+  return run_firmware_can<N>(params, controller_config<N>(scenario, mode, drive), f);
 }
 
-int run_firmware_process(const description::Scenario& scenario, const CanProcessOptions& options) {
+int run_firmware_process(const description::Scenario& scenario, description::Mode mode, description::VelocityDrive drive,
+                         const FirmwareRunOptions& options) {
   int code = kExitBadInput;
-  if (!with_joint_count(scenario.robot.joints.size(), [&](auto n) { code = firmware_from_scenario<n()>(scenario, options); })) {
+  if (!with_joint_count(scenario.robot.joints.size(),
+                        [&](auto n) { code = firmware_from_scenario<n()>(scenario, mode, drive, options); })) {
     std::fprintf(stderr, "freefloat-fw: error: %s: %zu joints; %s\n", scenario.robot.source_file.c_str(),
                  scenario.robot.joints.size(), supported_joint_counts().c_str());
   }

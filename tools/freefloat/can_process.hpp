@@ -12,6 +12,7 @@
 #include <string>
 
 #include "description/scenario.hpp"
+#include "fw_process.hpp"
 
 namespace ff::tools {
 
@@ -19,22 +20,18 @@ struct CanProcessOptions {
   description::Mode mode = description::Mode::kTorque;
   description::VelocityDrive drive = description::VelocityDrive::kIdeal;
   std::string interface_name = "vcan0";
-  std::string out_dir;        // simulator: log.csv, skeleton.csv, summary.json
-  std::string candump;        // firmware: every frame it sends and receives, candump -L format
-  std::string telemetry_dir;  // firmware: telemetry.csv, events.csv, fault_summary.json (empty: none)
-  bool realtime = false;
-  // firmware, real time (hal::rt runtime): SCHED_FIFO priority (0: SCHED_OTHER), CPU (-1: any),
-  // and where its timing summary.json goes (empty: printed only)
-  int priority = 80;
-  int cpu = -1;
-  std::string fw_out_dir;
-  double duration_s = 0.0;    // firmware: frames to run, in s (0: the scenario's duration)
+  std::string out_dir;        // simulator: log.csv, skeleton.csv, summary.json (the launcher: also telemetry)
+  std::string candump;        // every frame sent and received, candump -L format
+  bool realtime = false;      // the launcher: freefloat-fw --realtime
   int timeout_s = 20;         // no frame for this long (wall time): stop with an error
   int ready_fd = -1;          // simulator: write "ready\n" here once its socket is open
 };
 
 // Both return the process exit code (0 ok, 1 run failed, 2 bad input) and print errors to stderr.
-int run_firmware_process(const description::Scenario& scenario, const CanProcessOptions& options);
+// freefloat-fw from a scenario: the controller configured from it (`options.duration_s` 0: the
+// scenario's duration), on SocketCAN (fw_process.hpp).
+int run_firmware_process(const description::Scenario& scenario, description::Mode mode, description::VelocityDrive drive,
+                         const FirmwareRunOptions& options);
 int run_simulator_process(const description::Scenario& scenario, const CanProcessOptions& options);
 
 // Starts freefloat-sim, waits until it is listening, starts freefloat-fw, waits for both.

@@ -179,18 +179,7 @@ int main(int argc, char** argv) {
     d.loop.link.priority = plant_priority;
     return ff::tools::run_firmware_direct_realtime(scenario, d);
   }
-  ff::tools::CanProcessOptions c;
-  c.mode = m;
-  c.drive = dr;
-  c.interface_name = o.interface_name;
-  c.candump = o.candump;
-  c.telemetry_dir = o.telemetry_dir;
-  c.realtime = o.realtime;
-  c.priority = o.priority;
-  c.cpu = o.cpu;
-  c.fw_out_dir = fw_out;
-  c.duration_s = duration;
-  c.timeout_s = o.timeout_s;
-  return ff::tools::run_firmware_process(scenario, c);
+  o.duration_s = duration;
+  return ff::tools::run_firmware_process(scenario, m, dr, o);
 #endif
 }
