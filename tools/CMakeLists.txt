@@ -1,5 +1,6 @@
 add_subdirectory(realtime)
 add_subdirectory(description)
+add_subdirectory(run)
 add_subdirectory(freefloat)
 add_subdirectory(studies)
 add_subdirectory(bench)

@@ -1,8 +1,8 @@
-#include "app/controller.hpp"
+#include "ff/firmware/app/controller.hpp"
 
 #include <cstdio>
 
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::app {
 

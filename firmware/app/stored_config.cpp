@@ -1,11 +1,11 @@
-#include "app/stored_config.hpp"
+#include "ff/firmware/app/stored_config.hpp"
 
 #include <cmath>
 #include <cstring>
 
 #include <Eigen/LU>
 
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::app {
 

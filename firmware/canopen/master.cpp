@@ -1,9 +1,9 @@
-#include "canopen/master.hpp"
+#include "ff/firmware/canopen/master.hpp"
 
 #include <cmath>
 #include <cstdio>
 
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::canopen {
 

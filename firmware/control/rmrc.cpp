@@ -1,4 +1,4 @@
-#include "control/rmrc.hpp"
+#include "ff/firmware/control/rmrc.hpp"
 
 #include <cmath>
 #include <limits>
@@ -6,8 +6,8 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
-#include "control/tracking_law.hpp"
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/control/tracking_law.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::control {
 

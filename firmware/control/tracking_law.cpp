@@ -1,8 +1,8 @@
-#include "control/tracking_law.hpp"
+#include "ff/firmware/control/tracking_law.hpp"
 
 #include <Eigen/Geometry>
 
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::control {
 

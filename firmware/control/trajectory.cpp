@@ -1,4 +1,4 @@
-#include "control/trajectory.hpp"
+#include "ff/firmware/control/trajectory.hpp"
 
 #include <Eigen/Geometry>
 

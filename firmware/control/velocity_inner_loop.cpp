@@ -1,6 +1,6 @@
-#include "control/velocity_inner_loop.hpp"
+#include "ff/firmware/control/velocity_inner_loop.hpp"
 
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::control {
 

@@ -1,10 +1,10 @@
-#include "executive/executive.hpp"
+#include "ff/firmware/executive/executive.hpp"
 
 #include <cmath>
 
 #include <Eigen/Geometry>
 
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::executive {
 

@@ -1,4 +1,4 @@
-#include "fault/fault.hpp"
+#include "ff/firmware/fault/fault.hpp"
 
 namespace ff::fault {
 

@@ -1,9 +1,9 @@
-#include "fault/fault_monitor.hpp"
+#include "ff/firmware/fault/fault_monitor.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::fault {
 

@@ -1,7 +1,7 @@
 // Instantiates the model for the configured joint counts under the firmware rules.
-#include "model/free_floating_model.ipp"
+#include "free_floating_model.ipp"
 
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 
 namespace ff::model {
 

@@ -9,8 +9,8 @@
 
 #include <Eigen/Geometry>
 
-#include "model/free_floating_model.hpp"
-#include "model/sin_cos.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
+#include "ff/firmware/model/sin_cos.hpp"
 
 namespace ff::model {
 

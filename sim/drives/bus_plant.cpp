@@ -1,4 +1,4 @@
-#include "drives/bus_plant.hpp"
+#include "ff/sim/drives/bus_plant.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "drives/canopen_slave.hpp"
+#include "ff/sim/drives/canopen_slave.hpp"
 
 namespace ff::sim {
 

@@ -1,4 +1,4 @@
-#include "drives/cia402_drive.hpp"
+#include "ff/sim/drives/cia402_drive.hpp"
 
 #include <cmath>
 #include <cstring>

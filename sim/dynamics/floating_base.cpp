@@ -5,7 +5,7 @@
 // spatial velocity of a body in its coordinates is [omega; v_O], where v_O is the velocity of the
 // body point at the frame origin; for the base this is [R^T w; R^T v] with (v, w) the PlantState
 // base twist and R the base attitude.
-#include "floating_base.hpp"
+#include "ff/sim/dynamics/floating_base.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -16,7 +16,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
-#include "spatial.hpp"
+#include "ff/sim/dynamics/spatial.hpp"
 
 namespace ff::sim {
 

@@ -1,5 +1,5 @@
 // The plant: fixed-step RK4 of the floating-base dynamics, with the joint drive models.
-#include "plant.hpp"
+#include "ff/sim/dynamics/plant.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "faults/fault_spec.hpp"
+#include "ff/sim/faults/fault_spec.hpp"
 
 #include <array>
 #include <cmath>

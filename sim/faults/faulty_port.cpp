@@ -1,4 +1,4 @@
-#include "faults/faulty_port.hpp"
+#include "ff/sim/faults/faulty_port.hpp"
 
 #include <algorithm>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "sensors/navigation_sensor.hpp"
+#include "ff/sim/sensors/navigation_sensor.hpp"
 
 #include <cmath>
 

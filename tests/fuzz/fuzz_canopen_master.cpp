@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "canopen/master.hpp"
+#include "ff/firmware/canopen/master.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 #include "fuzz_common.hpp"

@@ -19,7 +19,7 @@
 #include <optional>
 #include <vector>
 
-#include "drives/cia402_drive.hpp"
+#include "ff/sim/drives/cia402_drive.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 #include "fuzz_common.hpp"
 

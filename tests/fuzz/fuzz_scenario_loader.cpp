@@ -8,7 +8,7 @@
 #include <cmath>
 #include <string>
 
-#include "description/scenario.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "fuzz_common.hpp"
 
 namespace d = ff::description;

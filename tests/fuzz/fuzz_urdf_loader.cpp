@@ -9,7 +9,7 @@
 #include <cmath>
 #include <string>
 
-#include "description/robot_description.hpp"
+#include "ff/tools/description/robot_description.hpp"
 #include "fuzz_common.hpp"
 
 namespace d = ff::description;

@@ -39,3 +39,12 @@ target_compile_definitions(fault_matrix_tests PRIVATE FF_SOURCE_DIR="${PROJECT_S
 add_test(NAME paper_logs_unchanged
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/ci/paper_logs.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paper-logs)
 set_tests_properties(paper_logs_unchanged PROPERTIES LABELS integration)
+
+# Who may include and link whom (tools/ci/house_check.py): the tree passes, and a fixture tree with
+# one violation of each kind is caught (three violations, exit 1).
+add_test(NAME house_boundaries COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/house_check.py ${PROJECT_SOURCE_DIR})
+add_test(NAME house_boundaries_catch_violations
+  COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/house_check.py ${PROJECT_SOURCE_DIR}/tests/data/house_bad)
+set_tests_properties(house_boundaries_catch_violations PROPERTIES
+  PASS_REGULAR_EXPRESSION "house_check: 2 sources, 3 violations")
+set_tests_properties(house_boundaries house_boundaries_catch_violations PROPERTIES LABELS unit)

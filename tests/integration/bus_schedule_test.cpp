@@ -2,7 +2,7 @@
 // CAN at 1 Mbit/s, worst-case stuffing: a frame of s bytes takes 55 + 10 s bit times).
 #include <gtest/gtest.h>
 
-#include "bus_schedule.hpp"
+#include "ff/tools/run/bus_schedule.hpp"
 
 namespace ff::tools {
 namespace {

@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include "robots.hpp"
-#include "runner.hpp"
-#include "summary_json.hpp"
+#include "ff/tools/run/runner.hpp"
+#include "ff/tools/run/summary_json.hpp"
 
 namespace ff {
 namespace {

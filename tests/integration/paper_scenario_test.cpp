@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "robots.hpp"
-#include "runner.hpp"
+#include "ff/tools/run/runner.hpp"
 
 namespace ff {
 namespace {

@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "description/converters.hpp"
-#include "description/robot_description.hpp"
-#include "description/scenario.hpp"
+#include "ff/tools/description/converters.hpp"
+#include "ff/tools/description/robot_description.hpp"
+#include "ff/tools/description/scenario.hpp"
 
 namespace ff::test {
 

@@ -23,8 +23,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "description/scenario.hpp"
-#include "singularity.hpp"
+#include "ff/tools/description/scenario.hpp"
+#include "ff/tools/studies/singularity.hpp"
 
 namespace ff::tools {
 namespace {

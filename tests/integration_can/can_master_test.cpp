@@ -1,6 +1,6 @@
 // The CANopen master (firmware/canopen) against the CiA 402 drive and navigation emulators
 // (sim/drives) on the in-process virtual CAN bus, in lockstep, as `freefloat run --bus virtual`
-// runs them (tools/freefloat/bus_run.cpp), but with a fixture of its own: boot, configure, enable,
+// runs them (tools/run/bus_run.cpp), but with a fixture of its own: boot, configure, enable,
 // run, disable and stop in CSV and CST; an SDO abort and a drive that never boots at start-up; a
 // drive fault in the run; the in-cycle timeline of the bus model; the CiA 402 walk back to
 // Operation enabled from Fault and Quick stop active, at start-up and in the run.
@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "canopen/master.hpp"
-#include "drives/bus_plant.hpp"
+#include "ff/firmware/canopen/master.hpp"
+#include "ff/sim/drives/bus_plant.hpp"
 #include "ff/hal/canopen/can_timing.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/canopen/protocol.hpp"

@@ -3,7 +3,7 @@
 // for the firmware's unit tests.
 #include <Eigen/Core>
 
-#include "executive/executive.hpp"
+#include "ff/firmware/executive/executive.hpp"
 
 namespace ff::test {
 

@@ -4,7 +4,7 @@
 
 #include <Eigen/Geometry>
 
-#include "model/model_params.hpp"
+#include "ff/firmware/model/model_params.hpp"
 
 namespace ff::test {
 

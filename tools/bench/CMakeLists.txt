@@ -41,7 +41,7 @@ target_link_libraries(freefloat-steps PRIVATE ff_runner ff_firmware ff_descripti
 target_link_options(freefloat-steps PRIVATE LINKER:-z,now)
 
 # freefloat-jitter [--duration S] [--segments K] [--priority P] [--cpu C] [--scenario FILE] --out DIR:
-# the firmware loop on the real-time runtime (tools/freefloat/rt_direct.hpp) beside cyclictest.
+# the firmware loop on the real-time runtime (tools/run/rt_direct.hpp) beside cyclictest.
 add_executable(freefloat-jitter jitter_bench.cpp)
 target_compile_definitions(freefloat-jitter PRIVATE
   FF_DEFAULT_SCENARIO="${PROJECT_SOURCE_DIR}/sim/scenarios/paper.yaml"

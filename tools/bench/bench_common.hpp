@@ -19,10 +19,10 @@
 
 #include <Eigen/Geometry>
 
-#include "description/converters.hpp"
-#include "description/scenario.hpp"
+#include "ff/tools/description/converters.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
-#include "model/free_floating_model.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
 
 namespace ff::bench {
 

@@ -11,7 +11,7 @@
 
 #include "bench_common.hpp"
 #include "bench_registry.hpp"
-#include "canopen/master.hpp"
+#include "ff/firmware/canopen/master.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 

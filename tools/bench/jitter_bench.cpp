@@ -47,10 +47,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "description/scenario.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "ff/hal/linux/realtime.hpp"
 #include "ff/tools/realtime/cycle_stats.hpp"
-#include "rt_direct.hpp"
+#include "ff/tools/run/rt_direct.hpp"
 
 namespace hrt = ff::hal::rt;    // the runtime (a port)
 namespace rt = ff::tools::rt;   // its statistics, timing report and plant link

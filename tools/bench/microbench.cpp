@@ -24,10 +24,10 @@
 
 #include "bench_common.hpp"
 #include "bench_registry.hpp"
-#include "executive/executive.hpp"
-#include "model/sin_cos.hpp"
-#include "direct_transport.hpp"
-#include "setup.hpp"
+#include "ff/firmware/executive/executive.hpp"
+#include "ff/firmware/model/sin_cos.hpp"
+#include "ff/tools/run/direct_transport.hpp"
+#include "ff/tools/run/setup.hpp"
 
 namespace ff::bench {
 namespace {

@@ -23,10 +23,10 @@
 #include <vector>
 
 #include "bench_common.hpp"
-#include "dynamics/plant.hpp"
-#include "executive/executive.hpp"
-#include "direct_transport.hpp"
-#include "setup.hpp"
+#include "ff/sim/dynamics/plant.hpp"
+#include "ff/firmware/executive/executive.hpp"
+#include "ff/tools/run/direct_transport.hpp"
+#include "ff/tools/run/setup.hpp"
 
 namespace ff::bench {
 namespace {

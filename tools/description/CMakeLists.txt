@@ -1,6 +1,7 @@
 # ff_description: robot descriptions (URDF) and scenarios (YAML), and their conversion to the
 # firmware's and the simulator's plain parameter structs. Host only. It uses firmware/ and sim/
-# headers that are plain structs, and links neither library.
+# headers that are plain structs (ff_firmware_params, and sim/dynamics/include for plant_model.hpp),
+# and links neither core library.
 find_package(urdfdom REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
@@ -10,12 +11,11 @@ add_library(ff_description STATIC
   converters.cpp
 )
 target_include_directories(ff_description PUBLIC
-  ${PROJECT_SOURCE_DIR}/tools
-  ${PROJECT_SOURCE_DIR}/firmware
-  ${PROJECT_SOURCE_DIR}/sim
+  ${CMAKE_CURRENT_SOURCE_DIR}/include
+  ${PROJECT_SOURCE_DIR}/sim/dynamics/include
 )
 # urdfdom's exported targets carry its include dirs, tinyxml and console_bridge.
 target_link_libraries(ff_description
-  PUBLIC Eigen3::Eigen ff_sim_faults
+  PUBLIC Eigen3::Eigen ff_firmware_params ff_sim_faults
   PRIVATE urdfdom::urdfdom_model yaml-cpp ff_warnings
 )

@@ -1,4 +1,4 @@
-#include "description/converters.hpp"
+#include "ff/tools/description/converters.hpp"
 
 namespace ff::description {
 

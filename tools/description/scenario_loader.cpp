@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "description/scenario.hpp"
+#include "ff/tools/description/scenario.hpp"
 
 namespace ff::description {
 namespace {

@@ -18,7 +18,7 @@
 #include <utility>
 #include <vector>
 
-#include "description/robot_description.hpp"
+#include "ff/tools/description/robot_description.hpp"
 
 namespace ff::description {
 namespace {

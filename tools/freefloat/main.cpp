@@ -14,11 +14,11 @@
 
 #include <climits>
 
-#include "bus_schedule.hpp"
-#include "can_process.hpp"
-#include "description/scenario.hpp"
-#include "runner.hpp"
-#include "stored_config_writer.hpp"
+#include "ff/tools/run/bus_schedule.hpp"
+#include "ff/tools/run/can_process.hpp"
+#include "ff/tools/description/scenario.hpp"
+#include "ff/tools/run/runner.hpp"
+#include "ff/tools/run/stored_config_writer.hpp"
 
 namespace {
 

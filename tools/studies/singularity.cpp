@@ -1,4 +1,4 @@
-#include "singularity.hpp"
+#include "ff/tools/studies/singularity.hpp"
 
 #include <algorithm>
 #include <array>
@@ -16,17 +16,17 @@
 
 #include <Eigen/Geometry>
 
-#include "control/rmrc.hpp"
-#include "control/trajectory.hpp"
-#include "description/converters.hpp"
-#include "dynamics/plant.hpp"
-#include "executive/executive.hpp"
-#include "direct_transport.hpp"
-#include "joint_dispatch.hpp"
+#include "ff/firmware/control/rmrc.hpp"
+#include "ff/firmware/control/trajectory.hpp"
+#include "ff/tools/description/converters.hpp"
+#include "ff/sim/dynamics/plant.hpp"
+#include "ff/firmware/executive/executive.hpp"
+#include "ff/tools/run/direct_transport.hpp"
+#include "ff/tools/run/joint_dispatch.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
-#include "ff/joint_counts.hpp"
-#include "model/free_floating_model.hpp"
-#include "setup.hpp"
+#include "ff/firmware/joint_counts.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
+#include "ff/tools/run/setup.hpp"
 
 namespace ff::tools {
 namespace {

@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <string>
 
-#include "description/scenario.hpp"
-#include "singularity.hpp"
+#include "ff/tools/description/scenario.hpp"
+#include "ff/tools/studies/singularity.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"freefloat-singularity: the transpose law beside the GJM-inverse (RMRC) baseline near a singularity"};

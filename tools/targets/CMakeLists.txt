@@ -3,5 +3,5 @@
 # first. Added to the host build by tools/CMakeLists.txt (add_subdirectory(targets)), or built on
 # its own through tools/targets/host/ (tools/targets/ci_targets.sh does that if the host build lacks it).
 add_executable(ff-replay-input make_replay_input.cpp)
-target_include_directories(ff-replay-input PRIVATE ${freefloat_SOURCE_DIR}/tools/targets/images ${freefloat_SOURCE_DIR}/tools/freefloat)
+target_include_directories(ff-replay-input PRIVATE ${freefloat_SOURCE_DIR}/tools/targets/images)
 target_link_libraries(ff-replay-input PRIVATE ff_runner ff_description ff_firmware ff_candump ff_canopen_protocol ff_warnings)

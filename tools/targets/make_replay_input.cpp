@@ -10,7 +10,7 @@
 // executive, fault protection, model), for the mode and drive of the recorded run (--drive: the
 // scenario's by default, as `freefloat run` without --drive).
 //
-// Cutting the log (the loop of tools/freefloat/bus_run.cpp):
+// Cutting the log (the loop of tools/run/bus_run.cpp):
 //  - the firmware's frames are NMT, SDO requests (0x600+n), SYNC and RPDOs; every other frame is a
 //    drive's or the nav node's, received by the firmware;
 //  - start-up: the master polls once per millisecond at t = k ms and its frames are sent in that
@@ -25,14 +25,14 @@
 #include <string>
 #include <vector>
 
-#include "description/converters.hpp"
-#include "description/scenario.hpp"
+#include "ff/tools/description/converters.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 #include "ff/hal/log/candump.hpp"
-#include "ff/joint_counts.hpp"
+#include "ff/firmware/joint_counts.hpp"
 #include "replay_engine.hpp"
-#include "setup.hpp"
-#include "stored_config_writer.hpp"
+#include "ff/tools/run/setup.hpp"
+#include "ff/tools/run/stored_config_writer.hpp"
 
 namespace {
 
@@ -145,7 +145,7 @@ bool cut(const std::vector<ff::hal::log::CandumpRecord>& log, std::vector<Record
 }
 
 // The replay input: header, the run's stored configuration (`config`, written by
-// tools/freefloat/stored_config_writer), the records.
+// tools/run/stored_config_writer), the records.
 std::vector<std::uint8_t> serialize(const std::vector<std::uint8_t>& config, const std::vector<Record>& startup,
                                     const std::vector<Record>& cycles) {
   Writer w;

@@ -6,7 +6,7 @@ target_compile_definitions(description_tests PRIVATE
   FF_ROBOTS_DIR="${PROJECT_SOURCE_DIR}/sim/robots"
   FF_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios")
 
-# The stored configuration (firmware/app/stored_config, tools/freefloat/stored_config_writer):
+# The stored configuration (firmware/app/stored_config, tools/run/stored_config_writer):
 # scenario -> bytes -> the firmware's reader, and every way a block is refused.
 ff_add_test(NAME stored_config_tests LABELS unit
   SOURCES test_stored_config.cpp

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "description/converters.hpp"
+#include "ff/tools/description/converters.hpp"
 
 namespace fd = ff::description;
 

@@ -8,7 +8,7 @@
 #include <sstream>
 #include <string>
 
-#include "description/scenario.hpp"
+#include "ff/tools/description/scenario.hpp"
 
 namespace fd = ff::description;
 

@@ -1,4 +1,4 @@
-// The stored configuration: scenario → bytes (tools/freefloat/stored_config_writer) → the
+// The stored configuration: scenario → bytes (tools/run/stored_config_writer) → the
 // firmware's reader (firmware/app/stored_config) gives back exactly what the host runs are built
 // from; a truncated, foreign or out-of-range block is refused with the field named, without a read
 // past the end of the input.
@@ -11,12 +11,12 @@
 #include <string>
 #include <vector>
 
-#include "app/byte_reader.hpp"
-#include "app/stored_config.hpp"
-#include "description/converters.hpp"
-#include "description/scenario.hpp"
-#include "setup.hpp"
-#include "stored_config_writer.hpp"
+#include "ff/firmware/app/byte_reader.hpp"
+#include "ff/firmware/app/stored_config.hpp"
+#include "ff/tools/description/converters.hpp"
+#include "ff/tools/description/scenario.hpp"
+#include "ff/tools/run/setup.hpp"
+#include "ff/tools/run/stored_config_writer.hpp"
 
 namespace {
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <string>
 
-#include "description/robot_description.hpp"
+#include "ff/tools/description/robot_description.hpp"
 
 namespace fd = ff::description;
 

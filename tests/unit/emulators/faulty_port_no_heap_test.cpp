@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "counting_allocator.hpp"
-#include "faults/faulty_port.hpp"
+#include "ff/sim/faults/faulty_port.hpp"
 
 namespace ff::sim::test {
 namespace {

@@ -4,7 +4,7 @@
 #include <deque>
 #include <vector>
 
-#include "drives/cia402_drive.hpp"
+#include "ff/sim/drives/cia402_drive.hpp"
 #include "ff/hal/can_port.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "drives/bus_plant.hpp"
+#include "ff/sim/drives/bus_plant.hpp"
 #include "loopback_port.hpp"
 #include "test_robots.hpp"
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <vector>
 
-#include "drives/cia402_drive.hpp"
+#include "ff/sim/drives/cia402_drive.hpp"
 #include "loopback_port.hpp"
 
 namespace ff::sim::test {

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "faults/fault_spec.hpp"
-#include "faults/faulty_port.hpp"
+#include "ff/sim/faults/fault_spec.hpp"
+#include "ff/sim/faults/faulty_port.hpp"
 #include "loopback_port.hpp"
 
 namespace ff::sim::test {

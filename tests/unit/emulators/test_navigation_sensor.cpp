@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "loopback_port.hpp"
-#include "sensors/navigation_sensor.hpp"
+#include "ff/sim/sensors/navigation_sensor.hpp"
 
 namespace ff::sim::test {
 namespace {

@@ -4,10 +4,10 @@
 
 #include <Eigen/Geometry>
 
-#include "control/tracking_law.hpp"
-#include "control/trajectory.hpp"
-#include "control/velocity_inner_loop.hpp"
-#include "model/free_floating_model.hpp"
+#include "ff/firmware/control/tracking_law.hpp"
+#include "ff/firmware/control/trajectory.hpp"
+#include "ff/firmware/control/velocity_inner_loop.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
 #include "test_robots.hpp"
 
 namespace ff::control {

@@ -5,7 +5,7 @@
 #include <array>
 #include <cstring>
 
-#include "app/controller.hpp"
+#include "ff/firmware/app/controller.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "paper_executive_config.hpp"
 #include "test_robots.hpp"

@@ -6,7 +6,7 @@
 #include <array>
 #include <limits>
 
-#include "executive/executive.hpp"
+#include "ff/firmware/executive/executive.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "paper_executive_config.hpp"
 #include "test_robots.hpp"

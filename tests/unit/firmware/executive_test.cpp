@@ -1,7 +1,7 @@
 // The cyclic executive against the lockstep port, with a minimal allocation-free stand-in plant.
 #include <gtest/gtest.h>
 
-#include "executive/executive.hpp"
+#include "ff/firmware/executive/executive.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "paper_executive_config.hpp"
 #include "test_robots.hpp"

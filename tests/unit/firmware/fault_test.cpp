@@ -5,9 +5,9 @@
 #include <cmath>
 #include <limits>
 
-#include "executive/executive.hpp"
-#include "fault/fault.hpp"
-#include "fault/fault_monitor.hpp"
+#include "ff/firmware/executive/executive.hpp"
+#include "ff/firmware/fault/fault.hpp"
+#include "ff/firmware/fault/fault_monitor.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "paper_executive_config.hpp"
 #include "test_robots.hpp"

@@ -10,8 +10,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
-#include "model/free_floating_model.hpp"
-#include "model/sin_cos.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
+#include "ff/firmware/model/sin_cos.hpp"
 #include "test_robots.hpp"
 
 namespace ff::model {

@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "executive/executive.hpp"
+#include "ff/firmware/executive/executive.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "test_robots.hpp"
 

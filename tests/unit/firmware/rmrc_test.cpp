@@ -10,10 +10,10 @@
 
 #include <Eigen/Dense>
 
-#include "control/rmrc.hpp"
-#include "control/tracking_law.hpp"
+#include "ff/firmware/control/rmrc.hpp"
+#include "ff/firmware/control/tracking_law.hpp"
 #include "counting_allocator.hpp"
-#include "model/free_floating_model.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
 #include "test_robots.hpp"
 
 namespace ff::control {

@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "app/byte_reader.hpp"
-#include "app/stored_config.hpp"
+#include "ff/firmware/app/byte_reader.hpp"
+#include "ff/firmware/app/stored_config.hpp"
 
 namespace {
 

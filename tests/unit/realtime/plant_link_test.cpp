@@ -11,11 +11,11 @@
 #include <string>
 #include <thread>
 
-#include "description/scenario.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "fakes.hpp"
 #include "ff/hal/linux/realtime.hpp"
 #include "ff/tools/realtime/plant_link.hpp"
-#include "rt_direct.hpp"
+#include "ff/tools/run/rt_direct.hpp"
 
 namespace ff::tools::rt {
 namespace {

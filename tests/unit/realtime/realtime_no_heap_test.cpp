@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "executive/executive.hpp"
+#include "ff/firmware/executive/executive.hpp"
 #include "fakes.hpp"
 #include "ff/hal/linux/realtime.hpp"
 #include "ff/tools/realtime/cycle_stats.hpp"

@@ -5,7 +5,7 @@
 #include <iostream>
 #include <random>
 
-#include "dynamics/floating_base.hpp"
+#include "ff/sim/dynamics/floating_base.hpp"
 #include "test_robots.hpp"
 
 namespace ff::sim::test {

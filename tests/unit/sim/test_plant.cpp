@@ -4,7 +4,7 @@
 #include <cmath>
 #include <iostream>
 
-#include "dynamics/plant.hpp"
+#include "ff/sim/dynamics/plant.hpp"
 #include "test_robots.hpp"
 
 namespace ff::sim::test {

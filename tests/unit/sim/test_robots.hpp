@@ -6,8 +6,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "dynamics/floating_base.hpp"
-#include "dynamics/plant_model.hpp"
+#include "ff/sim/dynamics/floating_base.hpp"
+#include "ff/sim/dynamics/plant_model.hpp"
 
 namespace ff::sim::test {
 

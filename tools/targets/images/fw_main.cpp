@@ -12,7 +12,7 @@
 // run, in s (default 15). TIMEOUT_S: the longest wait for a frame from the simulator, in s of the
 // CMSDK timer (default 2).
 //
-// The loop is the lockstep loop of the two-process CAN run (tools/freefloat/fw_process.cpp):
+// The loop is the lockstep loop of the two-process CAN run (tools/run/fw_process.cpp):
 //   start-up  startup_tick(t) every 1 ms of controller time, each tick waiting at most 1 ms of timer
 //             time for a frame, until the master is operational (or has failed);
 //   cycles    begin_cycle(t) (SYNC out: the SYNC is the simulator's clock, t advances 1 ms a cycle),
@@ -30,9 +30,9 @@
 #include <cstring>
 #include <new>
 
-#include "app/byte_reader.hpp"
-#include "app/controller.hpp"
-#include "app/stored_config.hpp"
+#include "ff/firmware/app/byte_reader.hpp"
+#include "ff/firmware/app/controller.hpp"
+#include "ff/firmware/app/stored_config.hpp"
 #include "ff/hal/baremetal/board.hpp"
 #include "ff/hal/baremetal/cmsdk_timer.hpp"
 #include "ff/hal/baremetal/cmsdk_uart.hpp"
@@ -40,7 +40,7 @@
 #include "image_io.hpp"
 #include "timing_stats.hpp"
 #include "ff/hal/baremetal/uart_slcan_port.hpp"
-#include "fault/fault.hpp"
+#include "ff/firmware/fault/fault.hpp"
 
 #ifndef FF_IMAGE_JOINTS
 #define FF_IMAGE_JOINTS 3

@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "app/byte_reader.hpp"
+#include "ff/firmware/app/byte_reader.hpp"
 #include "ff/hal/baremetal/semihosting.hpp"
 
 // The stack's bounds, from the linker script (hal/baremetal/mps2_an500.ld).

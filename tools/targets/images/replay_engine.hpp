@@ -3,7 +3,7 @@
 // sends with what it sent in the recorded run. Shared by the bare-metal image
 // (hal/baremetal/replay_main.cpp) and the host tool that writes the input (tools/targets/).
 //
-// The loop is the lockstep loop of the host run (tools/freefloat/bus_run.cpp):
+// The loop is the lockstep loop of the host run (tools/run/bus_run.cpp):
 //   start-up record at t:  the frames the drives and the nav node sent since the last poll are
 //                          received; master.poll(t)  (NMT, SDO requests out)
 //   cycle record at t:     clock = t; master.begin_cycle(t) (SYNC out); the cycle's TPDOs, nav
@@ -17,15 +17,15 @@
 #include <cstdint>
 #include <cstdio>
 
-#include "app/controller.hpp"
-#include "app/stored_config.hpp"
-#include "canopen/master.hpp"
-#include "executive/executive.hpp"
+#include "ff/firmware/app/controller.hpp"
+#include "ff/firmware/app/stored_config.hpp"
+#include "ff/firmware/canopen/master.hpp"
+#include "ff/firmware/executive/executive.hpp"
 #include "ff/hal/can_port.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 #include "ff/hal/clock.hpp"
-#include "model/free_floating_model.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
 #include "replay_format.hpp"
 #include "timing_stats.hpp"
 

@@ -5,7 +5,7 @@
 //
 // All integers little-endian, doubles as their IEEE-754 bits in a little-endian u64:
 //   magic "FFREPLAY", u32 version (2)
-//   the run's stored configuration, whole (firmware/app/stored_config.hpp: magic "FFCONFIG", its
+//   the run's stored configuration, whole (firmware/app/include/ff/firmware/app/stored_config.hpp: magic "FFCONFIG", its
 //     version, joints N, mode, the master's, the executive's and the fault protection's
 //     configuration, the model, "CEND"): what the recorded host run was built with
 //   u32 startup_records, u32 cycle_records
@@ -20,7 +20,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "app/byte_reader.hpp"
+#include "ff/firmware/app/byte_reader.hpp"
 
 namespace ff::replay {
 
@@ -31,7 +31,7 @@ inline constexpr std::uint8_t kStartupRecord = 'S';
 inline constexpr std::uint8_t kCycleRecord = 'C';
 inline constexpr int kMaxFramesPerRecord = 32;
 
-// The byte reader is the firmware's own (firmware/app/byte_reader.hpp).
+// The byte reader is the firmware's own (firmware/app/include/ff/firmware/app/byte_reader.hpp).
 using app::bits_of;
 using app::ByteSource;
 using app::Reader;

@@ -1,0 +1,128 @@
+#pragma once
+// The controller application: the one place that owns the firmware's 1 ms cycle.
+//
+// It owns the model, the CANopen master (when it runs on a bus), the cyclic executive (and in it
+// the fault monitor and the safety mode machine) and the cycle clock, and it *is* the cycle:
+//
+//   start-up      startup_tick(t) once per millisecond until operational() or failed():
+//                 the master's NMT / SDO / CiA 402 start-up (no bus: operational at once);
+//   begin cycle   begin_cycle(t): the clock is set to t and SYNC goes out (on a bus);
+//   frames in     receive(): decodes what has arrived; true once every frame due in this cycle is
+//                 in (no bus: always). A transport waits for it (lockstep) or stops waiting at its
+//                 compute slot (real time);
+//   compute       compute(): the warm-up rule until the run starts, then one Executive step:
+//                 fault detection, the outer law on every n-th frame, the inner loop, and the
+//                 commands written (RPDOs on a bus);
+//   slips in      cycle_ended(slipped) after each cycle, from the transport's runtime: the run of
+//                 consecutive slips goes to the fault monitor with the next step.
+//
+// Every transport (the in-process virtual bus, SocketCAN in lockstep or real time, slcan, the
+// in-process lockstep port, the bare-metal image) is a loop that only moves frames or samples and
+// calls these in this order. No heap: the caller places the object (static storage on a target, one
+// allocation before the loop on a host).
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+
+#include "ff/firmware/canopen/master.hpp"
+#include "ff/firmware/executive/executive.hpp"
+#include "ff/firmware/fault/fault.hpp"
+#include "ff/hal/can_port.hpp"
+#include "ff/hal/clock.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
+#include "ff/firmware/model/model_params.hpp"
+
+namespace ff::app {
+
+// The clock of a transport that sets the time itself (lockstep, replay, a target whose cycle
+// comes from a timer): now_ns() is the time of the cycle being run.
+class CycleClock final : public hal::Clock {
+ public:
+  [[nodiscard]] std::uint64_t now_ns() const override { return now_; }
+  void set(std::uint64_t t) { now_ = t; }
+
+ private:
+  std::uint64_t now_ = 0;
+};
+
+template <int N>
+struct ControllerConfig {
+  executive::ExecutiveConfig executive;
+  fault::FaultConfig<N> faults;
+  canopen::MasterConfig master;  // on a bus; its mode follows executive.mode
+  // Warm-up cycles after which a run that has not started is a failure (the measurements never
+  // became complete): ten SYNC counter periods.
+  std::uint32_t warmup_cycle_limit = 10u * hal::canopen::kSyncCounterOverflow;
+};
+
+// What compute() did this cycle.
+enum class CycleOutcome : std::uint8_t {
+  kNotOperational,  // start-up has not finished (or failed): nothing computed
+  kWarmingUp,       // at rest, waiting for every measurement and the SYNC counter to come round
+  kWarmupFailed,    // the measurements were not complete within warmup_cycle_limit cycles
+  kStepped,         // one executive step ran: see executive().last_record()
+};
+[[nodiscard]] const char* to_string(CycleOutcome o);
+
+template <int N>
+class Controller {
+ public:
+  // On a CAN bus: the controller's own CANopen master on `bus` serves the joints, the navigation
+  // sample, drive control and link health; the clock is the cycle clock.
+  Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config, hal::CanPort& bus,
+             executive::PhaseObserver* observer = nullptr);
+  // Without a bus: the ports are given (the in-process lockstep port). The clock is the cycle
+  // clock unless `ports.clock` is set.
+  Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config, const executive::Ports& ports);
+
+  // Placed once and never moved: the executive holds references into it.
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+  Controller(Controller&&) = delete;
+  Controller& operator=(Controller&&) = delete;
+  ~Controller() = default;
+
+  // Checks the configuration; call once before the first tick.
+  [[nodiscard]] executive::ExecutiveStatus init();
+
+  // ---- start-up ----
+  void startup_tick(std::uint64_t now_ns);
+  [[nodiscard]] bool operational() const;
+  [[nodiscard]] bool failed() const;
+  // One line naming what failed (the node, the object, the abort code), for a failed start-up.
+  void describe_failure(char* out, std::size_t size) const;
+
+  // ---- one cycle ----
+  void begin_cycle(std::uint64_t now_ns);
+  bool receive();
+  [[nodiscard]] bool cycle_complete() const;
+  CycleOutcome compute();
+  void cycle_ended(bool slipped) { slip_run_ = slipped ? slip_run_ + 1 : 0; }
+
+  // ---- end of a run ----
+  // NMT stop to every node (PDOs stop, heartbeats go on). False if a frame could not be sent.
+  bool stop();
+
+  // ---- what it has done ----
+  [[nodiscard]] bool running() const { return running_; }
+  [[nodiscard]] std::uint32_t warmup_cycles() const { return warmup_cycles_; }
+  [[nodiscard]] const executive::Executive<N>& executive() const { return executive_; }
+  // On a bus only.
+  [[nodiscard]] const canopen::CanopenMaster<N>& master() const { return *master_; }
+
+ private:
+  executive::Ports bus_ports(executive::PhaseObserver* observer);
+
+  ControllerConfig<N> config_;
+  model::Model<N> model_;
+  CycleClock clock_;
+  std::optional<canopen::CanopenMaster<N>> master_;
+  executive::Executive<N> executive_;
+  std::uint64_t now_ns_ = 0;
+  std::uint64_t startup_ticks_ = 0;
+  std::uint32_t warmup_cycles_ = 0;
+  int slip_run_ = 0;
+  bool running_ = false;
+};
+
+}  // namespace ff::app

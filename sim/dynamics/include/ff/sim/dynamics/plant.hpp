@@ -1,0 +1,102 @@
+#pragma once
+// The plant: dynamics + fixed-step integrator + joint drive models. Advanced in lockstep with the
+// firmware, one command interval at a time.
+#include <string>
+
+#include <Eigen/Core>
+
+#include "ff/sim/dynamics/floating_base.hpp"
+
+namespace ff::sim {
+
+enum class DriveKind {
+  kTorque,         // applies the commanded torque, clamped to the torque limit
+  kVelocityIdeal,  // over each command interval the joint velocity equals the command; the base
+                   // moves as momentum conservation requires
+  kVelocityPi,     // a PI velocity loop at the physics rate, with a torque limit
+};
+
+struct DriveConfig {
+  DriveKind kind = DriveKind::kTorque;
+  Eigen::VectorXd torque_limit;  // N·m per joint, > 0
+  Eigen::VectorXd pi_kp;         // N·m/(rad/s), PI drive only
+  Eigen::VectorXd pi_ki;         // N·m/rad, PI drive only
+  // The PI drive's own loop period, s: a servo's velocity loop runs at its own rate (10 kHz), not
+  // at the integrator's; the PI drive integrates in steps of this (each a whole divisor of the
+  // interval advanced), whatever physics_dt is. <= 0: physics_dt.
+  double pi_period = 1e-4;
+};
+
+struct PlantConfig {
+  double physics_dt = 1e-4;  // RK4 step, s
+  DriveConfig drive;
+};
+
+class Plant {
+ public:
+  Plant(PlantModel model, PlantConfig config, PlantState initial);
+
+  // Advances by `duration` seconds (a whole number of physics steps) holding `command`
+  // (N·m for the torque drive, rad/s for the velocity drives). Throws std::invalid_argument if
+  // duration is negative or not a whole multiple of physics_dt (to 1e-9), or command has the wrong
+  // size. duration == 0 does nothing.
+  //  kTorque:        tau = clamp(command, ±torque_limit), held over the interval.
+  //  kVelocityIdeal: dq := command at the start of the interval (no limit), held (ddq = 0); at every
+  //                  RK4 stage the base twist is the one whose system momentum equals the
+  //                  momentum at the start of the interval. applied_torque() is
+  //                  H*(dq_new - dq_old)/duration + C*, both from reduced_dynamics() at the start
+  //                  state (with dq_old).
+  //  kVelocityPi:    each physics step tau = clamp(kp (cmd - dq) + ki ∫(cmd - dq) dt, ±limit), held
+  //                  over the step; the integral of a joint is frozen while its torque is saturated
+  //                  and the error would drive it further into saturation (anti-windup). The
+  //                  integral persists across advance() calls. applied_torque(): mean over the
+  //                  interval.
+  // An empty torque_limit means no limit.
+  void advance(double duration, const Eigen::VectorXd& command);
+
+  // Changes the drive model from the next advance() on (used by the CAN bus runner, whose drives
+  // switch between torque off, CSV and CST). Switching to kVelocityPi from another kind starts its
+  // integral at 0. Throws std::invalid_argument for kVelocityPi without pi_kp/pi_ki of size N.
+  void set_drive_kind(DriveKind kind);
+  [[nodiscard]] DriveKind drive_kind() const { return config_.drive.kind; }
+
+  [[nodiscard]] const PlantState& state() const { return state_; }
+  [[nodiscard]] double time() const { return time_; }
+  // Joint torques actually applied, averaged over the last advance() (for the ideal velocity
+  // drive: the torques that realise the velocity step, from the reduced dynamics).
+  [[nodiscard]] const Eigen::VectorXd& applied_torque() const { return applied_torque_; }
+  [[nodiscard]] const FloatingBaseDynamics& dynamics() const { return dynamics_; }
+
+ private:
+  FloatingBaseDynamics dynamics_;
+  PlantConfig config_;
+  PlantState state_;
+  double time_ = 0.0;
+  Eigen::VectorXd applied_torque_;
+  Eigen::VectorXd pi_integral_;
+  long long step_count_ = 0;  // physics steps taken; time_ = step_count_ * physics_dt
+
+  // Time derivative of the integrated state. The attitude is integrated as quaternion coefficients
+  // (Eigen order x, y, z, w) and renormalised after every step.
+  struct Derivative {
+    Eigen::Vector3d d_position = Eigen::Vector3d::Zero();
+    Eigen::Vector4d d_attitude = Eigen::Vector4d::Zero();
+    Eigen::Vector3d d_velocity = Eigen::Vector3d::Zero();
+    Eigen::Vector3d d_angular_velocity = Eigen::Vector3d::Zero();
+    Eigen::VectorXd d_q;
+    Eigen::VectorXd d_dq;
+  };
+  // RK4 scratch, sized once so that a step does not allocate.
+  struct Workspace {
+    Derivative k1, k2, k3, k4, sum;
+    PlantState stage;
+    PlantAcceleration acc;
+    Eigen::VectorXd tau, err, raw, tau_sum;
+  };
+  // One RK4 step of state_ by h; `f(x, k)` writes the derivative at state x into k.
+  template <typename F>
+  void rk4_step(double h, F&& f);
+  Workspace ws_;
+};
+
+}  // namespace ff::sim

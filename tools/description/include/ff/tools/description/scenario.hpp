@@ -1,0 +1,103 @@
+#pragma once
+// A scenario: robot, initial state, path, gains, rates, mode, drive model and duration, as read from
+// YAML. Host code. Every loader error names the file and the field that is wrong.
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ff/sim/faults/fault_spec.hpp"
+#include "ff/tools/description/robot_description.hpp"
+
+namespace ff::description {
+
+struct InitialState {
+  std::array<double, 3> base_position{0, 0, 0};          // origin of Σ_B in Σ_I, m
+  std::array<double, 4> base_attitude_wxyz{1, 0, 0, 0};  // normalised on load
+  std::vector<double> q;                                 // rad (YAML: q_deg or q_rad)
+  std::vector<double> dq;                                // rad/s, defaults to zeros
+  // The base twist is always chosen so that the system momentum is zero (the paper's setting),
+  // unless base_velocity/base_angular_velocity are given explicitly.
+  std::optional<std::array<double, 3>> base_velocity;
+  std::optional<std::array<double, 3>> base_angular_velocity;
+};
+
+struct PathSpec {
+  std::array<double, 3> displacement{0, 0, 0};  // of the point of interest, Σ_I, m
+  double duration = 0.0;                        // t_f, s, > 0
+  // Orientation: "hold" (keep the initial orientation) or "slerp" to rotation_axis_angle.
+  std::string orientation = "hold";
+  std::array<double, 3> rotation_axis{0, 0, 1};  // Σ_I, for slerp
+  double rotation_angle = 0.0;                   // rad, for slerp
+};
+
+struct GainSpec {
+  double kp = 0, ko = 0;
+  std::array<double, 3> k_lv{0, 0, 0};  // diagonal of K_LV
+  std::array<double, 3> k_av{0, 0, 0};  // diagonal of K_AV
+  double alpha_l = 0, alpha_a = 0;      // >= 0
+  double beta_l = 0, beta_a = 0;        // in [0, 1]
+};
+
+struct RateSpec {
+  double outer_period = 0.01;   // T, s
+  double inner_period = 0.001;  // T1, s; T must be a whole multiple of T1
+  double physics_dt = 1e-4;     // s; T1 must be a whole multiple of it
+};
+
+enum class Mode { kTorque, kVelocity };
+enum class VelocityDrive { kIdeal, kPi };
+
+struct DriveSpec {
+  VelocityDrive velocity_drive = VelocityDrive::kIdeal;
+  std::vector<double> torque_limit;  // N·m per joint, > 0 (default: the URDF effort limit where
+                                     // given, else 1e9 = no limit)
+  std::vector<double> pi_kp;         // per joint, N·m·s/rad, > 0 (required for the PI drive)
+  std::vector<double> pi_ki;         // per joint, N·m/rad, >= 0 (required for the PI drive)
+};
+
+struct Scenario {
+  std::string name;
+  std::string source_file;  // the YAML file this came from
+  RobotDescription robot;   // loaded from the URDF the scenario names
+  InitialState initial;
+  PathSpec path;
+  GainSpec gains;
+  RateSpec rates;
+  Mode mode = Mode::kTorque;
+  DriveSpec drives;
+  double duration = 0.0;  // simulated time, s, > 0
+  // `faults:` (optional), in the file's order; see load_scenario() for the keys.
+  std::vector<sim::FaultSpec> faults;
+};
+
+// "torque" / "velocity" and "ideal" / "pi", as in the YAML (e.g. for a --mode option).
+bool parse_mode(const std::string& text, Mode& out);
+bool parse_velocity_drive(const std::string& text, VelocityDrive& out);
+const char* to_string(Mode mode);
+const char* to_string(VelocityDrive drive);
+
+// Loads and validates a scenario; the robot path in it is relative to the YAML file.
+//
+// `faults:` is a list of mappings, each with the keys
+//   type              drop_frames | delay_frames | reorder_frames | corrupt_payload | babbling_node |
+//                     stuck_encoder | drive_fault | leave_operation | node_death | nav_dropout |
+//                     nav_nan | bus_error_warning | bus_error_passive | bus_off | tx_timeout (required)
+//   node              joint1..jointN | navigation | firmware (required; the controller faults
+//                     bus_* and tx_timeout must name firmware, and only they may)
+//   at, duration      s after frame 0 of the run (at >= 0, before the end of the run; duration
+//                     >= 0, 0 or absent: to the end of the run)
+//   rate              [0, 1]        drop_frames, corrupt_payload
+//   burst             integer >= 0  drop_frames
+//   seed              integer >= 0  drop_frames, corrupt_payload
+//   delay_cycles      1..1000       delay_frames
+//   mask              1..255        corrupt_payload
+//   can_id            0..0x7FF      babbling_node
+//   frames_per_cycle  1..32         babbling_node
+//   emcy_code         1..0xFFFF     drive_fault
+// Integers may be written in hex (0x...). A key a type does not use, an unknown key, or a bad value
+// is an error naming the file, the item and the key: "paper.yaml: faults[2].rate: must be in [0, 1]".
+// On any error returns false and sets `error` to a message naming the file and the field.
+bool load_scenario(const std::string& path, Scenario& out, std::string& error);
+
+}  // namespace ff::description

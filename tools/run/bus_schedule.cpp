@@ -1,0 +1,166 @@
+#include "ff/tools/run/bus_schedule.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "ff/hal/canopen/profile.hpp"
+
+namespace ff::tools {
+
+namespace co = hal::canopen;
+
+namespace {
+
+double duration_us(const ScheduleConfig& c, std::uint32_t id, std::uint8_t bytes) {
+  hal::CanFrame f;
+  f.id = id;
+  f.len = bytes;
+  if (c.fd) f.flags = hal::CanFrame::kFdFlag | hal::CanFrame::kBrsFlag;
+  // Representative payload for the exact model: alternating bits stuff least, all-zero most;
+  // take a mid-range pattern (0x55 would never stuff): bytes of a typical small integer.
+  for (std::size_t i = 0; i < bytes; ++i) f.data[i] = static_cast<std::uint8_t>(i % 2 ? 0x00 : 0x0F);
+  return static_cast<double>(co::frame_duration_ns(f, c.timing)) * 1e-3;
+}
+
+std::vector<ScheduledFrame> build_frames(const ScheduleConfig& c) {
+  std::vector<ScheduledFrame> out;
+  auto add = [&](std::string name, std::uint32_t id, std::uint8_t bytes, int every, int cycle, bool master) {
+    out.push_back(ScheduledFrame{std::move(name), id, bytes, every, cycle, master, duration_us(c, id, bytes)});
+  };
+  const int major = c.cycles_per_major;
+  for (int k = 0; k < major; ++k) add("SYNC", co::kSyncId, c.sync_bytes, 1, k, true);
+  for (int j = 0; j < c.joints; ++j) {
+    const auto node = static_cast<std::uint8_t>(co::kFirstJointNode + j);
+    const std::string jn = "joint " + std::to_string(j + 1);
+    for (int k = 0; k < major; ++k) add(jn + " TPDO1", co::tpdo_id(1, node), c.tpdo1_bytes, 1, k, false);
+    // TPDO2 staggered by SYNC counter (profile: kTpdo2FirstCounter + joint), wrapping.
+    add(jn + " TPDO2", co::tpdo_id(2, node), c.tpdo2_bytes, major, (co::kTpdo2FirstCounter - 1 + j) % major, false);
+    if (c.velocity_mode) {
+      for (int k = 0; k < major; ++k) add(jn + " RPDO1", co::rpdo_id(1, node), c.rpdo_bytes, 1, k, true);
+    } else {
+      add(jn + " RPDO1", co::rpdo_id(1, node), c.rpdo_bytes, major, 0, true);
+    }
+    add(jn + " heartbeat", co::heartbeat_id(node), 1, 0, -1, false);
+  }
+  if (c.navigation) {
+    for (int i = 0; i < co::kNavFrames; ++i)
+      add("nav frame " + std::to_string(i), co::nav_frame_id(i), co::kNavFrameLength[i], major,
+          (co::kNavFirstCounter - 1 + i) % major, false);
+    add("nav heartbeat", co::heartbeat_id(co::kNavNode), 1, 0, -1, false);
+  }
+  return out;
+}
+
+}  // namespace
+
+namespace {
+
+// One cycle: SYNC first, then everything the nodes answer (arbitrated by identifier), then, after
+// the compute budget, the RPDOs.
+CycleTimeline timeline_of(const std::vector<ScheduledFrame>& frames, int k, const ScheduleConfig& c) {
+  std::vector<const ScheduledFrame*> replies, commands;
+  CycleTimeline t;
+  t.cycle = k;
+  for (const ScheduledFrame& f : frames) {
+    if (f.cycle != k) continue;
+    if (f.cob_id == co::kSyncId) t.sync_end_us = f.duration_us;
+    else (f.from_master ? commands : replies).push_back(&f);
+  }
+  auto by_id = [](const ScheduledFrame* a, const ScheduledFrame* b) { return a->cob_id < b->cob_id; };
+  std::sort(replies.begin(), replies.end(), by_id);
+  double now = t.sync_end_us;
+  for (const ScheduledFrame* f : replies) now += f->duration_us;
+  // Heartbeats are asynchronous: the worst cycle carries one (their phases are spread by the
+  // start-up, which writes 0x1017 of each node at a different time).
+  double heartbeat = 0.0;
+  for (const ScheduledFrame& f : frames)
+    if (f.every_cycles == 0) heartbeat = std::max(heartbeat, f.duration_us);
+  now += heartbeat;
+  t.last_tpdo_us = now;
+  t.compute_end_us = now + c.compute_us;
+  double rpdo = 0.0;
+  for (const ScheduledFrame* f : commands) rpdo += f->duration_us;
+  t.last_rpdo_us = t.compute_end_us + rpdo;
+  t.busy_us = t.last_tpdo_us + rpdo;
+  t.heartbeat_us = heartbeat;
+  t.fits = t.last_rpdo_us <= c.cycle_us;
+  return t;
+}
+
+void analyse_frames(const ScheduleConfig& c, ScheduleReport& r) {
+  const int major = c.cycles_per_major;
+  double total_us = 0.0;
+  r.cycles.clear();
+  r.peak_cycle_load = 0.0;
+  for (int k = 0; k < major; ++k) {
+    const CycleTimeline t = timeline_of(r.frames, k, c);
+    total_us += t.busy_us - t.heartbeat_us;
+    r.peak_cycle_load = std::max(r.peak_cycle_load, t.busy_us / c.cycle_us);
+    r.cycles.push_back(t);
+  }
+  // Heartbeats are asynchronous: average them over their period.
+  for (const ScheduledFrame& f : r.frames)
+    if (f.every_cycles == 0) total_us += f.duration_us * major * (c.cycle_us / 1000.0) / c.heartbeat_period_ms;
+  r.average_load = total_us / (major * c.cycle_us);
+}
+
+bool within_budget(const ScheduleReport& r) {
+  return r.average_load <= 0.8 && std::all_of(r.cycles.begin(), r.cycles.end(), [](const CycleTimeline& t) { return t.fits; });
+}
+
+}  // namespace
+
+ScheduleReport analyse_schedule(const ScheduleConfig& c) {
+  ScheduleReport r;
+  r.frames = build_frames(c);
+  analyse_frames(c, r);
+  // How many joints fit: the largest count within budget (load grows with every joint).
+  for (int n = 1; n <= 32; ++n) {
+    ScheduleConfig probe = c;
+    probe.joints = n;
+    ScheduleReport pr;
+    pr.frames = build_frames(probe);
+    analyse_frames(probe, pr);
+    if (!within_budget(pr)) break;
+    r.max_joints_within_80_percent = n;
+  }
+  return r;
+}
+
+std::string format_schedule(const ScheduleConfig& c, const ScheduleReport& r) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "bus: %s CAN at %u bit/s%s, %s stuffing; %d joint%s in %s mode%s; cycle %.0f us, major frame %d cycles\n",
+                c.fd ? "FD" : "classic", c.timing.nominal_bit_rate,
+                c.fd ? (" (data phase " + std::to_string(c.timing.data_bit_rate) + " bit/s)").c_str() : "",
+                c.timing.stuffing == hal::canopen::StuffingModel::kWorstCase ? "worst-case" : "exact", c.joints,
+                c.joints == 1 ? "" : "s", c.velocity_mode ? "velocity (CSV)" : "torque (CST)",
+                c.navigation ? " + navigation node" : "", c.cycle_us, c.cycles_per_major);
+  out += line;
+  out += "\nframes (period in cycles; 0 = heartbeat, averaged over its period):\n";
+  out += "  name                 COB-ID  bytes  period  cycle   us each\n";
+  for (const ScheduledFrame& f : r.frames) {
+    if (f.every_cycles == 1 && f.cycle != 0) continue;  // one line per every-cycle frame
+    std::snprintf(line, sizeof line, "  %-20s 0x%03X   %5u  %6d  %5s  %8.1f\n", f.name.c_str(), f.cob_id, f.bytes,
+                  f.every_cycles, f.every_cycles == 1 ? "all" : (f.cycle < 0 ? "-" : std::to_string(f.cycle + 1).c_str()),
+                  f.duration_us);
+    out += line;
+  }
+  out += "\nper-cycle timeline, worst case (us from SYNC start; SYNC counter = cycle; one heartbeat in every cycle):\n";
+  out += "  cycle  SYNC end  last TPDO  compute end  last RPDO  busy   load   fits\n";
+  for (const CycleTimeline& t : r.cycles) {
+    std::snprintf(line, sizeof line, "  %5d  %8.1f  %9.1f  %11.1f  %9.1f  %5.0f  %5.1f%%  %s\n", t.cycle + 1,
+                  t.sync_end_us, t.last_tpdo_us, t.compute_end_us, t.last_rpdo_us, t.busy_us,
+                  100.0 * t.busy_us / c.cycle_us, t.fits ? "yes" : "NO");
+    out += line;
+  }
+  std::snprintf(line, sizeof line,
+                "\naverage load %.2f %% (heartbeats included), peak cycle %.1f %%, compute budget %.0f us\n"
+                "joints that fit (average <= 80 %%, every cycle done in time): %d\n",
+                100.0 * r.average_load, 100.0 * r.peak_cycle_load, c.compute_us, r.max_joints_within_80_percent);
+  out += line;
+  return out;
+}
+
+}  // namespace ff::tools

@@ -1,0 +1,101 @@
+// The scenario side of the two-process CAN run: freefloat-fw from a scenario file, and the
+// launcher behind `freefloat run --bus IFNAME`. Host code.
+#include "ff/tools/run/can_process.hpp"
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "ff/tools/description/converters.hpp"
+#include "ff/tools/run/joint_dispatch.hpp"
+#include "ff/tools/run/fw_process.hpp"
+#include "ff/tools/run/setup.hpp"
+
+namespace ff::tools {
+
+template <int N>
+int firmware_from_scenario(const description::Scenario& scenario, description::Mode mode, description::VelocityDrive drive,
+                           FirmwareRunOptions f) {
+  model::ModelParams<N> params;
+  std::string error;
+  if (!description::to_model_params<N>(scenario.robot, params, error)) {
+    std::fprintf(stderr, "freefloat-fw: error: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  f.label = scenario.name;
+  if (f.duration_s <= 0.0) f.duration_s = scenario.duration;
+  f.faults_injected = !scenario.faults.empty();
+  for (const sim::FaultSpec& fs : scenario.faults)
+    if (f.first_fault_s < 0.0 || fs.at_s < f.first_fault_s) f.first_fault_s = fs.at_s;
+  return run_firmware_can<N>(params, controller_config<N>(scenario, mode, drive), f);
+}
+
+int run_firmware_process(const description::Scenario& scenario, description::Mode mode, description::VelocityDrive drive,
+                         const FirmwareRunOptions& options) {
+  int code = kExitBadInput;
+  if (!with_joint_count(scenario.robot.joints.size(),
+                        [&](auto n) { code = firmware_from_scenario<n()>(scenario, mode, drive, options); })) {
+    std::fprintf(stderr, "freefloat-fw: error: %s: %zu joints; %s\n", scenario.robot.source_file.c_str(),
+                 scenario.robot.joints.size(), supported_joint_counts().c_str());
+  }
+  return code;
+}
+
+int launch_can_run(const std::string& exe_dir, const std::string& scenario_path, const CanProcessOptions& o) {
+  const char* mode = o.mode == description::Mode::kVelocity ? "velocity" : "torque";
+  const char* drive = o.drive == description::VelocityDrive::kPi ? "pi" : "ideal";
+  int ready[2];
+  if (pipe(ready) != 0) return 1;
+  const std::string sim_exe = exe_dir + "/freefloat-sim", fw_exe = exe_dir + "/freefloat-fw";
+  const std::string timeout = std::to_string(o.timeout_s);
+  const pid_t sim = fork();
+  if (sim == 0) {
+    close(ready[0]);
+    const std::string fd = std::to_string(ready[1]);
+    execl(sim_exe.c_str(), "freefloat-sim", scenario_path.c_str(), "--mode", mode, "--drive", drive, "--bus",
+          o.interface_name.c_str(), "--out", o.out_dir.c_str(), "--timeout", timeout.c_str(), "--ready-fd", fd.c_str(),
+          static_cast<char*>(nullptr));
+    std::fprintf(stderr, "freefloat: error: cannot start %s\n", sim_exe.c_str());
+    _exit(127);
+  }
+  close(ready[1]);
+  char buf[16] = {};
+  pollfd p{ready[0], POLLIN, 0};
+  const bool up = poll(&p, 1, o.timeout_s * 1000) == 1 && read(ready[0], buf, sizeof buf) > 0;
+  close(ready[0]);
+  if (!up) {
+    kill(sim, SIGTERM);
+    int status = 0;
+    waitpid(sim, &status, 0);
+    std::fprintf(stderr, "freefloat: error: freefloat-sim did not come up on %s\n", o.interface_name.c_str());
+    return 1;
+  }
+  const pid_t fw = fork();
+  if (fw == 0) {
+    std::vector<const char*> args{"freefloat-fw", scenario_path.c_str(), "--mode", mode, "--bus", o.interface_name.c_str(),
+                                  "--timeout", timeout.c_str(), "--telemetry", o.out_dir.c_str()};
+    if (!o.candump.empty()) {
+      args.push_back("--candump");
+      args.push_back(o.candump.c_str());
+    }
+    if (o.realtime) args.push_back("--realtime");
+    args.push_back(nullptr);
+    execv(fw_exe.c_str(), const_cast<char* const*>(args.data()));
+    std::fprintf(stderr, "freefloat: error: cannot start %s\n", fw_exe.c_str());
+    _exit(127);
+  }
+  int fw_status = 0, sim_status = 0;
+  waitpid(fw, &fw_status, 0);
+  if (!(WIFEXITED(fw_status) && WEXITSTATUS(fw_status) == 0)) kill(sim, SIGTERM);
+  waitpid(sim, &sim_status, 0);
+  const int fw_code = WIFEXITED(fw_status) ? WEXITSTATUS(fw_status) : 1;
+  const int sim_code = WIFEXITED(sim_status) ? WEXITSTATUS(sim_status) : 1;
+  return fw_code != 0 ? fw_code : sim_code;
+}
+
+}  // namespace ff::tools

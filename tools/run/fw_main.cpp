@@ -1,0 +1,185 @@
+// freefloat-fw: the firmware process, the controller application on a CAN bus.
+//   freefloat-fw --config FILE --bus IFNAME --duration S [--candump FILE] [--telemetry DIR]
+//                [--realtime [--priority P] [--cpu C] [--out DIR]] [--timeout S]
+//       from a stored configuration (`freefloat config` writes it), as a flight computer has it;
+//       the only form of a build without the scenario loaders (FF_FW_SCENARIOS=0: the cross builds)
+//   freefloat-fw SCENARIO --mode torque|velocity --bus IFNAME [the options above]
+//       from a scenario file
+//   freefloat-fw SCENARIO [--mode ...] [--drive ...] --bus direct --realtime [--priority P] [--cpu C]
+//                [--duration S] [--slip-limit K] [--plant thread|inline] [--plant-cpu C]
+//                [--plant-wait-us US] [--plant-poll-us US] [--plant-priority P] [--out DIR]
+//       against the in-process simulator without a bus (rt_direct.hpp)
+// Exit codes: 0 ok, 1 the run failed, 2 bad input.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "ff/firmware/app/stored_config.hpp"
+#include "ff/tools/run/fw_process.hpp"
+#include "ff/tools/run/joint_dispatch.hpp"
+
+#ifndef FF_FW_SCENARIOS
+#define FF_FW_SCENARIOS 1
+#endif
+#if FF_FW_SCENARIOS
+#include "ff/tools/run/can_process.hpp"
+#include "ff/tools/description/scenario.hpp"
+#include "ff/tools/run/rt_direct.hpp"
+#endif
+
+namespace {
+
+using ff::tools::kExitBadInput;
+
+// The run from a stored configuration: its header names N and the input mode.
+int run_from_config(const std::string& path, ff::tools::FirmwareRunOptions o) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) {
+    std::fprintf(stderr, "freefloat-fw: error: %s: cannot be read\n", path.c_str());
+    return kExitBadInput;
+  }
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  ff::app::MemorySource source(bytes.data(), bytes.size());
+  ff::app::Reader in(source);
+  ff::app::StoredConfigHeader h;
+  if (!ff::app::read_config_header(in, h)) {
+    std::fprintf(stderr, "freefloat-fw: error: %s: not a stored configuration of version %u (write it with "
+                         "`freefloat config`)\n", path.c_str(), static_cast<unsigned>(ff::app::kConfigVersion));
+    return kExitBadInput;
+  }
+  int code = kExitBadInput;
+  const bool built = ff::tools::with_joint_count(h.joints, [&](auto n) {
+    constexpr int N = decltype(n)::value;
+    auto config = std::make_unique<ff::app::ControllerConfig<N>>();
+    auto params = std::make_unique<ff::model::ModelParams<N>>();
+    const char* error = nullptr;
+    if (!ff::app::read_config<N>(in, h, *config, *params, error)) {
+      std::fprintf(stderr, "freefloat-fw: error: %s: %s\n", path.c_str(), error);
+      return;
+    }
+    o.label = path;
+    code = ff::tools::run_firmware_can<N>(*params, *config, o);
+  });
+  if (!built)
+    std::fprintf(stderr, "freefloat-fw: error: %s: %u joints; %s\n", path.c_str(), static_cast<unsigned>(h.joints),
+                 ff::tools::supported_joint_counts().c_str());
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"freefloat-fw: the firmware (the controller application: CANopen master + executive) on SocketCAN"};
+  std::string config_path, fw_out;
+  ff::tools::FirmwareRunOptions o;
+  double duration = 0.0;
+  app.add_option("--config", config_path, "stored configuration (written by `freefloat config`)");
+  app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...)"
+#if FF_FW_SCENARIOS
+                                            ", or direct: the in-process simulator"
+#endif
+                 )->required();
+  app.add_option("--duration", duration, "seconds of the run (default: the scenario's duration)")->check(CLI::PositiveNumber);
+  app.add_option("--candump", o.candump, "write every frame sent and received to FILE (candump -L format)");
+  app.add_option("--telemetry", o.telemetry_dir, "write the executive's telemetry.csv, events.csv and "
+                                                 "fault_summary.json (fault protection) to DIR");
+  app.add_flag("--realtime", o.realtime, "SYNC at absolute 1 ms deadlines instead of lockstep");
+  app.add_option("--priority", o.priority, "--realtime: SCHED_FIFO priority (default 80; 0: SCHED_OTHER)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--cpu", o.cpu, "--realtime: pin the loop to this CPU (-1: no affinity)");
+  app.add_option("--out", fw_out, "--realtime: output directory for the timing summary.json");
+  app.add_option("--timeout", o.timeout_s, "seconds without a frame before giving up")->check(CLI::Range(1, 3600));
+#if FF_FW_SCENARIOS
+  std::string scenario_path, mode = "torque", drive = "ideal";
+  app.add_option("scenario", scenario_path, "scenario YAML file (instead of --config)");
+  app.add_option("--mode", mode, "input mode")->check(CLI::IsMember({"torque", "velocity"}));
+  app.add_option("--drive", drive, "velocity drive model (--bus direct)")->check(CLI::IsMember({"ideal", "pi"}));
+  ff::tools::DirectRtOptions d;
+  app.add_option("--slip-limit", d.rt.max_consecutive_slips, "--bus direct: fault after this many slips in a row (0: no limit)");
+  std::string plant = "thread";
+  int plant_cpu = -1;
+  double plant_wait_us = 0.0, plant_poll_us = 100.0;
+  int plant_priority = 0;
+  app.add_option("--plant-priority", plant_priority, "--bus direct: the plant thread's SCHED_FIFO priority "
+                                                     "(default 0: SCHED_OTHER)")->check(CLI::Range(0, 99));
+  app.add_option("--plant", plant, "--bus direct: the plant on its own thread (default) or inline on the loop's")
+      ->check(CLI::IsMember({"thread", "inline"}));
+  app.add_option("--plant-cpu", plant_cpu, "--bus direct: pin the plant thread to this CPU, -1: no affinity (default: "
+                                           "the other CPU than --cpu when that is given, else none)");
+  app.add_option("--plant-wait-us", plant_wait_us, "--bus direct: wait at most this long for the frame's measurement "
+                                                   "(default 0: take the newest, count it stale)")
+      ->check(CLI::Range(0.0, 1e6));
+  app.add_option("--plant-poll-us", plant_poll_us, "--bus direct: the plant thread polls for commands this often "
+                                                   "(default 100; 0: a futex doorbell rung by the loop)")
+      ->check(CLI::Range(0.0, 1e5));
+#endif
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kExitBadInput;
+  }
+  if (!o.realtime && app.count("--out")) {
+    std::fprintf(stderr, "freefloat-fw: error: --out: the lockstep firmware writes no timing summary (add --realtime)\n");
+    return kExitBadInput;
+  }
+  o.timing_dir = fw_out;
+#if FF_FW_SCENARIOS
+  if (scenario_path.empty() == config_path.empty()) {
+    std::fprintf(stderr, "freefloat-fw: error: give a scenario file or --config FILE (one of them)\n");
+    return kExitBadInput;
+  }
+#else
+  if (config_path.empty()) {
+    std::fprintf(stderr, "freefloat-fw: error: --config FILE is required (this build has no scenario loader)\n");
+    return kExitBadInput;
+  }
+#endif
+  if (!config_path.empty()) {
+    if (duration <= 0.0) {
+      std::fprintf(stderr, "freefloat-fw: error: --config needs --duration S (a stored configuration has no run length)\n");
+      return kExitBadInput;
+    }
+    if (o.interface_name == "direct") {
+      std::fprintf(stderr, "freefloat-fw: error: --bus direct needs a scenario (its simulator), not --config\n");
+      return kExitBadInput;
+    }
+    o.duration_s = duration;
+    return run_from_config(config_path, o);
+  }
+#if FF_FW_SCENARIOS
+  ff::description::Scenario scenario;
+  std::string error;
+  if (!ff::description::load_scenario(scenario_path, scenario, error)) {
+    std::fprintf(stderr, "freefloat-fw: error: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  const auto m = mode == "velocity" ? ff::description::Mode::kVelocity : ff::description::Mode::kTorque;
+  const auto dr = drive == "pi" ? ff::description::VelocityDrive::kPi : ff::description::VelocityDrive::kIdeal;
+  if (o.interface_name == "direct") {
+    if (!o.realtime) {
+      std::fprintf(stderr, "freefloat-fw: error: --bus direct runs in real time only: add --realtime (the lockstep run is "
+                           "`freefloat run SCENARIO --bus direct`)\n");
+      return kExitBadInput;
+    }
+    d.mode = app.count("--mode") ? m : scenario.mode;
+    d.drive = app.count("--drive") ? dr : scenario.drives.velocity_drive;
+    d.out_dir = fw_out;
+    d.rt.priority = o.priority;
+    d.rt.cpu = o.cpu;
+    d.duration_s = duration;
+    d.loop.plant = plant == "inline" ? ff::tools::PlantPlacement::kInline : ff::tools::PlantPlacement::kThread;
+    d.loop.link.cpu = plant_cpu;
+    d.plant_cpu_auto = app.count("--plant-cpu") == 0;
+    d.loop.link.max_wait_ns = static_cast<std::uint64_t>(plant_wait_us * 1e3);
+    d.loop.link.poll_ns = static_cast<std::uint64_t>(plant_poll_us * 1e3);
+    d.loop.link.priority = plant_priority;
+    return ff::tools::run_firmware_direct_realtime(scenario, d);
+  }
+  o.duration_s = duration;
+  return ff::tools::run_firmware_process(scenario, m, dr, o);
+#endif
+}

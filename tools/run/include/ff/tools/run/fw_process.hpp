@@ -1,0 +1,40 @@
+#pragma once
+// The firmware process of a CAN run on SocketCAN (freefloat-fw --bus IFNAME): the controller
+// application on a SocketCAN socket, in lockstep (the firmware's SYNC is the clock; each cycle
+// waits for every frame due) or in real time (SYNC at absolute 1 ms deadlines on the hal::rt
+// runtime; each cycle computes with what has arrived by its compute slot). It needs only the
+// controller's configuration and the model's parameters, not the scenario files: a host converts
+// those (from a scenario, or from a stored configuration as a flight computer has it). Host code.
+#include <string>
+
+#include "ff/firmware/app/controller.hpp"
+#include "ff/firmware/model/model_params.hpp"
+
+namespace ff::tools {
+
+// Exit codes of every freefloat command and process.
+enum ExitCode : int { kExitOk = 0, kExitRunFailed = 1, kExitBadInput = 2 };
+
+struct FirmwareRunOptions {
+  std::string interface_name = "vcan0";
+  std::string label;          // the scenario's name, for the timing summary
+  std::string candump;        // every frame sent and received, candump -L format (empty: none)
+  std::string telemetry_dir;  // telemetry.csv, events.csv, fault_summary.json (empty: none)
+  bool realtime = false;
+  int priority = 80;          // real time: SCHED_FIFO priority (0: SCHED_OTHER)
+  int cpu = -1;               // real time: CPU (-1: any)
+  std::string timing_dir;     // real time: the timing summary.json (empty: printed only)
+  double duration_s = 15.0;   // frames to run, in s
+  int timeout_s = 20;         // lockstep: no frame for this long (wall time) is an error
+  // Lockstep with injected faults: a frame may never come, so each cycle waits a bounded 100 ms
+  // (wall time) and the master sees the frame missing; first_fault_s is the earliest fault's start.
+  bool faults_injected = false;
+  double first_fault_s = -1.0;
+};
+
+// Returns an ExitCode and prints errors to stderr.
+template <int N>
+int run_firmware_can(const model::ModelParams<N>& params, const app::ControllerConfig<N>& config,
+                     const FirmwareRunOptions& options);
+
+}  // namespace ff::tools

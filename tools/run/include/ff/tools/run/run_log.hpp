@@ -1,0 +1,53 @@
+#pragma once
+// log.csv, skeleton.csv and summary.json of a run, written from the simulator's truth (and the
+// command the joints received), so that runs over different buses are comparable row by row.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "ff/firmware/control/trajectory.hpp"
+#include "ff/tools/description/scenario.hpp"
+#include "ff/sim/dynamics/plant.hpp"
+#include "ff/tools/run/runner.hpp"
+
+namespace ff::tools {
+
+class RunLog {
+ public:
+  RunLog(const description::Scenario& scenario, const RunOptions& options, description::Mode mode,
+         description::VelocityDrive drive, const std::string& bus);
+  ~RunLog();
+  RunLog(const RunLog&) = delete;
+  RunLog& operator=(const RunLog&) = delete;
+
+  // Opens the files (if there is an output directory) and latches the path's start at the plant's
+  // initial Σ_E, as the firmware does at its first frame.
+  bool open(const sim::Plant& plant, std::string& error);
+  // One row: the state after the physics step of frame k (k = 0: the initial state).
+  void record(long k, const sim::Plant& plant, const Eigen::VectorXd& command);
+  // Fills the summary and writes summary.json; false (with error) if it cannot be written.
+  bool finish(const sim::Plant& plant, double wall_time, RunResult& result);
+
+  [[nodiscard]] RunResult& result() { return result_; }
+
+ private:
+  struct Closer {
+    void operator()(std::FILE* f) const {
+      if (f) std::fclose(f);
+    }
+  };
+  const description::Scenario& scenario_;
+  RunOptions options_;
+  control::StraightLineTrajectory path_;
+  RunResult result_;
+  std::unique_ptr<std::FILE, Closer> log_, skeleton_;
+  long tf_frame_ = 0;
+  Eigen::Matrix3d base_start_ = Eigen::Matrix3d::Identity();
+  sim::Momentum momentum0_;
+  std::string line_;            // the row being formatted (record() reuses its capacity)
+  Eigen::VectorXd zero_torque_;  // the torque column of frame 0
+};
+
+}  // namespace ff::tools

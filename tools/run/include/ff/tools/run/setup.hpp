@@ -1,0 +1,51 @@
+#pragma once
+// From a scenario to the objects of a run: the executive's configuration, the plant, the bus
+// master's configuration. Shared by the one-process runner and the two processes of a CAN run.
+#include <memory>
+#include <vector>
+#include <span>
+
+#include "ff/tools/description/scenario.hpp"
+#include "ff/sim/drives/cia402_drive.hpp"
+#include "ff/sim/dynamics/plant.hpp"
+#include "ff/firmware/app/controller.hpp"
+#include "ff/firmware/executive/executive.hpp"
+
+namespace ff::hal::sim {
+class LockstepPort;
+}
+
+namespace ff::tools {
+
+executive::ExecutiveConfig executive_config(const description::Scenario& s, description::Mode mode);
+// The fault protection's limits from the robot and the scenario's drives: position limits from the
+// URDF, the velocity limit from the URDF (checked on the measurement; it is also the command limit
+// in velocity input), the torque limit of the scenario's drives (else the URDF effort) as the
+// command limit in torque input, and 1.1 times it on the torque the drive reports (not checked with
+// the ideal velocity drive, whose torque is whatever the velocity step takes).
+template <int N>
+fault::FaultConfig<N> fault_config(const description::Scenario& s, description::Mode mode,
+                                   description::VelocityDrive drive);
+// Everything the controller application is configured with, from the scenario: the executive's
+// configuration, the fault protection's limits and the CANopen master's (mode and cycle period).
+template <int N>
+app::ControllerConfig<N> controller_config(const description::Scenario& s, description::Mode mode,
+                                           description::VelocityDrive drive);
+sim::PlantConfig plant_config(const description::Scenario& s, description::Mode mode, description::VelocityDrive drive);
+// The plant at the scenario's initial state (zero momentum unless the base twist is given).
+std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, description::Mode mode,
+                                       description::VelocityDrive drive);
+
+// The joint drives of a CAN run: node kFirstJointNode + i, the profile's defaults, and a fail-safe
+// holding brake (engaged whenever the power stage is off), as space-arm joints have.
+std::vector<sim::Cia402DriveConfig> drive_configs(const description::Scenario& s);
+
+// The direct port's measurements from the plant's state at time t_ns: every joint healthy, the
+// navigation sample taken now.
+void publish_to_port(hal::sim::LockstepPort& port, const sim::Plant& plant, std::uint64_t t_ns);
+// The same measurements into `joints` (the plant's joint count of them) and `nav`: what
+// publish_to_port publishes; also used by the real-time loop's plant thread.
+void measure_plant(const sim::Plant& plant, std::uint64_t t_ns, std::span<hal::JointMeasurement> joints,
+                   hal::BaseNavState& nav);
+
+}  // namespace ff::tools

@@ -1,0 +1,150 @@
+#include "ff/tools/run/setup.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+#include "ff/tools/description/converters.hpp"
+#include "ff/sim/drives/bus_plant.hpp"
+#include "ff/hal/sim/lockstep_port.hpp"
+#include "ff/firmware/joint_counts.hpp"
+
+namespace ff::tools {
+
+using description::Mode;
+using description::Scenario;
+using description::VelocityDrive;
+
+executive::ExecutiveConfig executive_config(const Scenario& s, Mode mode) {
+  executive::ExecutiveConfig c;
+  c.mode = mode == Mode::kVelocity ? executive::InputMode::kVelocity : executive::InputMode::kTorque;
+  c.inner_period = s.rates.inner_period;
+  c.minor_frames_per_outer = static_cast<int>(std::lround(s.rates.outer_period / s.rates.inner_period));
+  c.gains.kp = s.gains.kp;
+  c.gains.ko = s.gains.ko;
+  c.gains.k_lv = Eigen::Vector3d(s.gains.k_lv[0], s.gains.k_lv[1], s.gains.k_lv[2]).asDiagonal();
+  c.gains.k_av = Eigen::Vector3d(s.gains.k_av[0], s.gains.k_av[1], s.gains.k_av[2]).asDiagonal();
+  c.gains.alpha_l = s.gains.alpha_l;
+  c.gains.alpha_a = s.gains.alpha_a;
+  c.gains.beta_l = s.gains.beta_l;
+  c.gains.beta_a = s.gains.beta_a;
+  c.path.displacement = Eigen::Vector3d(s.path.displacement[0], s.path.displacement[1], s.path.displacement[2]);
+  c.path.duration = s.path.duration;
+  if (s.path.orientation == "slerp" && s.path.rotation_angle != 0.0) {
+    c.path.rotation_axis =
+        Eigen::Vector3d(s.path.rotation_axis[0], s.path.rotation_axis[1], s.path.rotation_axis[2]).normalized();
+    c.path.rotation_angle = s.path.rotation_angle;
+  }
+  return c;
+}
+
+template <int N>
+fault::FaultConfig<N> fault_config(const Scenario& s, Mode mode, VelocityDrive drive) {
+  fault::FaultConfig<N> c;
+  for (int i = 0; i < N && i < static_cast<int>(s.robot.joints.size()); ++i) {
+    const description::Joint& j = s.robot.joints[static_cast<std::size_t>(i)];
+    c.position_min(i) = j.position_lower;
+    c.position_max(i) = j.position_upper;
+    if (j.velocity_limit > 0.0) c.velocity_max(i) = j.velocity_limit;
+    double torque = j.effort_limit > 0.0 ? j.effort_limit : fault::FaultConfig<N>::kNoLimit;
+    if (static_cast<std::size_t>(i) < s.drives.torque_limit.size()) torque = s.drives.torque_limit[static_cast<std::size_t>(i)];
+    if (mode == Mode::kTorque) {
+      c.command_max(i) = torque;
+    } else if (j.velocity_limit > 0.0) {
+      c.command_max(i) = j.velocity_limit;
+    }
+    if (mode == Mode::kTorque || drive == VelocityDrive::kPi) c.torque_max(i) = 1.1 * torque;
+  }
+  return c;
+}
+
+template <int N>
+app::ControllerConfig<N> controller_config(const Scenario& s, Mode mode, VelocityDrive drive) {
+  app::ControllerConfig<N> c;
+  c.executive = executive_config(s, mode);
+  c.faults = fault_config<N>(s, mode, drive);
+  c.master.mode = mode == Mode::kVelocity ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
+  c.master.cycle_period_s = s.rates.inner_period;
+  return c;
+}
+
+#define FF_INSTANTIATE(N)                                                                \
+  template fault::FaultConfig<N> fault_config<N>(const Scenario&, Mode, VelocityDrive); \
+  template app::ControllerConfig<N> controller_config<N>(const Scenario&, Mode, VelocityDrive);
+FF_FOR_EACH_JOINT_COUNT(FF_INSTANTIATE)
+#undef FF_INSTANTIATE
+
+std::vector<sim::Cia402DriveConfig> drive_configs(const Scenario& s) {
+  std::vector<sim::Cia402DriveConfig> out(s.robot.joints.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i].node_id = static_cast<std::uint8_t>(hal::canopen::kFirstJointNode + static_cast<int>(i));
+    out[i].brake_when_disabled = true;
+  }
+  return out;
+}
+
+sim::PlantConfig plant_config(const Scenario& s, Mode mode, VelocityDrive drive) {
+  const auto n = static_cast<Eigen::Index>(s.robot.joints.size());
+  sim::PlantConfig c;
+  c.physics_dt = s.rates.physics_dt;
+  c.drive.kind = mode == Mode::kTorque
+                     ? sim::DriveKind::kTorque
+                     : (drive == VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal);
+  auto vec = [n](const std::vector<double>& v, double fallback) {
+    Eigen::VectorXd out = Eigen::VectorXd::Constant(n, fallback);
+    for (Eigen::Index i = 0; i < n && i < static_cast<Eigen::Index>(v.size()); ++i) out(i) = v[static_cast<std::size_t>(i)];
+    return out;
+  };
+  c.drive.torque_limit = vec(s.drives.torque_limit, 1e9);
+  c.drive.pi_kp = vec(s.drives.pi_kp, 0.0);
+  c.drive.pi_ki = vec(s.drives.pi_ki, 0.0);
+  return c;
+}
+
+std::unique_ptr<sim::Plant> make_plant(const Scenario& s, Mode mode, VelocityDrive drive) {
+  const sim::PlantModel model = description::to_plant_model(s.robot);
+  const sim::FloatingBaseDynamics dyn(model);
+  const auto n = static_cast<Eigen::Index>(s.robot.joints.size());
+  sim::PlantState st;
+  const auto& in = s.initial;
+  st.base_position = Eigen::Vector3d(in.base_position[0], in.base_position[1], in.base_position[2]);
+  st.base_attitude = Eigen::Quaterniond(in.base_attitude_wxyz[0], in.base_attitude_wxyz[1], in.base_attitude_wxyz[2],
+                                        in.base_attitude_wxyz[3]).normalized();
+  st.q = Eigen::Map<const Eigen::VectorXd>(in.q.data(), n);
+  st.dq = in.dq.empty() ? Eigen::VectorXd::Zero(n) : Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(in.dq.data(), n));
+  if (in.base_velocity || in.base_angular_velocity) {
+    if (in.base_velocity) st.base_velocity = Eigen::Map<const Eigen::Vector3d>(in.base_velocity->data());
+    if (in.base_angular_velocity) st.base_angular_velocity = Eigen::Map<const Eigen::Vector3d>(in.base_angular_velocity->data());
+  } else {
+    dyn.set_base_twist_for_momentum(st, sim::Momentum{});
+  }
+  return std::make_unique<sim::Plant>(model, plant_config(s, mode, drive), st);
+}
+
+void measure_plant(const sim::Plant& plant, std::uint64_t t_ns, std::span<hal::JointMeasurement> m,
+                   hal::BaseNavState& nav) {
+  const sim::PlantState& st = plant.state();
+  const auto n = std::min(static_cast<std::size_t>(st.q.size()), m.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    m[i].position_rad = st.q(k);
+    m[i].velocity_rad_s = st.dq(k);
+    m[i].torque_nm = plant.applied_torque().size() == st.q.size() ? plant.applied_torque()(k) : 0.0;
+    m[i].stamp_ns = t_ns;
+    m[i].health = hal::JointHealth::kOk;
+  }
+  nav = sim::BusPlant::nav_state(st, t_ns);
+}
+
+void publish_to_port(hal::sim::LockstepPort& port, const sim::Plant& plant, std::uint64_t t_ns) {
+  const auto n = static_cast<std::size_t>(plant.state().q.size());
+  std::array<hal::JointMeasurement, hal::sim::kMaxJoints> m{};
+  hal::BaseNavState nav;
+  measure_plant(plant, t_ns, std::span<hal::JointMeasurement>(m.data(), n), nav);
+  port.publish_joints(std::span<const hal::JointMeasurement>(m.data(), n));
+  port.publish_navigation(nav);
+  port.set_time_ns(t_ns);
+}
+
+}  // namespace ff::tools

@@ -1,0 +1,42 @@
+// freefloat-sim: the simulator process of a two-process CAN run (the plant, the CiA 402 drive and
+// navigation emulators) on SocketCAN or an slcan serial line. Its firmware peer is freefloat-fw
+// (fw_main.cpp) or the Cortex-M7 image.
+//   freefloat-sim <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --bus IFNAME|slcan:PATH[@BAUD] --out DIR
+//                 [--candump FILE] [--timeout S] [--ready-fd FD]
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+
+#include "ff/tools/run/can_process.hpp"
+#include "ff/tools/description/scenario.hpp"
+
+int main(int argc, char** argv) {
+  const char* name = "freefloat-sim";
+  CLI::App app{"freefloat-sim: the plant with CiA 402 drive and navigation emulators on SocketCAN or an slcan serial line"};
+  std::string scenario_path, mode = "torque", drive = "ideal";
+  ff::tools::CanProcessOptions o;
+  app.add_option("scenario", scenario_path, "scenario YAML file")->required();
+  app.add_option("--mode", mode, "input mode")->check(CLI::IsMember({"torque", "velocity"}));
+  app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...), or slcan:PATH[@BAUD]: a serial line "
+                                            "speaking slcan (a tty, a pty, or a Unix-domain socket such as qemu's UART)")
+      ->required();
+  app.add_option("--timeout", o.timeout_s, "seconds without a frame before giving up")->check(CLI::Range(1, 3600));
+  app.add_option("--drive", drive, "velocity drive model")->check(CLI::IsMember({"ideal", "pi"}));
+  app.add_option("--out", o.out_dir, "output directory for log.csv, skeleton.csv, summary.json")->required();
+  app.add_option("--ready-fd", o.ready_fd, "file descriptor to write 'ready' to once listening");
+  app.add_option("--candump", o.candump, "write every frame received and sent to FILE (candump -L format, lockstep time)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  ff::description::Scenario scenario;
+  std::string error;
+  if (!ff::description::load_scenario(scenario_path, scenario, error)) {
+    std::fprintf(stderr, "%s: error: %s\n", name, error.c_str());
+    return 2;
+  }
+  o.mode = mode == "velocity" ? ff::description::Mode::kVelocity : ff::description::Mode::kTorque;
+  o.drive = drive == "pi" ? ff::description::VelocityDrive::kPi : ff::description::VelocityDrive::kIdeal;
+  return ff::tools::run_simulator_process(scenario, o);
+}
