@@ -16,14 +16,16 @@
 
 #include "ff/tools/run/bus_schedule.hpp"
 #include "ff/tools/run/can_process.hpp"
+#include "ff/tools/run/exit_code.hpp"
 #include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/runner.hpp"
 #include "ff/tools/run/stored_config_writer.hpp"
 
 namespace {
 
-constexpr int kExitRunFailed = 1;
-constexpr int kExitBadInput = 2;
+using ff::tools::kExitBadInput;
+using ff::tools::kExitOk;
+using ff::tools::kExitRunFailed;
 
 int run_command(const std::string& scenario_path, const std::string& mode, const std::string& drive,
                 const std::string& bus, const std::string& out_dir) {
@@ -82,7 +84,7 @@ int run_command(const std::string& scenario_path, const std::string& mode, const
                 s.compute_budget_us, s.can_frames);
   if (!out_dir.empty())
     std::printf("  wrote %s/log.csv, skeleton.csv, summary.json%s\n", out_dir.c_str(), s.candump.empty() ? "" : ", candump.log");
-  return 0;
+  return kExitOk;
 }
 
 // freefloat config: the scenario's stored configuration, the binary block a target's firmware reads.
@@ -117,43 +119,53 @@ int config_command(const std::string& scenario_path, const std::string& mode_tex
   std::printf("wrote %s: stored configuration of %s, %s input (%s drive), %zu joints, %zu bytes\n", out_path.c_str(),
               scenario_path.c_str(), ff::description::to_string(mode), ff::description::to_string(drive),
               scenario.robot.joints.size(), bytes.size());
-  return 0;
+  return kExitOk;
 }
 
-}  // namespace
+struct RunArgs {
+  std::string scenario, mode, drive, bus_name = "virtual", out_dir;
+};
 
-int main(int argc, char** argv) {
-  CLI::App app{"freefloat: control of free-floating space manipulators with the transpose of the GJM"};
-  app.require_subcommand(1);
-
+CLI::App* add_run(CLI::App& app, RunArgs& a) {
   auto* run = app.add_subcommand("run", "run a scenario in one process (firmware + simulator in lockstep)");
-  std::string scenario, mode, drive, out_dir;
-  run->add_option("scenario", scenario, "scenario YAML file")->required();
-  run->add_option("--mode", mode, "input mode, overriding the scenario's")->check(CLI::IsMember({"torque", "velocity"}));
-  run->add_option("--drive", drive, "velocity drive model, overriding the scenario's")->check(CLI::IsMember({"ideal", "pi"}));
-  std::string bus_name = "virtual";
-  run->add_option("--bus", bus_name,
+  run->add_option("scenario", a.scenario, "scenario YAML file")->required();
+  run->add_option("--mode", a.mode, "input mode, overriding the scenario's")->check(CLI::IsMember({"torque", "velocity"}));
+  run->add_option("--drive", a.drive, "velocity drive model, overriding the scenario's")->check(CLI::IsMember({"ideal", "pi"}));
+  run->add_option("--bus", a.bus_name,
                   "virtual: the CANopen master and drive emulators on the in-process CAN bus (default); "
                   "direct: the in-process port without a bus (the reference); any other name: a SocketCAN interface "
                   "(vcan0, can0), with the firmware and the simulator as two processes in lockstep")
       ->check([](const std::string& v) { return v.empty() ? std::string("--bus: empty name") : std::string(); });
-  run->add_option("--out", out_dir, "output directory for log.csv, skeleton.csv and summary.json")->required();
+  run->add_option("--out", a.out_dir, "output directory for log.csv, skeleton.csv and summary.json")->required();
+  return run;
+}
 
+struct ConfigArgs {
+  std::string scenario, mode, drive, out;
+};
+
+CLI::App* add_config(CLI::App& app, ConfigArgs& a) {
   auto* config = app.add_subcommand("config", "write the scenario's stored configuration: the binary block the "
                                                 "firmware reads on a target (no YAML or URDF there)");
-  std::string config_scenario, config_mode, config_drive, config_out;
-  config->add_option("scenario", config_scenario, "scenario YAML file")->required();
-  config->add_option("--mode", config_mode, "input mode")->required()->check(CLI::IsMember({"torque", "velocity"}));
-  config->add_option("--drive", config_drive, "velocity drive model (default: the scenario's)")
+  config->add_option("scenario", a.scenario, "scenario YAML file")->required();
+  config->add_option("--mode", a.mode, "input mode")->required()->check(CLI::IsMember({"torque", "velocity"}));
+  config->add_option("--drive", a.drive, "velocity drive model (default: the scenario's)")
       ->check(CLI::IsMember({"ideal", "pi"}));
-  config->add_option("--out", config_out, "the stored configuration file to write")->required();
+  config->add_option("--out", a.out, "the stored configuration file to write")->required();
+  return config;
+}
 
-  auto* busload = app.add_subcommand("busload", "print the CAN frame schedule, per-cycle timeline and load");
+struct BusloadArgs {
   ff::tools::ScheduleConfig bus;
-  std::string bus_mode = "velocity", stuffing = "worst";
+  std::string mode = "velocity", stuffing = "worst";
   bool no_nav = false;
+};
+
+CLI::App* add_busload(CLI::App& app, BusloadArgs& a) {
+  ff::tools::ScheduleConfig& bus = a.bus;
+  auto* busload = app.add_subcommand("busload", "print the CAN frame schedule, per-cycle timeline and load");
   busload->add_option("--joints", bus.joints, "number of joint drives")->check(CLI::Range(1, 64));
-  busload->add_option("--mode", bus_mode, "velocity (CSV, RPDO every cycle) or torque (CST, RPDO every outer cycle)")
+  busload->add_option("--mode", a.mode, "velocity (CSV, RPDO every cycle) or torque (CST, RPDO every outer cycle)")
       ->check(CLI::IsMember({"torque", "velocity"}));
   busload->add_option("--cycle-us", bus.cycle_us, "cycle (SYNC) period, us")->check(CLI::PositiveNumber);
   busload->add_option("--cycles-per-outer", bus.cycles_per_major, "cycles per outer-law period (SYNC counter overflow)")
@@ -162,35 +174,51 @@ int main(int argc, char** argv) {
   busload->add_flag("--fd", bus.fd, "CAN FD frames with bit-rate switch");
   busload->add_option("--data-bitrate", bus.timing.data_bit_rate, "CAN FD data-phase bit rate, bit/s")
       ->check(CLI::Range(0u, 12000000u));
-  busload->add_option("--stuffing", stuffing, "bit stuffing model")->check(CLI::IsMember({"worst", "exact"}));
+  busload->add_option("--stuffing", a.stuffing, "bit stuffing model")->check(CLI::IsMember({"worst", "exact"}));
   busload->add_option("--tpdo1-bytes", bus.tpdo1_bytes, "TPDO1 (every cycle) payload")->check(CLI::Range(0, 64));
   busload->add_option("--tpdo2-bytes", bus.tpdo2_bytes, "TPDO2 (once per outer period) payload")->check(CLI::Range(0, 64));
   busload->add_option("--rpdo-bytes", bus.rpdo_bytes, "RPDO1 payload")->check(CLI::Range(0, 64));
   busload->add_option("--compute-us", bus.compute_us, "firmware time between the last TPDO and the first RPDO, us")
       ->check(CLI::NonNegativeNumber);
-  busload->add_flag("--no-nav", no_nav, "without the navigation node");
+  busload->add_flag("--no-nav", a.no_nav, "without the navigation node");
+  return busload;
+}
 
+int busload_command(BusloadArgs& a) {
+  ff::tools::ScheduleConfig& bus = a.bus;
+  bus.velocity_mode = a.mode == "velocity";
+  bus.navigation = !a.no_nav;
+  bus.timing.stuffing = a.stuffing == "exact" ? ff::hal::canopen::StuffingModel::kExact : ff::hal::canopen::StuffingModel::kWorstCase;
+  if (bus.fd && bus.timing.data_bit_rate == 0) bus.timing.data_bit_rate = bus.timing.nominal_bit_rate;
+  if (!bus.fd && (bus.tpdo1_bytes > 8 || bus.tpdo2_bytes > 8 || bus.rpdo_bytes > 8)) {
+    std::fprintf(stderr, "freefloat: error: busload: classic CAN frames carry at most 8 bytes (use --fd)\n");
+    return kExitBadInput;
+  }
+  if (!bus.velocity_mode && bus.rpdo_bytes == 4) bus.rpdo_bytes = 2;  // CST: target torque is INT16
+  const ff::tools::ScheduleReport report = ff::tools::analyse_schedule(bus);
+  std::fputs(ff::tools::format_schedule(bus, report).c_str(), stdout);
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"freefloat: control of free-floating space manipulators with the transpose of the GJM"};
+  app.require_subcommand(1);
+  RunArgs run_args;
+  ConfigArgs config_args;
+  BusloadArgs busload_args;
+  CLI::App* run = add_run(app, run_args);
+  CLI::App* config = add_config(app, config_args);
+  CLI::App* busload = add_busload(app, busload_args);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
-    return code == 0 ? 0 : kExitBadInput;
+    return code == 0 ? kExitOk : kExitBadInput;
   }
-  if (*run) return run_command(scenario, mode, drive, bus_name, out_dir);
-  if (*config) return config_command(config_scenario, config_mode, config_drive, config_out);
-  if (*busload) {
-    bus.velocity_mode = bus_mode == "velocity";
-    bus.navigation = !no_nav;
-    bus.timing.stuffing = stuffing == "exact" ? ff::hal::canopen::StuffingModel::kExact : ff::hal::canopen::StuffingModel::kWorstCase;
-    if (bus.fd && bus.timing.data_bit_rate == 0) bus.timing.data_bit_rate = bus.timing.nominal_bit_rate;
-    if (!bus.fd && (bus.tpdo1_bytes > 8 || bus.tpdo2_bytes > 8 || bus.rpdo_bytes > 8)) {
-      std::fprintf(stderr, "freefloat: error: busload: classic CAN frames carry at most 8 bytes (use --fd)\n");
-      return kExitBadInput;
-    }
-    if (!bus.velocity_mode && bus.rpdo_bytes == 4) bus.rpdo_bytes = 2;  // CST: target torque is INT16
-    const ff::tools::ScheduleReport report = ff::tools::analyse_schedule(bus);
-    std::fputs(ff::tools::format_schedule(bus, report).c_str(), stdout);
-    return 0;
-  }
+  if (*run) return run_command(run_args.scenario, run_args.mode, run_args.drive, run_args.bus_name, run_args.out_dir);
+  if (*config) return config_command(config_args.scenario, config_args.mode, config_args.drive, config_args.out);
+  if (*busload) return busload_command(busload_args);
   return kExitBadInput;
 }

@@ -100,6 +100,226 @@ void apply_controller_faults(const std::vector<sim::FaultSpec>& faults, std::uin
   port.set_tx_timeout(tx_timeout);
 }
 
+// One run on the virtual bus, in its phases: build (the bus and its endpoints, the controller
+// application, the plant with its emulators, the outputs), start-up, the cycles (warm-up, then the
+// scenario's frames) and the summary. Each phase that fails leaves its error in the result.
+template <int N>
+class VirtualBusRun {
+ public:
+  VirtualBusRun(const description::Scenario& scenario, const RunOptions& options, description::Mode mode,
+                description::VelocityDrive drive, RunResult& result)
+      : scenario_(scenario), options_(options), mode_(mode), drive_(drive), result_(result), bus_(bus_config_),
+        fw_port_(bus_.add_endpoint("firmware")), joint_ports_(joint_endpoints(bus_)),
+        nav_port_(bus_.add_endpoint("navigation")), log_(scenario, options, mode, drive, to_string(Bus::kVirtual)),
+        telemetry_(scenario.rates.inner_period, first_fault_start_s(scenario.faults)),
+        t1_ns_(static_cast<std::uint64_t>(std::llround(scenario.rates.inner_period * 1e9))),
+        frames_(std::lround(scenario.duration / scenario.rates.inner_period)),
+        compute_ns_(static_cast<std::uint64_t>(options.compute_budget_us * 1e3)) {}
+
+  bool build(const model::ModelParams<N>& params);
+  bool start_up();
+  bool run_cycles();
+  void finish();
+
+ private:
+  enum class Next { kContinue, kDone, kFailed };
+
+  static std::vector<hal::CanPort*> joint_endpoints(hal::sim::VirtualCanBus& bus) {
+    std::vector<hal::CanPort*> ports;
+    for (int i = 0; i < N; ++i) ports.push_back(&bus.add_endpoint("joint" + std::to_string(i + 1)));
+    return ports;
+  }
+  bool build_plant();
+  bool open_outputs();
+  Next cycle(std::uint64_t t);
+  Next after_compute(app::CycleOutcome outcome, std::uint64_t t);
+  bool fail(std::string error) {
+    result_.error = std::move(error);
+    return false;
+  }
+  sim::BusPlant& plant() { return *plant_; }
+  RunSummary& summary() { return log_.result().summary; }
+
+  const description::Scenario& scenario_;
+  const RunOptions& options_;
+  description::Mode mode_;
+  description::VelocityDrive drive_;
+  RunResult& result_;
+  hal::sim::VirtualCanBusConfig bus_config_;  // classic CAN, 1 Mbit/s, worst-case stuffing
+  hal::sim::VirtualCanBus bus_;
+  hal::sim::VirtualCanBus::Endpoint& fw_port_;
+  std::vector<hal::CanPort*> joint_ports_;
+  hal::CanPort& nav_port_;
+  RunLog log_;
+  hal::log::CandumpWriter candump_;  // opened after RunLog::open has made the directory
+  std::unique_ptr<app::Controller<N>> controller_;
+  std::optional<sim::BusPlant> plant_;
+  std::optional<BusObserver> observer_;
+  std::optional<Progress> progress_;
+  FaultTelemetry telemetry_;
+  const std::uint64_t t1_ns_;
+  const long frames_;
+  const std::uint64_t compute_ns_;
+  std::uint64_t t_ = 0;           // the current cycle's time
+  std::uint64_t t_start_ = 0;     // the first cycle after start-up
+  std::uint64_t t_frame0_ = 0;    // frame 0 of the run (the faults' time origin)
+  std::uint64_t busy_start_ = 0;  // the bus's busy time when the run's frames began
+  long k_ = 0;                    // the run's frame
+};
+
+// The firmware side, built once before the loop, then the simulator side and the outputs.
+template <int N>
+bool VirtualBusRun<N>::build(const model::ModelParams<N>& params) {
+  controller_ = std::make_unique<app::Controller<N>>(params, controller_config<N>(scenario_, mode_, drive_), fw_port_);
+  if (const executive::ExecutiveStatus st = controller_->init(); st != executive::ExecutiveStatus::kOk)
+    return fail(scenario_.source_file + ": the executive refused the configuration: " + executive::to_string(st));
+  return build_plant() && open_outputs();
+}
+
+template <int N>
+bool VirtualBusRun<N>::build_plant() {
+  sim::BusPlantConfig config;
+  config.cycle_s = scenario_.rates.inner_period;
+  config.faults = scenario_.faults;
+  config.drives = drive_configs(scenario_);  // the emulators' part; the controller faults are applied per cycle
+  config.velocity_drive =
+      drive_ == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
+  std::unique_ptr<sim::Plant> initial = make_plant(scenario_, mode_, drive_);
+  try {
+    plant_.emplace(std::move(*initial), joint_ports_, nav_port_, config);
+  } catch (const std::invalid_argument& e) {
+    return fail(scenario_.source_file + ": " + e.what());
+  }
+  return true;
+}
+
+// The run log, the candump log, the bus observer, progress and the fault telemetry.
+template <int N>
+bool VirtualBusRun<N>::open_outputs() {
+  if (!log_.open(plant().plant(), result_.error)) return false;
+  if (!options_.out_dir.empty()) {
+    const std::string path = options_.out_dir + "/candump.log";
+    if (!candump_.open(path, "vbus0")) return fail(path + ": " + candump_.error());
+    summary().candump = path;
+  }
+  observer_.emplace(candump_.is_open() ? &candump_ : nullptr);
+  bus_.set_monitor(&*observer_);
+  progress_.emplace(options_.progress, summary(), scenario_.duration);
+  return telemetry_.open(options_.out_dir, result_.error);
+}
+
+// One tick per millisecond; the emulators answer within the same millisecond.
+template <int N>
+bool VirtualBusRun<N>::start_up() {
+  plant().boot(t_);
+  int ms = 0;
+  for (; ms < kStartupLimitMs; ++ms, t_ += kMs) {
+    bus_.advance_to(t_);
+    controller_->startup_tick(t_);
+    bus_.deliver_all();
+    while (plant().poll(t_)) {
+    }
+    bus_.deliver_all();
+    if (controller_->operational() || controller_->failed()) break;
+  }
+  if (!controller_->operational()) {
+    char text[200];
+    controller_->describe_failure(text, sizeof text);
+    return fail(controller_->failed() ? std::string("CAN start-up failed: ") + text
+                                      : "CAN start-up did not finish within " + std::to_string(kStartupLimitMs) + " ms");
+  }
+  summary().startup_ms = ms;
+  t_ += kMs;
+  return true;
+}
+
+// Warm-up: SYNC cycles with the robot at rest (the drives hold zero velocity or zero torque) until
+// every measurement has arrived once (positions come every 10th SYNC, the navigation sample over
+// five) and the next SYNC counter is 1: frame 0 of the run is an outer-law frame, as in the direct
+// run, and the schedule analysed by `freefloat busload` is the one that runs. Then the cycles: SYNC
+// k → the plant advances over the previous cycle with the targets sent after SYNC k-1, the drives
+// and the nav node answer → the master decodes → the executive computes → RPDOs.
+template <int N>
+bool VirtualBusRun<N>::run_cycles() {
+  t_start_ = t_;
+  busy_start_ = bus_.busy_ns();
+  for (long c = 0;; ++c) {
+    t_ = t_start_ + static_cast<std::uint64_t>(c) * t1_ns_;
+    const Next n = cycle(t_);
+    if (n == Next::kFailed) return false;
+    if (n == Next::kDone) return true;
+  }
+}
+
+template <int N>
+typename VirtualBusRun<N>::Next VirtualBusRun<N>::cycle(std::uint64_t t) {
+  bus_.advance_to(t);
+  const bool running = controller_->running();
+  if (running) apply_controller_faults(scenario_.faults, t - t_frame0_, fw_port_);
+  controller_->begin_cycle(t);
+  run_bus(bus_, t + t1_ns_);
+  const std::uint64_t syncs_before = plant().stats().syncs;
+  while (plant().poll(t)) {
+  }
+  // No SYNC reached the nodes this cycle (bus-off, TX timeouts, a flood): the physics goes on.
+  if (running && plant().stats().syncs == syncs_before) plant().advance_unsynchronised(t);
+  if (running) {
+    log_.record(k_, plant().plant(), plant().last_command());
+    if (k_ == frames_) return Next::kDone;
+  }
+  // The firmware's compute slot starts when the frames due have arrived, at the latest at
+  // kReceiveWindow of the cycle; a frame later than that is late (the master sees it missing).
+  run_bus(bus_, t + t1_ns_ * kReceiveWindowPercent / 100);
+  const std::uint64_t tpdos_in = bus_.now_ns();
+  controller_->receive();
+  if (running) bus_.advance_to(std::max(tpdos_in, t) + compute_ns_);  // the firmware's modelled compute time
+  return after_compute(controller_->compute(), t);
+}
+
+// A stepped frame is recorded; the end of warm-up makes the next cycle frame 0 of the run.
+template <int N>
+typename VirtualBusRun<N>::Next VirtualBusRun<N>::after_compute(app::CycleOutcome outcome, std::uint64_t t) {
+  const executive::Executive<N>& exec = controller_->executive();
+  if (outcome == app::CycleOutcome::kStepped) {
+    telemetry_.record<N>(exec.last_record(), exec.fault_log(), summary());
+    run_bus(bus_, t + t1_ns_);
+    ++k_;
+    progress_->update(static_cast<double>(k_) * scenario_.rates.inner_period);
+  } else if (controller_->running()) {
+    t_frame0_ = t + t1_ns_;
+    plant().start_faults(t_frame0_);
+    observer_->start_cycles();
+    busy_start_ = bus_.busy_ns();
+    summary().warmup_cycles = controller_->warmup_cycles();
+  } else if (outcome == app::CycleOutcome::kWarmupFailed) {
+    char text[200];
+    controller_->describe_failure(text, sizeof text);
+    fail(std::string("CAN ") + text);
+    return Next::kFailed;
+  }
+  return Next::kContinue;
+}
+
+// The counters of the executive, the bus and the master into the summary; the outputs closed.
+template <int N>
+void VirtualBusRun<N>::finish() {
+  const executive::Executive<N>& exec = controller_->executive();
+  RunSummary& s = summary();
+  record_executive_counters(exec.counters(), s);
+  s.bus_load = static_cast<double>(bus_.busy_ns() - busy_start_) /
+               static_cast<double>(t_ - t_start_ - s.warmup_cycles * t1_ns_);
+  s.max_last_tpdo_us = observer_->max_tpdo_us;
+  s.max_last_rpdo_us = observer_->max_rpdo_us;
+  s.compute_budget_us = options_.compute_budget_us;
+  s.can_frames = bus_.frames();
+  s.sdo_transfers = controller_->master().counters().sdo_transfers;
+  s.tpdo_missing = controller_->master().counters().tpdo_missing;
+  s.command_saturated = controller_->master().counters().command_saturated;
+  candump_.close();
+  telemetry_.finish(exec.counters(), exec.mode(), s);
+  log_.finish(plant().plant(), progress_->elapsed(), result_);
+}
+
 }  // namespace
 
 template <int N>
@@ -108,157 +328,8 @@ RunResult run_virtual_bus(const description::Scenario& scenario, const RunOption
   RunResult result;
   model::ModelParams<N> params;
   if (!description::to_model_params<N>(scenario.robot, params, result.error)) return result;
-
-  hal::sim::VirtualCanBusConfig bus_config;  // classic CAN, 1 Mbit/s, worst-case stuffing
-  hal::sim::VirtualCanBus bus(bus_config);
-  hal::sim::VirtualCanBus::Endpoint& fw_port = bus.add_endpoint("firmware");
-  std::vector<hal::CanPort*> joint_ports;
-  for (int i = 0; i < N; ++i) joint_ports.push_back(&bus.add_endpoint("joint" + std::to_string(i + 1)));
-  hal::CanPort& nav_port = bus.add_endpoint("navigation");
-
-  RunLog log(scenario, options, mode, drive, to_string(Bus::kVirtual));
-  hal::log::CandumpWriter candump;  // opened after RunLog::open has made the directory
-
-  // The firmware side, built once before the loop.
-  const auto controller =
-      std::make_unique<app::Controller<N>>(params, controller_config<N>(scenario, mode, drive), fw_port);
-  if (const executive::ExecutiveStatus st = controller->init(); st != executive::ExecutiveStatus::kOk) {
-    result.error = scenario.source_file + ": the executive refused the configuration: " + executive::to_string(st);
-    return result;
-  }
-
-  // The simulator side.
-  sim::BusPlantConfig plant_config;
-  plant_config.cycle_s = scenario.rates.inner_period;
-  plant_config.faults = scenario.faults;
-  plant_config.drives = drive_configs(scenario);  // the emulators' part; the controller faults are applied below
-  plant_config.velocity_drive =
-      drive == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
-  std::unique_ptr<sim::Plant> initial = make_plant(scenario, mode, drive);
-  std::optional<sim::BusPlant> plant_holder;
-  try {
-    plant_holder.emplace(std::move(*initial), joint_ports, nav_port, plant_config);
-  } catch (const std::invalid_argument& e) {
-    result.error = scenario.source_file + ": " + e.what();
-    return result;
-  }
-  sim::BusPlant& plant = *plant_holder;
-
-  if (!log.open(plant.plant(), result.error)) return result;
-  if (!options.out_dir.empty()) {
-    const std::string path = options.out_dir + "/candump.log";
-    if (!candump.open(path, "vbus0")) {
-      result.error = path + ": " + candump.error();
-      return result;
-    }
-    log.result().summary.candump = path;
-  }
-  BusObserver observer(candump.is_open() ? &candump : nullptr);
-  bus.set_monitor(&observer);
-  Progress progress(options.progress, log.result().summary, scenario.duration);
-  double first_fault_s = -1.0;
-  for (const sim::FaultSpec& f : scenario.faults)
-    if (first_fault_s < 0.0 || f.at_s < first_fault_s) first_fault_s = f.at_s;
-  FaultTelemetry telemetry(scenario.rates.inner_period, first_fault_s);
-  if (!telemetry.open(options.out_dir, result.error)) return result;
-
-  // Start-up: one tick per millisecond; the emulators answer within the same millisecond.
-  std::uint64_t t = 0;
-  plant.boot(t);
-  int ms = 0;
-  for (; ms < kStartupLimitMs; ++ms, t += kMs) {
-    bus.advance_to(t);
-    controller->startup_tick(t);
-    bus.deliver_all();
-    while (plant.poll(t)) {
-    }
-    bus.deliver_all();
-    if (controller->operational() || controller->failed()) break;
-  }
-  if (!controller->operational()) {
-    char text[200];
-    controller->describe_failure(text, sizeof text);
-    result.error = controller->failed() ? std::string("CAN start-up failed: ") + text
-                                        : "CAN start-up did not finish within " + std::to_string(kStartupLimitMs) + " ms";
-    return result;
-  }
-  RunSummary& s = log.result().summary;
-  s.startup_ms = ms;
-  t += kMs;
-
-  // Warm-up: SYNC cycles with the robot at rest (the drives hold zero velocity or zero torque)
-  // until every measurement has arrived once (positions come every 10th SYNC, the navigation sample
-  // over five) and the next SYNC counter is 1: frame 0 of the run is an outer-law frame, as in the
-  // direct run, and the schedule analysed by `freefloat busload` is the one that runs.
-  // Then the cycles: SYNC k → the plant advances over the previous cycle with the targets sent
-  // after SYNC k-1, the drives and the nav node answer → the master decodes → the executive
-  // computes → RPDOs.
-  const double t1 = scenario.rates.inner_period;
-  const auto t1_ns = static_cast<std::uint64_t>(std::llround(t1 * 1e9));
-  const auto frames = static_cast<long>(std::lround(scenario.duration / t1));
-  const auto compute_ns = static_cast<std::uint64_t>(options.compute_budget_us * 1e3);
-  const std::uint64_t t_start = t;
-  std::uint64_t busy_start = bus.busy_ns();
-  const executive::Executive<N>& exec = controller->executive();
-  long k = 0;
-  std::uint64_t t_frame0 = 0;
-  for (long cycle = 0;; ++cycle) {
-    t = t_start + static_cast<std::uint64_t>(cycle) * t1_ns;
-    bus.advance_to(t);
-    const bool running = controller->running();
-    if (running) apply_controller_faults(scenario.faults, t - t_frame0, fw_port);
-    controller->begin_cycle(t);
-    run_bus(bus, t + t1_ns);
-    const std::uint64_t syncs_before = plant.stats().syncs;
-    while (plant.poll(t)) {
-    }
-    // No SYNC reached the nodes this cycle (bus-off, TX timeouts, a flood): the physics goes on.
-    if (running && plant.stats().syncs == syncs_before) plant.advance_unsynchronised(t);
-    if (running) {
-      log.record(k, plant.plant(), plant.last_command());
-      if (k == frames) break;
-    }
-    // The firmware's compute slot starts when the frames due have arrived, at the latest at
-    // kReceiveWindow of the cycle; a frame later than that is late (the master sees it missing).
-    run_bus(bus, t + t1_ns * kReceiveWindowPercent / 100);
-    const std::uint64_t tpdos_in = bus.now_ns();
-    controller->receive();
-    if (running) bus.advance_to(std::max(tpdos_in, t) + compute_ns);  // the firmware's modelled compute time
-    const app::CycleOutcome outcome = controller->compute();
-    if (outcome == app::CycleOutcome::kStepped) {
-      telemetry.record<N>(exec.last_record(), exec.fault_log(), log.result().summary);
-      run_bus(bus, t + t1_ns);
-      ++k;
-      progress.update(static_cast<double>(k) * t1);
-    } else if (controller->running()) {
-      t_frame0 = t + t1_ns;  // the next cycle is frame 0 of the run
-      plant.start_faults(t_frame0);
-      observer.start_cycles();
-      busy_start = bus.busy_ns();
-      s.warmup_cycles = controller->warmup_cycles();
-    } else if (outcome == app::CycleOutcome::kWarmupFailed) {
-      char text[200];
-      controller->describe_failure(text, sizeof text);
-      result.error = std::string("CAN ") + text;
-      return result;
-    }
-  }
-  s.frames = exec.counters().frames;
-  s.outer_steps = exec.counters().outer_steps;
-  s.measurement_missing = exec.counters().measurement_missing;
-  s.write_failures = exec.counters().write_failures;
-  s.bus_load = static_cast<double>(bus.busy_ns() - busy_start) /
-               static_cast<double>(t - t_start - s.warmup_cycles * t1_ns);
-  s.max_last_tpdo_us = observer.max_tpdo_us;
-  s.max_last_rpdo_us = observer.max_rpdo_us;
-  s.compute_budget_us = options.compute_budget_us;
-  s.can_frames = bus.frames();
-  s.sdo_transfers = controller->master().counters().sdo_transfers;
-  s.tpdo_missing = controller->master().counters().tpdo_missing;
-  s.command_saturated = controller->master().counters().command_saturated;
-  candump.close();
-  telemetry.finish(exec.counters(), exec.mode(), s);
-  log.finish(plant.plant(), progress.elapsed(), result);
+  VirtualBusRun<N> run(scenario, options, mode, drive, result);
+  if (run.build(params) && run.start_up() && run.run_cycles()) run.finish();
   return result;
 }
 

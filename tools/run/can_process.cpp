@@ -30,8 +30,7 @@ int firmware_from_scenario(const description::Scenario& scenario, description::M
   f.label = scenario.name;
   if (f.duration_s <= 0.0) f.duration_s = scenario.duration;
   f.faults_injected = !scenario.faults.empty();
-  for (const sim::FaultSpec& fs : scenario.faults)
-    if (f.first_fault_s < 0.0 || fs.at_s < f.first_fault_s) f.first_fault_s = fs.at_s;
+  f.first_fault_s = first_fault_start_s(scenario.faults);
   return run_firmware_can<N>(params, controller_config<N>(scenario, mode, drive), f);
 }
 
@@ -50,7 +49,7 @@ int launch_can_run(const std::string& exe_dir, const std::string& scenario_path,
   const char* mode = o.mode == description::Mode::kVelocity ? "velocity" : "torque";
   const char* drive = o.drive == description::VelocityDrive::kPi ? "pi" : "ideal";
   int ready[2];
-  if (pipe(ready) != 0) return 1;
+  if (pipe(ready) != 0) return kExitRunFailed;
   const std::string sim_exe = exe_dir + "/freefloat-sim", fw_exe = exe_dir + "/freefloat-fw";
   const std::string timeout = std::to_string(o.timeout_s);
   const pid_t sim = fork();
@@ -73,7 +72,7 @@ int launch_can_run(const std::string& exe_dir, const std::string& scenario_path,
     int status = 0;
     waitpid(sim, &status, 0);
     std::fprintf(stderr, "freefloat: error: freefloat-sim did not come up on %s\n", o.interface_name.c_str());
-    return 1;
+    return kExitRunFailed;
   }
   const pid_t fw = fork();
   if (fw == 0) {

@@ -63,6 +63,13 @@ void FaultTelemetry::finish(const executive::ExecutiveCounters& c, fault::Safety
   close();
 }
 
+void record_executive_counters(const executive::ExecutiveCounters& c, RunSummary& s) {
+  s.frames = c.frames;
+  s.outer_steps = c.outer_steps;
+  s.measurement_missing = c.measurement_missing;
+  s.write_failures = c.write_failures;
+}
+
 void FaultTelemetry::close() {
   if (telemetry_ != nullptr) std::fclose(telemetry_);
   if (events_ != nullptr) std::fclose(events_);

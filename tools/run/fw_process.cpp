@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "ff/hal/canopen/profile.hpp"
@@ -29,11 +30,7 @@ constexpr std::uint64_t kMs = 1'000'000;
 constexpr std::uint64_t kRealtimeSlotNs = 600'000;        // real time: the compute slot starts 600 µs after SYNC
 constexpr std::uint64_t kFaultedLockstepWaitNs = 100'000'000;  // lockstep with faults: a frame may never come
 
-std::uint64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
-}
+using hrt::monotonic_ns;
 
 // What the master listens to: the joints' and the nav node's TPDOs, SDO replies, heartbeats, EMCY.
 std::vector<hal::CanFilter> master_filters(int joints) {
@@ -161,121 +158,173 @@ bool write_fault_summary(const std::string& dir, const RunSummary& s) {
   return false;
 }
 
+// The firmware side of a SocketCAN run, in its phases: open (the socket, the candump log, the
+// controller application), start-up, the cycles (lockstep, or on the real-time runtime) and the
+// report. Each phase returns kExitOk to go on, else the exit code, with the error on stderr.
+template <int N>
+class FirmwareCanRun {
+ public:
+  explicit FirmwareCanRun(const FirmwareRunOptions& o) : o_(o), stamp_clock_(t_) {}
+
+  int open(const model::ModelParams<N>& params, const app::ControllerConfig<N>& config);
+  int start_up();
+  int run_cycles(double t1);
+  int finish();
+
+ private:
+  int run_realtime();
+  int report_timing();
+
+  const FirmwareRunOptions& o_;
+  hal::socketcan::SocketCanPort socket_;
+  std::uint64_t t_ = 0;  // the controller's clock
+  const ControllerTime<N> stamp_clock_;
+  hal::log::CandumpWriter candump_;
+  std::optional<hal::log::LoggingCanPort> logged_;
+  std::unique_ptr<app::Controller<N>> controller_;
+  std::uint64_t startup_ms_ = 0;
+  std::uint64_t t1_ns_ = 0;
+  std::optional<FaultTelemetry> telemetry_;
+  RunSummary fault_summary_;
+  std::optional<SocketCanCycle<N>> one_cycle_;
+  hrt::RealtimeSetup setup_;
+  hrt::LoopCounters loop_counters_;
+  hrt::RunStatus run_status_ = hrt::RunStatus::kCompleted;
+  std::unique_ptr<rt::CycleStats> stats_;
+};
+
+template <int N>
+int FirmwareCanRun<N>::open(const model::ModelParams<N>& params, const app::ControllerConfig<N>& config) {
+  if (!socket_.open(o_.interface_name, master_filters(N))) {
+    std::fprintf(stderr, "freefloat-fw: error: %s\n", socket_.error().c_str());
+    return kExitRunFailed;
+  }
+  if (!o_.candump.empty() && !candump_.open(o_.candump, o_.interface_name)) {
+    std::fprintf(stderr, "freefloat-fw: error: %s: %s\n", o_.candump.c_str(), candump_.error().c_str());
+    return kExitBadInput;
+  }
+  logged_.emplace(socket_, candump_, &stamp_clock_);
+  hal::CanPort& port = candump_.is_open() ? static_cast<hal::CanPort&>(*logged_) : socket_;
+  controller_ = std::make_unique<app::Controller<N>>(params, config, port);
+  if (controller_->init() != executive::ExecutiveStatus::kOk) {
+    std::fprintf(stderr, "freefloat-fw: error: the executive refused the configuration\n");
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+// One tick per millisecond of the controller's clock, bounded in wall time by the timeout.
+template <int N>
+int FirmwareCanRun<N>::start_up() {
+  const std::uint64_t wall_limit = monotonic_ns() + static_cast<std::uint64_t>(o_.timeout_s) * 1'000'000'000ull;
+  while (!controller_->operational() && !controller_->failed()) {
+    controller_->startup_tick(t_);
+    if (monotonic_ns() > wall_limit) break;
+    socket_.wait_readable(1);
+    t_ += kMs;
+  }
+  if (!controller_->operational()) {
+    char text[200];
+    controller_->describe_failure(text, sizeof text);
+    std::fprintf(stderr, "freefloat-fw: error: CAN start-up on %s failed: %s\n", o_.interface_name.c_str(), text);
+    return kExitRunFailed;
+  }
+  startup_ms_ = t_ / kMs;
+  t_ += kMs;
+  return kExitOk;
+}
+
+template <int N>
+int FirmwareCanRun<N>::run_cycles(double t1) {
+  t1_ns_ = static_cast<std::uint64_t>(std::llround(t1 * 1e9));
+  const auto frames = static_cast<long>(std::lround(o_.duration_s / t1));
+  telemetry_.emplace(t1, o_.first_fault_s);
+  if (std::string e; !o_.telemetry_dir.empty() && (mkdir(o_.telemetry_dir.c_str(), 0777), !telemetry_->open(o_.telemetry_dir, e))) {
+    std::fprintf(stderr, "freefloat-fw: error: %s\n", e.c_str());
+    return kExitBadInput;
+  }
+  one_cycle_.emplace(*controller_, socket_, o_, t_, t1_ns_, frames, *telemetry_, fault_summary_);
+  if (o_.realtime) return run_realtime();
+  for (long cycle = 0;; ++cycle) {
+    const Next n = (*one_cycle_)(cycle, t_);
+    if (n == Next::kFailed) return kExitRunFailed;
+    if (n == Next::kDone) return kExitOk;
+  }
+}
+
+// SCHED_FIFO, mlockall, prefaulted stack (each refused setting is a named warning and the run goes
+// on), SYNC at absolute CLOCK_MONOTONIC deadlines, slips skipped and counted.
+template <int N>
+int FirmwareCanRun<N>::run_realtime() {
+  stats_ = std::make_unique<rt::CycleStats>(std::vector<std::string>{});
+  hrt::LinuxOs os;
+  hrt::RealtimeRuntime runtime(os);
+  hrt::RealtimeConfig rc;
+  rc.period_ns = t1_ns_;
+  rc.priority = o_.priority;
+  rc.cpu = o_.cpu;
+  setup_ = runtime.setup(rc);
+  std::printf("freefloat-fw: real time on %s: %s, memory %s\n", o_.interface_name.c_str(), setup_.policy_text().c_str(),
+              setup_.memory_locked ? "locked" : "not locked");
+  std::fflush(stdout);
+  RealtimeBody<N> body(*one_cycle_, t_, *controller_, *stats_);
+  hrt::MonotonicClock mono;
+  hrt::PeriodicTask task(mono, t1_ns_);
+  run_status_ = task.run(body, 0, &body);
+  loop_counters_ = task.counters();
+  return body.next == Next::kFailed ? kExitRunFailed : kExitOk;
+}
+
+// The controller stopped, the fault summary and the candump log written, the run's line printed,
+// and in real time the timing report.
+template <int N>
+int FirmwareCanRun<N>::finish() {
+  controller_->stop();
+  if (!o_.telemetry_dir.empty()) {
+    telemetry_->finish(controller_->executive().counters(), controller_->executive().mode(), fault_summary_);
+    if (!write_fault_summary(o_.telemetry_dir, fault_summary_)) return kExitRunFailed;
+  }
+  candump_.close();
+  std::printf("freefloat-fw: %ld cycles on %s (%s), start-up %llu ms, %llu SDO transfers, %llu cycles incomplete%s%s\n",
+              one_cycle_->k, o_.interface_name.c_str(), o_.realtime ? "real time" : "lockstep",
+              static_cast<unsigned long long>(startup_ms_),
+              static_cast<unsigned long long>(controller_->master().counters().sdo_transfers),
+              static_cast<unsigned long long>(one_cycle_->late_cycles), o_.candump.empty() ? "" : ", candump ",
+              o_.candump.c_str());
+  return stats_ ? report_timing() : kExitOk;
+}
+
+template <int N>
+int FirmwareCanRun<N>::report_timing() {
+  rt::TimingSummary ts = rt::make_summary(*stats_, loop_counters_, run_status_, setup_, t1_ns_);
+  ts.label = "freefloat-fw " + o_.label + " on " + o_.interface_name + ", real time";
+  ts.notes = "one cycle: SYNC, the wait for the cycle's TPDOs until the 600 us compute slot, the controller's compute "
+             "(warm-up cycles included); compute = wake-up to end of the cycle; own_compute = the thread's CPU time in "
+             "the cycle (CLOCK_THREAD_CPUTIME_ID: neither the wait for frames nor a preemption)";
+  ts.extra_counters = {{"frames", static_cast<std::uint64_t>(one_cycle_->k)}, {"incomplete_cycles", one_cycle_->late_cycles}};
+  rt::print_summary(stdout, ts);
+  if (o_.timing_dir.empty()) return kExitOk;
+  mkdir(o_.timing_dir.c_str(), 0777);
+  std::string err;
+  if (!rt::write_summary_json(o_.timing_dir + "/summary.json", ts, err)) {
+    std::fprintf(stderr, "freefloat-fw: error: %s\n", err.c_str());
+    return kExitRunFailed;
+  }
+  std::printf("  wrote %s/summary.json\n", o_.timing_dir.c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 template <int N>
 int run_firmware_can(const model::ModelParams<N>& params, const app::ControllerConfig<N>& config,
                      const FirmwareRunOptions& o) {
-  hal::socketcan::SocketCanPort socket;
-  if (!socket.open(o.interface_name, master_filters(N))) {
-    std::fprintf(stderr, "freefloat-fw: error: %s\n", socket.error().c_str());
-    return kExitRunFailed;
-  }
-  std::uint64_t t = 0;
-  const ControllerTime<N> stamp_clock(t);
-  hal::log::CandumpWriter candump;
-  if (!o.candump.empty() && !candump.open(o.candump, o.interface_name)) {
-    std::fprintf(stderr, "freefloat-fw: error: %s: %s\n", o.candump.c_str(), candump.error().c_str());
-    return kExitBadInput;
-  }
-  hal::log::LoggingCanPort logged(socket, candump, &stamp_clock);
-  hal::CanPort& port = candump.is_open() ? static_cast<hal::CanPort&>(logged) : socket;
-  const auto controller = std::make_unique<app::Controller<N>>(params, config, port);
-  if (controller->init() != executive::ExecutiveStatus::kOk) {
-    std::fprintf(stderr, "freefloat-fw: error: the executive refused the configuration\n");
-    return kExitBadInput;
-  }
-
-  // Start-up: one tick per millisecond of the controller's clock.
-  const std::uint64_t wall_limit = monotonic_ns() + static_cast<std::uint64_t>(o.timeout_s) * 1'000'000'000ull;
-  while (!controller->operational() && !controller->failed()) {
-    controller->startup_tick(t);
-    if (monotonic_ns() > wall_limit) break;
-    socket.wait_readable(1);
-    t += kMs;
-  }
-  if (!controller->operational()) {
-    char text[200];
-    controller->describe_failure(text, sizeof text);
-    std::fprintf(stderr, "freefloat-fw: error: CAN start-up on %s failed: %s\n", o.interface_name.c_str(), text);
-    return kExitRunFailed;
-  }
-  const std::uint64_t startup_ms = t / kMs;
-  t += kMs;
-
-  const double t1 = config.executive.inner_period;
-  const auto t1_ns = static_cast<std::uint64_t>(std::llround(t1 * 1e9));
-  const auto frames = static_cast<long>(std::lround(o.duration_s / t1));
-  FaultTelemetry telemetry(t1, o.first_fault_s);
-  RunSummary fault_summary;
-  if (std::string e; !o.telemetry_dir.empty() && (mkdir(o.telemetry_dir.c_str(), 0777), !telemetry.open(o.telemetry_dir, e))) {
-    std::fprintf(stderr, "freefloat-fw: error: %s\n", e.c_str());
-    return kExitBadInput;
-  }
-  SocketCanCycle<N> one_cycle(*controller, socket, o, t, t1_ns, frames, telemetry, fault_summary);
-
-  hrt::RealtimeSetup setup;
-  hrt::LoopCounters loop_counters;
-  hrt::RunStatus run_status = hrt::RunStatus::kCompleted;
-  std::unique_ptr<rt::CycleStats> stats;
-  if (!o.realtime) {
-    for (long cycle = 0;; ++cycle) {
-      const Next n = one_cycle(cycle, t);
-      if (n == Next::kFailed) return kExitRunFailed;
-      if (n == Next::kDone) break;
-    }
-  } else {
-    // SCHED_FIFO, mlockall, prefaulted stack (each refused setting is a named warning and the run
-    // goes on), SYNC at absolute CLOCK_MONOTONIC deadlines, slips skipped and counted.
-    stats = std::make_unique<rt::CycleStats>(std::vector<std::string>{});
-    hrt::LinuxOs os;
-    hrt::RealtimeRuntime runtime(os);
-    hrt::RealtimeConfig rc;
-    rc.period_ns = t1_ns;
-    rc.priority = o.priority;
-    rc.cpu = o.cpu;
-    setup = runtime.setup(rc);
-    std::printf("freefloat-fw: real time on %s: %s, memory %s\n", o.interface_name.c_str(), setup.policy_text().c_str(),
-                setup.memory_locked ? "locked" : "not locked");
-    std::fflush(stdout);
-    RealtimeBody<N> body(one_cycle, t, *controller, *stats);
-    hrt::MonotonicClock mono;
-    hrt::PeriodicTask task(mono, t1_ns);
-    run_status = task.run(body, 0, &body);
-    loop_counters = task.counters();
-    if (body.next == Next::kFailed) return kExitRunFailed;
-  }
-  controller->stop();
-  if (!o.telemetry_dir.empty()) {
-    telemetry.finish(controller->executive().counters(), controller->executive().mode(), fault_summary);
-    if (!write_fault_summary(o.telemetry_dir, fault_summary)) return kExitRunFailed;
-  }
-  candump.close();
-  std::printf("freefloat-fw: %ld cycles on %s (%s), start-up %llu ms, %llu SDO transfers, %llu cycles incomplete%s%s\n",
-              one_cycle.k, o.interface_name.c_str(), o.realtime ? "real time" : "lockstep",
-              static_cast<unsigned long long>(startup_ms),
-              static_cast<unsigned long long>(controller->master().counters().sdo_transfers),
-              static_cast<unsigned long long>(one_cycle.late_cycles), o.candump.empty() ? "" : ", candump ",
-              o.candump.c_str());
-  if (stats) {
-    rt::TimingSummary ts = rt::make_summary(*stats, loop_counters, run_status, setup, t1_ns);
-    ts.label = "freefloat-fw " + o.label + " on " + o.interface_name + ", real time";
-    ts.notes = "one cycle: SYNC, the wait for the cycle's TPDOs until the 600 us compute slot, the controller's compute "
-               "(warm-up cycles included); compute = wake-up to end of the cycle; own_compute = the thread's CPU time in "
-               "the cycle (CLOCK_THREAD_CPUTIME_ID: neither the wait for frames nor a preemption)";
-    ts.extra_counters = {{"frames", static_cast<std::uint64_t>(one_cycle.k)}, {"incomplete_cycles", one_cycle.late_cycles}};
-    rt::print_summary(stdout, ts);
-    if (!o.timing_dir.empty()) {
-      mkdir(o.timing_dir.c_str(), 0777);
-      std::string err;
-      if (!rt::write_summary_json(o.timing_dir + "/summary.json", ts, err)) {
-        std::fprintf(stderr, "freefloat-fw: error: %s\n", err.c_str());
-        return kExitRunFailed;
-      }
-      std::printf("  wrote %s/summary.json\n", o.timing_dir.c_str());
-    }
-  }
-  return kExitOk;
+  FirmwareCanRun<N> run(o);
+  int code = run.open(params, config);
+  if (code == kExitOk) code = run.start_up();
+  if (code == kExitOk) code = run.run_cycles(config.executive.inner_period);
+  if (code == kExitOk) code = run.finish();
+  return code;
 }
 
 #define FF_INSTANTIATE(N)                                                                           \

@@ -12,6 +12,7 @@
 #include "ff/sim/dynamics/plant.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/tools/run/direct_transport.hpp"
+#include "ff/tools/run/exit_code.hpp"
 #include "ff/tools/run/joint_dispatch.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "ff/firmware/joint_counts.hpp"
@@ -275,6 +276,56 @@ std::unique_ptr<DirectRtLoop> DirectRtLoop::create(const description::Scenario& 
   return loop;
 }
 
+namespace {
+
+// Runs the loop for `cycles` periods; SIGINT and SIGTERM stop it at the end of the current cycle.
+hrt::RunStatus run_until_signalled(DirectRtLoop& loop, hrt::PeriodicTask& task, std::uint64_t cycles) {
+  g_task = &task;
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  const hrt::RunStatus status = loop.run(task, cycles);
+  g_task = nullptr;
+  return status;
+}
+
+// The timing report of the run: printed, and with an output directory written to summary.json
+// (cycles.csv is the log writer's). A slip fault fails the run.
+int report_direct_run(const description::Scenario& scenario, const DirectRtOptions& o, DirectRtLoop& loop,
+                      const hrt::PeriodicTask& task, hrt::RunStatus status, const hrt::RealtimeSetup& setup,
+                      std::uint64_t period_ns, const rt::CycleLogWriter& log) {
+  rt::TimingSummary s = rt::make_summary(loop.stats(), task.counters(), status, setup, period_ns);
+  s.label = "freefloat-fw " + scenario.name + ", direct port, real time";
+  s.notes = direct_notes(loop);
+  s.extra_counters = loop.handoff_counters();
+  if (const rt::PlantLink* l = loop.link(); l != nullptr && !l->plant_warning().empty())
+    s.setup.warnings.push_back(l->plant_warning());
+  if (rt::SpscRing<rt::CycleSample>* ring = loop.stats().log(); ring != nullptr) s.log_dropped = ring->dropped();
+  rt::print_summary(stdout, s);
+  std::printf("  executive: %llu frames, %llu with a fault status; max |e_P| %.3f mm, last %.4f mm\n",
+              static_cast<unsigned long long>(loop.frames()), static_cast<unsigned long long>(loop.executive_faults()),
+              1e3 * loop.max_position_error(), 1e3 * loop.last_position_error());
+  if (!o.out_dir.empty()) {
+    std::string error;
+    if (!rt::write_summary_json(o.out_dir + "/summary.json", s, error)) {
+      std::fprintf(stderr, "freefloat-fw: error: %s\n", error.c_str());
+      return kExitRunFailed;
+    }
+    std::printf("  wrote %s/summary.json, %s/cycles.csv (%llu records)\n", o.out_dir.c_str(), o.out_dir.c_str(),
+                static_cast<unsigned long long>(log.written()));
+  }
+  if (status == hrt::RunStatus::kSlipFault) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "freefloat-fw: error: %s after %llu cycles\n", hrt::to_string(status),
+                 static_cast<unsigned long long>(task.counters().cycles));
+    return kExitRunFailed;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
 int run_firmware_direct_realtime(const description::Scenario& scenario, const DirectRtOptions& o) {
   rt::StatsConfig sc;
   sc.log_capacity = o.out_dir.empty() ? 0 : 16384;
@@ -284,7 +335,7 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
   const std::unique_ptr<DirectRtLoop> loop = DirectRtLoop::create(scenario, o.mode, o.drive, sc, error, lo);
   if (!loop) {
     std::fprintf(stderr, "freefloat-fw: error: %s: %s\n", scenario.source_file.c_str(), error.c_str());
-    return 2;
+    return kExitBadInput;
   }
   if (!o.out_dir.empty()) mkdir(o.out_dir.c_str(), 0777);
   rt::CycleLogWriter log;
@@ -292,7 +343,7 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
     // Started before the real-time set-up, and SCHED_OTHER in any case.
     if (!log.start(*ring, direct_phase_names(), o.out_dir + "/cycles.csv", error)) {
       std::fprintf(stderr, "freefloat-fw: error: %s\n", error.c_str());
-      return 2;
+      return kExitBadInput;
     }
   }
   hrt::LinuxOs os;
@@ -309,42 +360,10 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
 
   hrt::MonotonicClock clock;
   hrt::PeriodicTask task(clock, rc.period_ns, rc.max_consecutive_slips);
-  g_task = &task;
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  const hrt::RunStatus status = loop->run(task, cycles);
-  g_task = nullptr;
+  const hrt::RunStatus status = run_until_signalled(*loop, task, cycles);
   loop->stop_plant();
   log.stop();
-
-  rt::TimingSummary s = rt::make_summary(loop->stats(), task.counters(), status, setup, rc.period_ns);
-  s.label = "freefloat-fw " + scenario.name + ", direct port, real time";
-  s.notes = direct_notes(*loop);
-  s.extra_counters = loop->handoff_counters();
-  if (const rt::PlantLink* l = loop->link(); l != nullptr && !l->plant_warning().empty())
-    s.setup.warnings.push_back(l->plant_warning());
-  if (rt::SpscRing<rt::CycleSample>* ring = loop->stats().log(); ring != nullptr) s.log_dropped = ring->dropped();
-  rt::print_summary(stdout, s);
-  std::printf("  executive: %llu frames, %llu with a fault status; max |e_P| %.3f mm, last %.4f mm\n",
-              static_cast<unsigned long long>(loop->frames()), static_cast<unsigned long long>(loop->executive_faults()),
-              1e3 * loop->max_position_error(), 1e3 * loop->last_position_error());
-  if (!o.out_dir.empty()) {
-    if (!rt::write_summary_json(o.out_dir + "/summary.json", s, error)) {
-      std::fprintf(stderr, "freefloat-fw: error: %s\n", error.c_str());
-      return 1;
-    }
-    std::printf("  wrote %s/summary.json, %s/cycles.csv (%llu records)\n", o.out_dir.c_str(), o.out_dir.c_str(),
-                static_cast<unsigned long long>(log.written()));
-  }
-  if (status == hrt::RunStatus::kSlipFault) {
-    std::fflush(stdout);
-    std::fprintf(stderr, "freefloat-fw: error: %s after %llu cycles\n", hrt::to_string(status),
-                 static_cast<unsigned long long>(task.counters().cycles));
-    return 1;
-  }
-  return 0;
+  return report_direct_run(scenario, o, *loop, task, status, setup, rc.period_ns, log);
 }
 
 }  // namespace ff::tools

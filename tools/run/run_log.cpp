@@ -95,36 +95,49 @@ void RunLog::record(long k, const sim::Plant& plant, const Eigen::VectorXd& comm
   const sim::FloatingBaseDynamics& dyn = plant.dynamics();
   const sim::PlantState& st = plant.state();
   const int n = result_.summary.joints;
-  const double t = static_cast<double>(k) * scenario_.rates.inner_period;
-  const sim::FramePose ee = dyn.end_effector_pose(st);
-  const control::TrajectorySample desired = path_.sample(t);
-  const double e_p = (desired.position - ee.position).norm();
-  const double e_o = rotation_angle(ee.rotation, desired.rotation);
-  const sim::Momentum mom = dyn.momentum(st);
+  Sample x;
+  x.t = static_cast<double>(k) * scenario_.rates.inner_period;
+  x.ee = dyn.end_effector_pose(st);
+  x.desired = path_.sample(x.t);
+  x.e_p = (x.desired.position - x.ee.position).norm();
+  x.e_o = rotation_angle(x.ee.rotation, x.desired.rotation);
+  x.momentum = dyn.momentum(st);
   const bool no_torque = k == 0 || plant.applied_torque().size() != n;
   if (no_torque) zero_torque_.setZero(n);
   const Eigen::VectorXd& tau = no_torque ? zero_torque_ : plant.applied_torque();
+  summarise(k, x, st, tau);
+  if (options_.keep_series) {
+    result_.t.push_back(x.t);
+    result_.dq.emplace_back(st.dq.data(), st.dq.data() + n);
+    result_.position_error.push_back(x.e_p);
+  }
+  if (log_) write_row(k, x, plant, tau, command);
+}
+
+// The summary's maxima, the errors at t_f and at the end, and the momentum drift.
+void RunLog::summarise(long k, const Sample& x, const sim::PlantState& st, const Eigen::VectorXd& tau) {
   RunSummary& s = result_.summary;
-  if (k <= tf_frame_) s.max_position_error = std::max(s.max_position_error, e_p);
-  if (k == tf_frame_) s.position_error_at_tf = e_p;
-  s.position_error_at_end = e_p;
-  s.max_orientation_error = std::max(s.max_orientation_error, e_o);
-  for (int i = 0; i < n; ++i) {
+  if (k <= tf_frame_) s.max_position_error = std::max(s.max_position_error, x.e_p);
+  if (k == tf_frame_) s.position_error_at_tf = x.e_p;
+  s.position_error_at_end = x.e_p;
+  s.max_orientation_error = std::max(s.max_orientation_error, x.e_o);
+  for (int i = 0; i < s.joints; ++i) {
     const auto u = static_cast<std::size_t>(i);
     s.max_abs_torque[u] = std::max(s.max_abs_torque[u], std::abs(tau(i)));
     s.max_abs_velocity[u] = std::max(s.max_abs_velocity[u], std::abs(st.dq(i)));
   }
-  s.linear_momentum_drift = std::max(s.linear_momentum_drift, (mom.linear - momentum0_.linear).norm());
-  s.angular_momentum_drift = std::max(s.angular_momentum_drift, (mom.angular - momentum0_.angular).norm());
-  if (options_.keep_series) {
-    result_.t.push_back(t);
-    result_.dq.emplace_back(st.dq.data(), st.dq.data() + n);
-    result_.position_error.push_back(e_p);
-  }
-  if (!log_) return;
+  s.linear_momentum_drift = std::max(s.linear_momentum_drift, (x.momentum.linear - momentum0_.linear).norm());
+  s.angular_momentum_drift = std::max(s.angular_momentum_drift, (x.momentum.angular - momentum0_.angular).norm());
+}
+
+// One row of log.csv, and every 10th frame one of skeleton.csv.
+void RunLog::write_row(long k, const Sample& x, const sim::Plant& plant, const Eigen::VectorXd& tau,
+                       const Eigen::VectorXd& command) {
+  const sim::FloatingBaseDynamics& dyn = plant.dynamics();
+  const sim::PlantState& st = plant.state();
   std::string& line = line_;
   line.clear();
-  put_time(line, t);
+  put_time(line, x.t);
   const Eigen::Vector3d com = dyn.base_com_position(st);
   const Eigen::Vector3d com_velocity = dyn.base_com_velocity(st);
   for (int i = 0; i < 3; ++i) put(line, com(i));
@@ -138,15 +151,15 @@ void RunLog::record(long k, const sim::Plant& plant, const Eigen::VectorXd& comm
   put(line, st.dq);
   put(line, tau);
   put(line, command);
-  for (int i = 0; i < 3; ++i) put(line, ee.position(i));
-  for (int i = 0; i < 3; ++i) put(line, desired.position(i));
-  put(line, e_p);
-  put(line, e_o);
-  for (int i = 0; i < 3; ++i) put(line, mom.linear(i));
-  for (int i = 0; i < 3; ++i) put(line, mom.angular(i));
+  for (int i = 0; i < 3; ++i) put(line, x.ee.position(i));
+  for (int i = 0; i < 3; ++i) put(line, x.desired.position(i));
+  put(line, x.e_p);
+  put(line, x.e_o);
+  for (int i = 0; i < 3; ++i) put(line, x.momentum.linear(i));
+  for (int i = 0; i < 3; ++i) put(line, x.momentum.angular(i));
   write_line(log_.get(), line);
   if (k % 10 == 0) {
-    put_time(line, t);
+    put_time(line, x.t);
     for (const Eigen::Vector3d& p : dyn.skeleton_points(st))
       for (int i = 0; i < 3; ++i) put(line, p(i));
     write_line(skeleton_.get(), line);

@@ -66,10 +66,7 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
     progress.update(static_cast<double>(k + 1) * t1);
   }
   RunSummary& s = log.result().summary;
-  s.frames = exec.counters().frames;
-  s.outer_steps = exec.counters().outer_steps;
-  s.measurement_missing = exec.counters().measurement_missing;
-  s.write_failures = exec.counters().write_failures;
+  record_executive_counters(exec.counters(), s);
   telemetry.finish(exec.counters(), exec.mode(), s);
   log.finish(*plant, progress.elapsed(), result);
   return result;

@@ -147,4 +147,11 @@ void publish_to_port(hal::sim::LockstepPort& port, const sim::Plant& plant, std:
   port.set_time_ns(t_ns);
 }
 
+double first_fault_start_s(const std::vector<sim::FaultSpec>& faults) {
+  double first = -1.0;
+  for (const sim::FaultSpec& f : faults)
+    if (first < 0.0 || f.at_s < first) first = f.at_s;
+  return first;
+}
+
 }  // namespace ff::tools

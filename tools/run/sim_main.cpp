@@ -28,13 +28,13 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? ff::tools::kExitOk : ff::tools::kExitBadInput;
   }
   ff::description::Scenario scenario;
   std::string error;
   if (!ff::description::load_scenario(scenario_path, scenario, error)) {
     std::fprintf(stderr, "%s: error: %s\n", name, error.c_str());
-    return 2;
+    return ff::tools::kExitBadInput;
   }
   o.mode = mode == "velocity" ? ff::description::Mode::kVelocity : ff::description::Mode::kTorque;
   o.drive = drive == "pi" ? ff::description::VelocityDrive::kPi : ff::description::VelocityDrive::kIdeal;

@@ -2,18 +2,19 @@
 // navigation emulators behind one bus port. Host code.
 #include "ff/tools/run/can_process.hpp"
 
-#include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string_view>
 #include <vector>
 
 #include "ff/sim/drives/bus_plant.hpp"
 #include "ff/hal/canopen/profile.hpp"
+#include "ff/hal/linux/realtime.hpp"
 #include "ff/hal/linux/slcan_port.hpp"
 #include "ff/hal/linux/socketcan_port.hpp"
 #include "ff/hal/log/candump.hpp"
@@ -28,14 +29,9 @@ namespace {
 
 constexpr std::uint64_t kMs = 1'000'000;
 
-std::uint64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
-}
+using hal::rt::monotonic_ns;
 
 hal::CanFilter exact(std::uint32_t id) { return hal::CanFilter::standard(id); }
-
 
 // One emulator's endpoint: frames come from the shared link through route(); frames go out on it.
 class LocalPort final : public hal::CanPort {
@@ -86,25 +82,25 @@ constexpr std::string_view kSlcanPrefix = "slcan:";
 // the nodes the same frames.
 class BusLink {
  public:
-  // Opens `spec`. 0 on success; else prints why and returns the exit code (2: the spec names
-  // nothing usable, 1: the link failed).
+  // Opens `spec`. kExitOk on success; else prints why and returns the exit code (kExitBadInput:
+  // the spec names nothing usable, kExitRunFailed: the link failed).
   int open(const std::string& spec, std::vector<hal::CanFilter> filters) {
     filters_ = std::move(filters);
     if (std::string_view(spec).substr(0, kSlcanPrefix.size()) != kSlcanPrefix) {
-      if (socket_.open(spec, filters_)) return 0;
+      if (socket_.open(spec, filters_)) return kExitOk;
       std::fprintf(stderr, "freefloat-sim: error: %s\n", socket_.error().c_str());
-      return 1;
+      return kExitRunFailed;
     }
     slcan_on_ = true;
     const std::string device = spec.substr(kSlcanPrefix.size());
     if (device.empty()) {
       std::fprintf(stderr, "freefloat-sim: error: --bus %s: no device path (slcan:PATH or slcan:PATH@BAUD)\n", spec.c_str());
-      return 2;
+      return kExitBadInput;
     }
-    if (slcan_.open(device)) return 0;
+    if (slcan_.open(device)) return kExitOk;
     std::fprintf(stderr, "freefloat-sim: error: --bus: %s\n", slcan_.error().c_str());
     const int e = slcan_.last_errno();
-    return e == ENOENT || e == ENOTDIR || e == EINVAL || e == ENOTSOCK || e == ENOTTY || e == ENAMETOOLONG || e == EACCES ? 2 : 1;
+    return e == ENOENT || e == ENOTDIR || e == EINVAL || e == ENOTSOCK || e == ENOTTY || e == ENAMETOOLONG || e == EACCES ? kExitBadInput : kExitRunFailed;
   }
   hal::CanPort& port() { return slcan_on_ ? static_cast<hal::CanPort&>(slcan_) : socket_; }
   bool wait_readable(int timeout_ms) { return slcan_on_ ? slcan_.wait_readable(timeout_ms) : socket_.wait_readable(timeout_ms); }
@@ -132,122 +128,171 @@ class BusLink {
   hal::slcan::SlcanPort slcan_;
 };
 
-int simulator_process(const description::Scenario& scenario, const CanProcessOptions& o) {
-  const int n = static_cast<int>(scenario.robot.joints.size());
-  std::vector<hal::CanFilter> filters;
-  for (int j = 0; j < n; ++j)
-    for (const hal::CanFilter& f : node_filters(static_cast<std::uint8_t>(co::kFirstJointNode + j))) filters.push_back(f);
-  for (const hal::CanFilter& f : node_filters(co::kNavNode)) filters.push_back(f);
-  BusLink link;
-  if (const int rc = link.open(o.interface_name, filters); rc != 0) return rc;
+// The simulator process in its phases: open (the link, the candump log, the nodes' ports, the
+// plant, the run log), the frames until the firmware's NMT stop, and the summary. Each phase
+// returns kExitOk to go on, else the exit code, with the error printed.
+class SimulatorProcess {
+ public:
+  SimulatorProcess(const description::Scenario& scenario, const CanProcessOptions& o)
+      : scenario_(scenario), o_(o), joints_(static_cast<int>(scenario.robot.joints.size())) {}
+
+  int open();
+  int run();
+  int finish();
+
+ private:
+  int open_link();
+  void build_plant();
+  bool deliver_batch();
+  void log_received(const hal::CanFrame& f) {
+    if (candump_.is_open()) received_.push_back(f);
+  }
+
+  const description::Scenario& scenario_;
+  const CanProcessOptions& o_;
+  const int joints_;
+  BusLink link_;
   // --candump: every frame received from the link and every frame sent on it, at the simulator's
   // lockstep time (the `now` the plant is polled at).
-  hal::log::CandumpWriter candump;
-  if (!o.candump.empty() && !candump.open(o.candump, link.log_name(o.interface_name))) {
-    std::fprintf(stderr, "freefloat-sim: error: %s: %s\n", o.candump.c_str(), candump.error().c_str());
-    return 2;
+  hal::log::CandumpWriter candump_;
+  std::optional<hal::log::LoggingCanPort> logged_;
+  std::vector<hal::CanFrame> received_;  // this batch's frames, logged once its `now` is known
+  std::vector<std::unique_ptr<LocalPort>> locals_;  // the joints', then the navigation node's
+  std::optional<sim::BusPlant> plant_;
+  std::optional<RunLog> log_;
+  std::uint64_t wall0_ = 0;
+  long syncs_ = 0, k_ = -1;
+  std::uint64_t sync_base_ = 0;
+  bool stopped_ = false;
+};
+
+int SimulatorProcess::open_link() {
+  std::vector<hal::CanFilter> filters;
+  for (int j = 0; j < joints_; ++j)
+    for (const hal::CanFilter& f : node_filters(static_cast<std::uint8_t>(co::kFirstJointNode + j))) filters.push_back(f);
+  for (const hal::CanFilter& f : node_filters(co::kNavNode)) filters.push_back(f);
+  if (const int rc = link_.open(o_.interface_name, filters); rc != kExitOk) return rc;
+  if (!o_.candump.empty() && !candump_.open(o_.candump, link_.log_name(o_.interface_name))) {
+    std::fprintf(stderr, "freefloat-sim: error: %s: %s\n", o_.candump.c_str(), candump_.error().c_str());
+    return kExitBadInput;
   }
-  hal::log::LoggingCanPort logged(link.port(), candump);
-  hal::CanPort& bus = candump.is_open() ? static_cast<hal::CanPort&>(logged) : link.port();
-  std::vector<hal::CanFrame> received;  // this batch's frames, logged once its `now` is known
-  auto log_received = [&](const hal::CanFrame& f) {
-    if (candump.is_open()) received.push_back(f);
-  };
-  std::vector<std::unique_ptr<LocalPort>> locals;
+  logged_.emplace(link_.port(), candump_);
+  return kExitOk;
+}
+
+void SimulatorProcess::build_plant() {
+  hal::CanPort& bus = candump_.is_open() ? static_cast<hal::CanPort&>(*logged_) : link_.port();
   std::vector<hal::CanPort*> joint_ports;
-  for (int j = 0; j < n; ++j) {
-    locals.push_back(std::make_unique<LocalPort>(bus, node_filters(static_cast<std::uint8_t>(co::kFirstJointNode + j))));
-    joint_ports.push_back(locals.back().get());
+  for (int j = 0; j < joints_; ++j) {
+    locals_.push_back(std::make_unique<LocalPort>(bus, node_filters(static_cast<std::uint8_t>(co::kFirstJointNode + j))));
+    joint_ports.push_back(locals_.back().get());
   }
-  locals.push_back(std::make_unique<LocalPort>(bus, node_filters(co::kNavNode)));
-
+  locals_.push_back(std::make_unique<LocalPort>(bus, node_filters(co::kNavNode)));
   sim::BusPlantConfig pc;
-  pc.cycle_s = scenario.rates.inner_period;
-  pc.velocity_drive = o.drive == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
-  pc.drives = drive_configs(scenario);
-  pc.faults = scenario.faults;  // the controller faults are the virtual bus's only: skipped here
-  std::unique_ptr<sim::Plant> initial = make_plant(scenario, o.mode, o.drive);
-  sim::BusPlant plant(std::move(*initial), joint_ports, *locals.back(), pc);
-  RunOptions ro;
-  ro.out_dir = o.out_dir;
-  RunLog log(scenario, ro, o.mode, o.drive, o.interface_name);
-  std::string error;
-  if (!log.open(plant.plant(), error)) {
-    std::fprintf(stderr, "freefloat-sim: error: %s\n", error.c_str());
-    return 2;
-  }
-  const std::uint64_t wall0 = monotonic_ns();
-  auto wall_ms = [&] { return (monotonic_ns() - wall0) / kMs * kMs; };
-  plant.boot(0);
-  if (o.ready_fd >= 0) {
-    const char ready[] = "ready\n";
-    if (write(o.ready_fd, ready, sizeof ready - 1) < 0) return 1;
-    close(o.ready_fd);
-  }
+  pc.cycle_s = scenario_.rates.inner_period;
+  pc.velocity_drive = o_.drive == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
+  pc.drives = drive_configs(scenario_);
+  pc.faults = scenario_.faults;  // the controller faults are the virtual bus's only: skipped here
+  std::unique_ptr<sim::Plant> initial = make_plant(scenario_, o_.mode, o_.drive);
+  plant_.emplace(std::move(*initial), joint_ports, *locals_.back(), pc);
+}
 
-  // The log starts at the last SYNC before the first RPDO1 (frame 0 of the run: the warm-up
-  // cycles before it leave the robot at rest), as the virtual-bus run does.
-  long syncs = 0, k = -1;
-  std::uint64_t sync_base = 0;
-  bool stopped = false;
-  while (!stopped) {
-    if (!link.wait_readable(o.timeout_s * 1000)) {
-      if (link.closed()) {
-        std::fprintf(stderr, "freefloat-sim: error: %s (after %ld SYNCs)\n", link.error().c_str(), syncs);
-        return 1;
+int SimulatorProcess::open() {
+  if (const int rc = open_link(); rc != kExitOk) return rc;
+  build_plant();
+  RunOptions ro;
+  ro.out_dir = o_.out_dir;
+  log_.emplace(scenario_, ro, o_.mode, o_.drive, o_.interface_name);
+  std::string error;
+  if (!log_->open(plant_->plant(), error)) {
+    std::fprintf(stderr, "freefloat-sim: error: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  wall0_ = monotonic_ns();
+  plant_->boot(0);
+  if (o_.ready_fd >= 0) {
+    const char ready[] = "ready\n";
+    if (write(o_.ready_fd, ready, sizeof ready - 1) < 0) return kExitRunFailed;
+    close(o_.ready_fd);
+  }
+  return kExitOk;
+}
+
+// Hands the frames to the nodes in bus order, up to and including a SYNC: that is the point at
+// which the plant advances, for every node alike. True if the batch ended with a SYNC.
+bool SimulatorProcess::deliver_batch() {
+  bool sync = false;
+  hal::CanFrame f;
+  while (!sync && link_.receive(f, [this](const hal::CanFrame& skipped) { log_received(skipped); })) {
+    log_received(f);
+    for (const auto& local : locals_) local->route(f);
+    const co::CobId c = co::classify(f.can_id());
+    if (k_ < 0 && c.service == co::Service::kRpdo && c.pdo == 1) {
+      k_ = 0;
+      plant_->start_faults(sync_base_ + static_cast<std::uint64_t>(syncs_ > 0 ? syncs_ - 1 : 0) * kMs);  // frame 0's SYNC
+      log_->record(0, plant_->plant(), plant_->last_command());
+    }
+    sync = f.can_id() == co::kSyncId;
+    co::NmtCommand cs{};
+    std::uint8_t node = 0;
+    if (co::decode_nmt(f, cs, node) && cs == co::NmtCommand::kStop && node == 0 && syncs_ > 0) stopped_ = true;
+  }
+  return sync;
+}
+
+// The log starts at the last SYNC before the first RPDO1 (frame 0 of the run: the warm-up cycles
+// before it leave the robot at rest), as the virtual-bus run does.
+int SimulatorProcess::run() {
+  auto wall_ms = [&] { return (monotonic_ns() - wall0_) / kMs * kMs; };
+  while (!stopped_) {
+    if (!link_.wait_readable(o_.timeout_s * 1000)) {
+      if (link_.closed()) {
+        std::fprintf(stderr, "freefloat-sim: error: %s (after %ld SYNCs)\n", link_.error().c_str(), syncs_);
+        return kExitRunFailed;
       }
       std::fprintf(stderr, "freefloat-sim: error: no frame from the firmware on %s for %d s (after %ld SYNCs)\n",
-                   o.interface_name.c_str(), o.timeout_s, syncs);
-      return 1;
+                   o_.interface_name.c_str(), o_.timeout_s, syncs_);
+      return kExitRunFailed;
     }
-    // Hand the frames to the nodes in bus order, up to and including a SYNC: that is the point at
-    // which the plant advances, for every node alike.
-    bool sync = false;
-    hal::CanFrame f;
-    while (!sync && link.receive(f, log_received)) {
-      log_received(f);
-      for (const auto& local : locals) local->route(f);
-      const co::CobId c = co::classify(f.can_id());
-      if (k < 0 && c.service == co::Service::kRpdo && c.pdo == 1) {
-        k = 0;
-        plant.start_faults(sync_base + static_cast<std::uint64_t>(syncs > 0 ? syncs - 1 : 0) * kMs);  // frame 0's SYNC
-        log.record(0, plant.plant(), plant.last_command());
-      }
-      sync = f.can_id() == co::kSyncId;
-      co::NmtCommand cs{};
-      std::uint8_t node = 0;
-      if (co::decode_nmt(f, cs, node) && cs == co::NmtCommand::kStop && node == 0 && syncs > 0) stopped = true;
-    }
-    if (sync && syncs == 0) sync_base = wall_ms() + kMs;
-    const std::uint64_t now = syncs == 0 && !sync ? wall_ms() : sync_base + static_cast<std::uint64_t>(syncs) * kMs;
-    for (const hal::CanFrame& r : received) candump.write(r, now);
-    received.clear();
-    logged.set_time_ns(now);
-    while (plant.poll(now)) {
+    const bool sync = deliver_batch();
+    if (sync && syncs_ == 0) sync_base_ = wall_ms() + kMs;
+    const std::uint64_t now = syncs_ == 0 && !sync ? wall_ms() : sync_base_ + static_cast<std::uint64_t>(syncs_) * kMs;
+    for (const hal::CanFrame& r : received_) candump_.write(r, now);
+    received_.clear();
+    logged_->set_time_ns(now);
+    while (plant_->poll(now)) {
     }
     if (sync) {
-      ++syncs;
-      if (k >= 0) log.record(++k, plant.plant(), plant.last_command());
+      ++syncs_;
+      if (k_ >= 0) log_->record(++k_, plant_->plant(), plant_->last_command());
     }
   }
-  candump.close();
+  return kExitOk;
+}
+
+int SimulatorProcess::finish() {
+  candump_.close();
   RunResult result;
-  RunSummary& s = log.result().summary;
-  s.frames = static_cast<unsigned long long>(k < 0 ? 0 : k);
-  if (!log.finish(plant.plant(), static_cast<double>(monotonic_ns() - wall0) * 1e-9, result)) {
+  RunSummary& s = log_->result().summary;
+  s.frames = static_cast<unsigned long long>(k_ < 0 ? 0 : k_);
+  if (!log_->finish(plant_->plant(), static_cast<double>(monotonic_ns() - wall0_) * 1e-9, result)) {
     std::fprintf(stderr, "freefloat-sim: error: %s\n", result.error.c_str());
-    return 1;
+    return kExitRunFailed;
   }
-  std::printf("freefloat-sim: %ld SYNCs on %s; max |e_P| %.3f mm, at end %.4f mm; wrote %s/log.csv\n", syncs,
-              o.interface_name.c_str(), 1e3 * result.summary.max_position_error, 1e3 * result.summary.position_error_at_end,
-              o.out_dir.c_str());
-  return 0;
+  std::printf("freefloat-sim: %ld SYNCs on %s; max |e_P| %.3f mm, at end %.4f mm; wrote %s/log.csv\n", syncs_,
+              o_.interface_name.c_str(), 1e3 * result.summary.max_position_error, 1e3 * result.summary.position_error_at_end,
+              o_.out_dir.c_str());
+  return kExitOk;
 }
 
 }  // namespace
 
 int run_simulator_process(const description::Scenario& scenario, const CanProcessOptions& options) {
-  return simulator_process(scenario, options);
+  SimulatorProcess p(scenario, options);
+  int code = p.open();
+  if (code == kExitOk) code = p.run();
+  if (code == kExitOk) code = p.finish();
+  return code;
 }
 
 

@@ -80,26 +80,17 @@ bool sent_by_firmware(const CanFrame& f) {
   return s == co::Service::kNmt || s == co::Service::kSync || s == co::Service::kRpdo || s == co::Service::kSdoRx;
 }
 
-bool cut(const std::vector<ff::hal::log::CandumpRecord>& log, std::vector<Record>& startup, std::vector<Record>& cycles,
-         std::string& error) {
-  std::size_t first_sync = log.size();
-  for (std::size_t i = 0; i < log.size(); ++i)
-    if (log[i].frame.can_id() == co::kSyncId) {
-      first_sync = i;
-      break;
-    }
-  if (first_sync == log.size()) {
-    error = "no SYNC in the log: not a CAN run that reached its cycles";
-    return false;
-  }
-  const std::uint64_t t0 = log[first_sync].time_ns / kMs * kMs;
-  const std::size_t polls = t0 / kMs;
+// The start-up records: one poll per millisecond before the first SYNC's, each with the firmware's
+// frames of that millisecond and the nodes' frames of the one before; the nodes' frames after the
+// last poll go to `carry` (received in cycle 0).
+bool cut_startup(const std::vector<ff::hal::log::CandumpRecord>& log, std::size_t first_sync, std::vector<Record>& startup,
+                 std::vector<CanFrame>& carry, std::string& error) {
+  const std::size_t polls = log[first_sync].time_ns / kMs;
   startup.assign(polls, Record{});
   for (std::size_t k = 0; k < polls; ++k) {
     startup[k].kind = ff::replay::kStartupRecord;
     startup[k].t_ns = k * kMs;
   }
-  std::vector<CanFrame> carry;  // nodes' frames after the last start-up poll: received in cycle 0
   for (std::size_t i = 0; i < first_sync; ++i) {
     const CanFrame& f = log[i].frame;
     const std::uint64_t ms = log[i].time_ns / kMs;
@@ -115,6 +106,14 @@ bool cut(const std::vector<ff::hal::log::CandumpRecord>& log, std::vector<Record
       startup[ms + 1].in.push_back(f);
     }
   }
+  return true;
+}
+
+// The cycle records: one per SYNC, from the SYNC to the next, with what the firmware sent and
+// received in it.
+bool cut_cycles(const std::vector<ff::hal::log::CandumpRecord>& log, std::size_t first_sync,
+                const std::vector<CanFrame>& carry, std::vector<Record>& cycles, std::string& error) {
+  const std::uint64_t t0 = log[first_sync].time_ns / kMs * kMs;
   for (std::size_t i = first_sync; i < log.size(); ++i) {
     const CanFrame& f = log[i].frame;
     if (f.can_id() == co::kSyncId) {
@@ -135,6 +134,24 @@ bool cut(const std::vector<ff::hal::log::CandumpRecord>& log, std::vector<Record
     }
   }
   if (!cycles.empty()) cycles.pop_back();  // the cycle the host run stopped in
+  return true;
+}
+
+bool cut(const std::vector<ff::hal::log::CandumpRecord>& log, std::vector<Record>& startup, std::vector<Record>& cycles,
+         std::string& error) {
+  std::size_t first_sync = log.size();
+  for (std::size_t i = 0; i < log.size(); ++i)
+    if (log[i].frame.can_id() == co::kSyncId) {
+      first_sync = i;
+      break;
+    }
+  if (first_sync == log.size()) {
+    error = "no SYNC in the log: not a CAN run that reached its cycles";
+    return false;
+  }
+  std::vector<CanFrame> carry;
+  if (!cut_startup(log, first_sync, startup, carry, error) || !cut_cycles(log, first_sync, carry, cycles, error))
+    return false;
   for (const auto* list : {&startup, &cycles})
     for (const Record& r : *list)
       if (r.in.size() > ff::replay::kMaxFramesPerRecord || r.out.size() > ff::replay::kMaxFramesPerRecord) {

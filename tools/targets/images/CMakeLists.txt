@@ -14,6 +14,8 @@ function(ff_add_image name)
   set_target_properties(${name} PROPERTIES SUFFIX .elf LINK_DEPENDS ${_ld})
   target_link_options(${name} PRIVATE -T${_ld} -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map -Wl,--print-memory-usage)
   target_link_libraries(${name} PRIVATE ff_hal_baremetal ff_warnings ff_firmware_rules)
+  # The exit codes every freefloat program shares (tools/run/include/ff/tools/run/exit_code.hpp).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tools/run/include)
 endfunction()
 
 ff_add_image(freefloat-replay replay_main.cpp)

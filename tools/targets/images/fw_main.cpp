@@ -41,6 +41,7 @@
 #include "timing_stats.hpp"
 #include "ff/hal/baremetal/uart_slcan_port.hpp"
 #include "ff/firmware/fault/fault.hpp"
+#include "ff/tools/run/exit_code.hpp"
 
 #ifndef FF_IMAGE_JOINTS
 #define FF_IMAGE_JOINTS 3
@@ -51,13 +52,15 @@ namespace bm = ff::hal::baremetal;
 
 namespace {
 
+using ff::tools::kExitBadInput;
+using ff::tools::kExitOk;
+using ff::tools::kExitRunFailed;
 using ff::images::paint_stack;
 using ff::images::print;
 using ff::images::stack_used_bytes;
 
 constexpr int kJoints = FF_IMAGE_JOINTS;
 constexpr std::uint64_t kMs = 1'000'000;
-constexpr int kExitOk = 0, kExitRunFailed = 1, kExitBadInput = 2;
 // UART0 at PCLK / 16 (1.5625 Mbaud on the MPS2's 25 MHz): the fastest the CMSDK UART allows, above
 // the 1 Mbit/s of the CAN bus it carries. qemu's socket backend ignores the rate.
 constexpr std::uint32_t kUartBaudDiv = 16;
@@ -66,6 +69,7 @@ constexpr std::uint32_t kUartBaudDiv = 16;
 constexpr std::uint64_t kStartupLimitNs = 10'000 * kMs;
 
 
+using ff::images::print_timing;
 using ff::images::TimingStats;
 
 // A non-negative decimal number ("15", "2.5"); false if `s` is not one.
@@ -157,17 +161,15 @@ bool link_failed(const char* where, long cycle) {
   return true;
 }
 
-void print_timing(const char* what, const TimingStats& s, std::uint32_t ns_per_tick) {
-  if (s.count == 0) return;
-  // -icount shift=0: 1 ns of emulated time per instruction.
-  const unsigned long long max_i = static_cast<unsigned long long>(s.max) * ns_per_tick;
-  const unsigned long long mean_i = s.sum * ns_per_tick / s.count;
-  const unsigned long long min_i = static_cast<unsigned long long>(s.min) * ns_per_tick;
-  print("timing: %-12s n=%-6llu instructions min %llu mean %llu max %llu (+-%u)\n", what,
-        static_cast<unsigned long long>(s.count), min_i, mean_i, max_i, ns_per_tick);
-}
 
-int run() {
+// The run's arguments from the semihosting command line: CONFIG [DURATION_S [TIMEOUT_S]].
+struct RunArgs {
+  const char* path = nullptr;
+  double duration_s = 15.0;
+  std::uint64_t timeout_ns = 0;
+};
+
+int parse_command_line(RunArgs& args) {
   if (!sh::command_line(cmdline, sizeof cmdline)) {
     print("freefloat-fw: no command line (-semihosting-config ...,arg=freefloat-fw,arg=CONFIG[,arg=DURATION_S])\n");
     return kExitBadInput;
@@ -178,15 +180,19 @@ int run() {
     print("freefloat-fw: usage: freefloat-fw CONFIG [DURATION_S [TIMEOUT_S]]\n");
     return kExitBadInput;
   }
-  const char* path = words[1];
-  double duration_s = 15.0, timeout_s = 2.0;
-  if ((n_words > 2 && !parse_seconds(words[2], duration_s)) || (n_words > 3 && !parse_seconds(words[3], timeout_s)) ||
-      timeout_s <= 0.0) {
+  args.path = words[1];
+  double timeout_s = 2.0;
+  if ((n_words > 2 && !parse_seconds(words[2], args.duration_s)) ||
+      (n_words > 3 && !parse_seconds(words[3], timeout_s)) || timeout_s <= 0.0) {
     print("freefloat-fw: bad duration or timeout (seconds, e.g. 15 or 2.5)\n");
     return kExitBadInput;
   }
-  const auto timeout_ns = static_cast<std::uint64_t>(timeout_s * 1e9);
+  args.timeout_ns = static_cast<std::uint64_t>(timeout_s * 1e9);
+  return kExitOk;
+}
 
+// The stored configuration into `config` and `params`; `velocity` is its input mode.
+int load_config(const char* path, bool& velocity) {
   if (!config_file.open(path)) {
     print("freefloat-fw: cannot open %s\n", path);
     return kExitBadInput;
@@ -207,104 +213,112 @@ int run() {
     return kExitBadInput;
   }
   config_file.close();
-  const bool velocity = header.mode == 1;
-  const double t1 = config.executive.inner_period;
-  const auto t1_ns = static_cast<std::uint64_t>(t1 * 1e9 + 0.5);
-  const auto frames = static_cast<long>(duration_s / t1 + 0.5);
-  print("freefloat-fw: %s, %s input, N = %d, %ld frames of %llu us, link timeout %llu ms\n", path,
-        velocity ? "velocity" : "torque", kJoints, frames, static_cast<unsigned long long>(t1_ns / 1000),
-        static_cast<unsigned long long>(timeout_ns / kMs));
+  velocity = header.mode == 1;
+  return kExitOk;
+}
 
-  timer.start();
-  uart.init(kUartBaudDiv);
-  auto* c = new (controller_storage) ff::app::Controller<kJoints>(params, config, port);
-  if (c->init() != ff::executive::ExecutiveStatus::kOk) {
-    print("freefloat-fw: the executive refused the configuration\n");
-    return kExitBadInput;
-  }
-
-  // Start-up: one tick per millisecond of controller time.
-  std::uint64_t t = 0;
-  while (!c->operational() && !c->failed()) {
-    c->startup_tick(t);
+// Start-up: one tick per millisecond of controller time; `t` ends at the first cycle's time.
+int start_up(ff::app::Controller<kJoints>& c, std::uint64_t& t, std::uint64_t& startup_ms) {
+  while (!c.operational() && !c.failed()) {
+    c.startup_tick(t);
     if (t >= kStartupLimitNs) break;
     wait_for_line(kMs);
     if (link_failed("start-up", -1)) return kExitRunFailed;
     t += kMs;
   }
-  if (!c->operational()) {
+  if (!c.operational()) {
     char text[200];
-    c->describe_failure(text, sizeof text);
+    c.describe_failure(text, sizeof text);
     print("freefloat-fw: ERROR: CAN start-up failed after %llu ms: %s\n", static_cast<unsigned long long>(t / kMs), text);
     print_link_errors();
     return kExitRunFailed;
   }
-  const std::uint64_t startup_ms = t / kMs;
+  startup_ms = t / kMs;
   t += kMs;
-  const std::uint64_t t_start = t;
+  return kExitOk;
+}
 
+// The timer ticks of each stepped frame: the executive's step, the receive calls of the cycle, and
+// both, apart for outer-law frames and inner-loop-only frames.
+struct FrameTimings {
   TimingStats step_outer, step_inner, cycle_outer, cycle_inner, receive_outer, receive_inner;
-  long k = 0;
-  for (long cycle = 0;; ++cycle) {
-    t = t_start + static_cast<std::uint64_t>(cycle) * t1_ns;
-    c->begin_cycle(t);
-    std::uint32_t rx_ticks = 0;
-    for (;;) {
-      const std::uint32_t a = timer.ticks();
-      const bool complete = c->receive();
-      rx_ticks += timer.ticks() - a;
-      if (complete) break;
-      if (link_failed("waiting for the cycle's frames", cycle)) return kExitRunFailed;
-      if (!wait_for_line(timeout_ns)) {
-        if (link_failed("waiting for the cycle's frames", cycle)) return kExitRunFailed;
-        print("freefloat-fw: ERROR: cycle %ld (frame %ld): no frame from the simulator within %llu ms of timer time; "
-              "the frames due after SYNC did not arrive\n",
-              cycle, k, static_cast<unsigned long long>(timeout_ns / kMs));
-        print_link_errors();
-        return kExitRunFailed;
-      }
-    }
-    if (c->running() && k == frames) break;
+  void add(bool outer, std::uint32_t rx_ticks, std::uint32_t step_ticks) {
+    (outer ? step_outer : step_inner).add(step_ticks);
+    (outer ? receive_outer : receive_inner).add(rx_ticks);
+    (outer ? cycle_outer : cycle_inner).add(rx_ticks + step_ticks);
+  }
+  void print_all(std::uint32_t ns_per_tick) const {
+    print_timing("step outer", step_outer, ns_per_tick);
+    print_timing("step inner", step_inner, ns_per_tick);
+    print_timing("receive outer", receive_outer, ns_per_tick);
+    print_timing("receive inner", receive_inner, ns_per_tick);
+    print_timing("cycle outer", cycle_outer, ns_per_tick);
+    print_timing("cycle inner", cycle_inner, ns_per_tick);
+  }
+};
+
+// receive() until every frame due in the cycle has arrived; `rx_ticks` is the time spent in it.
+int receive_cycle(ff::app::Controller<kJoints>& c, long cycle, long k, std::uint64_t timeout_ns,
+                  std::uint32_t& rx_ticks) {
+  rx_ticks = 0;
+  for (;;) {
     const std::uint32_t a = timer.ticks();
-    const ff::app::CycleOutcome outcome = c->compute();
+    const bool complete = c.receive();
+    rx_ticks += timer.ticks() - a;
+    if (complete) return kExitOk;
+    if (link_failed("waiting for the cycle's frames", cycle)) return kExitRunFailed;
+    if (!wait_for_line(timeout_ns)) {
+      if (link_failed("waiting for the cycle's frames", cycle)) return kExitRunFailed;
+      print("freefloat-fw: ERROR: cycle %ld (frame %ld): no frame from the simulator within %llu ms of timer time; "
+            "the frames due after SYNC did not arrive\n",
+            cycle, k, static_cast<unsigned long long>(timeout_ns / kMs));
+      print_link_errors();
+      return kExitRunFailed;
+    }
+  }
+}
+
+// The cycles from `t_start` until `frames` frames have run; `k` counts the stepped frames.
+int run_cycles(ff::app::Controller<kJoints>& c, std::uint64_t t_start, std::uint64_t t1_ns, long frames,
+               std::uint64_t timeout_ns, FrameTimings& timings, long& k) {
+  for (long cycle = 0;; ++cycle) {
+    c.begin_cycle(t_start + static_cast<std::uint64_t>(cycle) * t1_ns);
+    std::uint32_t rx_ticks = 0;
+    if (const int code = receive_cycle(c, cycle, k, timeout_ns, rx_ticks); code != kExitOk) return code;
+    if (c.running() && k == frames) return kExitOk;
+    const std::uint32_t a = timer.ticks();
+    const ff::app::CycleOutcome outcome = c.compute();
     const std::uint32_t step_ticks = timer.ticks() - a;
     if (outcome == ff::app::CycleOutcome::kWarmupFailed) {
       char text[200];
-      c->describe_failure(text, sizeof text);
+      c.describe_failure(text, sizeof text);
       print("freefloat-fw: ERROR: %s\n", text);
       return kExitRunFailed;
     }
     if (outcome == ff::app::CycleOutcome::kStepped) {
-      const bool outer = c->executive().last_record().outer_step;
-      (outer ? step_outer : step_inner).add(step_ticks);
-      (outer ? receive_outer : receive_inner).add(rx_ticks);
-      (outer ? cycle_outer : cycle_inner).add(rx_ticks + step_ticks);
+      timings.add(c.executive().last_record().outer_step, rx_ticks, step_ticks);
       ++k;
     }
     if (link_failed("compute", cycle)) return kExitRunFailed;
   }
-  const bool stopped = c->stop();
-  const bool flushed = port.flush();
+}
 
+// The run's counters, the frame timings, the stack and RAM figures and the link's counters.
+void print_report(const ff::app::Controller<kJoints>& c, long k, std::uint64_t startup_ms, const FrameTimings& timings) {
   const std::uint32_t ns_per_tick = 1'000'000'000u / timer.pclk_hz();
-  const auto& mc = c->master().counters();
-  const auto& ec = c->executive().counters();
+  const auto& mc = c.master().counters();
+  const auto& ec = c.executive().counters();
   print("freefloat-fw: %ld frames (%llu outer), start-up %llu ms (%llu SDO transfers), %u warm-up cycles, "
         "safety mode %s at the end\n",
         k, static_cast<unsigned long long>(ec.outer_steps), static_cast<unsigned long long>(startup_ms),
-        static_cast<unsigned long long>(mc.sdo_transfers), static_cast<unsigned>(c->warmup_cycles()),
-        ff::fault::to_string(c->executive().mode()));
+        static_cast<unsigned long long>(mc.sdo_transfers), static_cast<unsigned>(c.warmup_cycles()),
+        ff::fault::to_string(c.executive().mode()));
   print("freefloat-fw: master: %llu TPDOs, %llu missing, %llu navigation samples, %llu EMCY, %llu send failures, "
         "%llu commands saturated\n",
         static_cast<unsigned long long>(mc.tpdo_received), static_cast<unsigned long long>(mc.tpdo_missing),
         static_cast<unsigned long long>(mc.nav_samples), static_cast<unsigned long long>(mc.emcy_received),
         static_cast<unsigned long long>(mc.send_failures), static_cast<unsigned long long>(mc.command_saturated));
-  print_timing("step outer", step_outer, ns_per_tick);
-  print_timing("step inner", step_inner, ns_per_tick);
-  print_timing("receive outer", receive_outer, ns_per_tick);
-  print_timing("receive inner", receive_inner, ns_per_tick);
-  print_timing("cycle outer", cycle_outer, ns_per_tick);
-  print_timing("cycle inner", cycle_inner, ns_per_tick);
+  timings.print_all(ns_per_tick);
   print("stack: high-water mark %u bytes\n", stack_used_bytes());
   print("ram: Controller<%d> %u bytes, UartSlcanPort %u bytes\n", kJoints,
         static_cast<unsigned>(sizeof(ff::app::Controller<kJoints>)), static_cast<unsigned>(sizeof(port)));
@@ -313,6 +327,35 @@ int run() {
         static_cast<unsigned long long>(port.counters().tx_frames), static_cast<unsigned long long>(port.rx_bytes()),
         static_cast<unsigned long long>(port.tx_bytes()), static_cast<unsigned long long>(port.ignored_lines()));
   print_link_errors();
+}
+
+int run() {
+  RunArgs args;
+  if (const int code = parse_command_line(args); code != kExitOk) return code;
+  bool velocity = false;
+  if (const int code = load_config(args.path, velocity); code != kExitOk) return code;
+  const double t1 = config.executive.inner_period;
+  const auto t1_ns = static_cast<std::uint64_t>(t1 * 1e9 + 0.5);
+  const auto frames = static_cast<long>(args.duration_s / t1 + 0.5);
+  print("freefloat-fw: %s, %s input, N = %d, %ld frames of %llu us, link timeout %llu ms\n", args.path,
+        velocity ? "velocity" : "torque", kJoints, frames, static_cast<unsigned long long>(t1_ns / 1000),
+        static_cast<unsigned long long>(args.timeout_ns / kMs));
+
+  timer.start();
+  uart.init(kUartBaudDiv);
+  auto* c = new (controller_storage) ff::app::Controller<kJoints>(params, config, port);
+  if (c->init() != ff::executive::ExecutiveStatus::kOk) {
+    print("freefloat-fw: the executive refused the configuration\n");
+    return kExitBadInput;
+  }
+  std::uint64_t t = 0, startup_ms = 0;
+  if (const int code = start_up(*c, t, startup_ms); code != kExitOk) return code;
+  FrameTimings timings;
+  long k = 0;
+  if (const int code = run_cycles(*c, t, t1_ns, frames, args.timeout_ns, timings, k); code != kExitOk) return code;
+  const bool stopped = c->stop();
+  const bool flushed = port.flush();
+  print_report(*c, k, startup_ms, timings);
   if (!stopped || !flushed) {
     print("freefloat-fw: ERROR: the NMT stop could not be sent\n");
     return kExitRunFailed;

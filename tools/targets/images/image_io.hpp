@@ -10,6 +10,7 @@
 
 #include "ff/firmware/app/byte_reader.hpp"
 #include "ff/hal/baremetal/semihosting.hpp"
+#include "timing_stats.hpp"
 
 // The stack's bounds, from the linker script (hal/baremetal/mps2_an500.ld).
 extern "C" std::uint32_t __stack_limit, __stack_top;  // NOLINT(bugprone-reserved-identifier): the linker's names
@@ -78,5 +79,16 @@ class SemihostFile final : public app::ByteSource {
   std::uint8_t buffer_[kBlock];
   std::size_t len_ = 0, pos_ = 0;
 };
+
+// One line of the report: `s` in instructions (-icount shift=0: 1 ns of emulated time per
+// instruction, so ticks × ns per tick), ± one tick. Nothing if `s` has no samples.
+inline void print_timing(const char* what, const TimingStats& s, std::uint32_t ns_per_tick) {
+  if (s.count == 0) return;
+  const unsigned long long max_i = static_cast<unsigned long long>(s.max) * ns_per_tick;
+  const unsigned long long mean_i = s.sum * ns_per_tick / s.count;
+  const unsigned long long min_i = static_cast<unsigned long long>(s.min) * ns_per_tick;
+  print("timing: %-12s n=%-6llu instructions min %llu mean %llu max %llu (+-%u)\n", what,
+        static_cast<unsigned long long>(s.count), min_i, mean_i, max_i, ns_per_tick);
+}
 
 }  // namespace ff::images

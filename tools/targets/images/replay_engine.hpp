@@ -204,74 +204,16 @@ class Replay {
     }
     const std::uint32_t total = setup_.startup_records + setup_.cycle_records;
     for (std::uint32_t i = 0; i < total; ++i) {
-      const std::uint8_t kind = in.u8();
-      const std::uint64_t t = in.u64();
-      const std::uint16_t n_in = in.u16();
-      if (!in.ok() || n_in > kMaxFramesPerRecord) return fail(r, "truncated or bad record");
-      for (std::uint16_t k = 0; k < n_in; ++k) {
-        hal::CanFrame f;
-        if (!read_frame(in, f) || !port_.push(f)) return fail(r, "bad frame in a record");
+      std::uint8_t kind = 0;
+      std::uint64_t t = 0;
+      std::uint16_t n_out = 0;
+      const char* error = read_record(in, r, kind, t, n_out);
+      if (error == nullptr) {
+        if (kind == kStartupRecord) error = startup_record(r, i, t);
+        else if (kind == kCycleRecord) error = cycle_record(in, r, i, t, timer, sink);
+        else error = "unknown record kind";
       }
-      r.frames_in += n_in;
-      const std::uint16_t n_out = in.u16();
-      if (!in.ok() || n_out > kMaxFramesPerRecord) return fail(r, "truncated or bad record");
-      for (std::uint16_t k = 0; k < n_out; ++k)
-        if (!read_frame(in, expected_[k])) return fail(r, "bad frame in a record");
-      port_.clear_sent();
-      ++r.records;
-
-      if (kind == kStartupRecord) {
-        if (i >= setup_.startup_records) return fail(r, "start-up record after the cycles began");
-        if (controller_.operational()) return fail(r, "start-up finished before the recorded one");
-        controller_.startup_tick(t);
-        ++r.startup_polls;
-      } else if (kind == kCycleRecord) {
-        if (i == setup_.startup_records && !controller_.operational()) {
-          r.final_phase = controller_.master().phase();
-          r.fault = controller_.master().fault();
-          return fail(r, "start-up did not finish where the recorded one did");
-        }
-        controller_.begin_cycle(t);
-        const std::uint32_t t0 = timer ? timer->ticks() : 0;
-        controller_.receive();
-        const std::uint32_t t1 = timer ? timer->ticks() : 0;
-        const bool stepped = controller_.compute() == app::CycleOutcome::kStepped;
-        if (stepped) {
-          const std::uint32_t t2 = timer ? timer->ticks() : 0;
-          ++r.steps;
-          const bool outer = controller_.executive().last_record().outer_step;
-          if (outer) ++r.outer_steps;
-          if (timer) {
-            (outer ? r.poll_outer : r.poll_inner).add(t1 - t0);
-            (outer ? r.step_outer : r.step_inner).add(t2 - t1);
-            (outer ? r.cycle_outer : r.cycle_inner).add(t2 - t0);
-          }
-        }
-        const std::uint8_t recorded_stepped = in.u8();
-        model::JointVector<N> recorded = model::JointVector<N>::Zero();
-        if (recorded_stepped == 1)
-          for (int j = 0; j < N; ++j) recorded(j) = in.f64();
-        if (!in.ok()) return fail(r, "truncated cycle record");
-        if (recorded_stepped != kSteppedUnknown && (recorded_stepped == 1) != stepped) ++r.stepped_mismatches;
-        if (stepped && recorded_stepped == 1) {
-          const model::JointVector<N>& got = controller_.executive().last_record().command;
-          bool equal = true;
-          for (int j = 0; j < N; ++j) {
-            if (bits_of(got(j)) != bits_of(recorded(j))) equal = false;
-            const double d = got(j) > recorded(j) ? got(j) - recorded(j) : recorded(j) - got(j);
-            if (d > r.max_command_diff) {
-              r.max_command_diff = d;
-              r.max_command_diff_cycle = r.cycles;
-            }
-          }
-          ++r.commands;
-          if (equal) ++r.commands_bit_equal;
-        }
-        if (sink) sink->cycle(r.cycles, stepped, controller_.executive().last_record().command);
-        ++r.cycles;
-      } else {
-        return fail(r, "unknown record kind");
-      }
+      if (error != nullptr) return fail(r, error);
       compare(r, i, kind, t, expected_.data(), n_out);
     }
     char end[4] = {};
@@ -288,6 +230,88 @@ class Replay {
   static Result& fail(Result& r, const char* what) {
     r.error = what;
     return r;
+  }
+
+  // A record's head and frames: the frames it fed the firmware go into the port, the frames the
+  // firmware sent then into expected_. Null, or what is wrong with the record.
+  const char* read_record(Reader& in, Result& r, std::uint8_t& kind, std::uint64_t& t, std::uint16_t& n_out) {
+    kind = in.u8();
+    t = in.u64();
+    const std::uint16_t n_in = in.u16();
+    if (!in.ok() || n_in > kMaxFramesPerRecord) return "truncated or bad record";
+    for (std::uint16_t k = 0; k < n_in; ++k) {
+      hal::CanFrame f;
+      if (!read_frame(in, f) || !port_.push(f)) return "bad frame in a record";
+    }
+    r.frames_in += n_in;
+    n_out = in.u16();
+    if (!in.ok() || n_out > kMaxFramesPerRecord) return "truncated or bad record";
+    for (std::uint16_t k = 0; k < n_out; ++k)
+      if (!read_frame(in, expected_[k])) return "bad frame in a record";
+    port_.clear_sent();
+    ++r.records;
+    return nullptr;
+  }
+
+  const char* startup_record(Result& r, std::uint32_t i, std::uint64_t t) {
+    if (i >= setup_.startup_records) return "start-up record after the cycles began";
+    if (controller_.operational()) return "start-up finished before the recorded one";
+    controller_.startup_tick(t);
+    ++r.startup_polls;
+    return nullptr;
+  }
+
+  // One cycle: SYNC, receive, compute (timed if there is a timer), then the recorded command
+  // compared with the one computed.
+  const char* cycle_record(Reader& in, Result& r, std::uint32_t i, std::uint64_t t, StepTimer* timer,
+                           CycleSink<N>* sink) {
+    if (i == setup_.startup_records && !controller_.operational()) {
+      r.final_phase = controller_.master().phase();
+      r.fault = controller_.master().fault();
+      return "start-up did not finish where the recorded one did";
+    }
+    controller_.begin_cycle(t);
+    const std::uint32_t t0 = timer ? timer->ticks() : 0;
+    controller_.receive();
+    const std::uint32_t t1 = timer ? timer->ticks() : 0;
+    const bool stepped = controller_.compute() == app::CycleOutcome::kStepped;
+    if (stepped) {
+      const std::uint32_t t2 = timer ? timer->ticks() : 0;
+      ++r.steps;
+      const bool outer = controller_.executive().last_record().outer_step;
+      if (outer) ++r.outer_steps;
+      if (timer) {
+        (outer ? r.poll_outer : r.poll_inner).add(t1 - t0);
+        (outer ? r.step_outer : r.step_inner).add(t2 - t1);
+        (outer ? r.cycle_outer : r.cycle_inner).add(t2 - t0);
+      }
+    }
+    const std::uint8_t recorded_stepped = in.u8();
+    model::JointVector<N> recorded = model::JointVector<N>::Zero();
+    if (recorded_stepped == 1)
+      for (int j = 0; j < N; ++j) recorded(j) = in.f64();
+    if (!in.ok()) return "truncated cycle record";
+    if (recorded_stepped != kSteppedUnknown && (recorded_stepped == 1) != stepped) ++r.stepped_mismatches;
+    if (stepped && recorded_stepped == 1) compare_command(r, recorded);
+    if (sink) sink->cycle(r.cycles, stepped, controller_.executive().last_record().command);
+    ++r.cycles;
+    return nullptr;
+  }
+
+  // The command of this cycle against the recorded one: bit equality and the largest difference.
+  void compare_command(Result& r, const model::JointVector<N>& recorded) {
+    const model::JointVector<N>& got = controller_.executive().last_record().command;
+    bool equal = true;
+    for (int j = 0; j < N; ++j) {
+      if (bits_of(got(j)) != bits_of(recorded(j))) equal = false;
+      const double d = got(j) > recorded(j) ? got(j) - recorded(j) : recorded(j) - got(j);
+      if (d > r.max_command_diff) {
+        r.max_command_diff = d;
+        r.max_command_diff_cycle = r.cycles;
+      }
+    }
+    ++r.commands;
+    if (equal) ++r.commands_bit_equal;
   }
 
   void compare(Result& r, std::uint32_t record, std::uint8_t kind, std::uint64_t t, const hal::CanFrame* expected,

@@ -16,6 +16,7 @@
 #include "ff/hal/baremetal/semihosting.hpp"
 #include "image_io.hpp"
 #include "replay_engine.hpp"
+#include "ff/tools/run/exit_code.hpp"
 
 namespace sh = ff::hal::baremetal::semihosting;
 namespace bm = ff::hal::baremetal;
@@ -26,7 +27,11 @@ namespace {
 
 using ff::images::paint_stack;
 using ff::images::print;
+using ff::images::print_timing;
 using ff::images::stack_used_bytes;
+using ff::tools::kExitBadInput;
+using ff::tools::kExitOk;
+using ff::tools::kExitRunFailed;
 
 constexpr int kJoints = 3;
 
@@ -47,57 +52,27 @@ ff::images::SemihostFile<4096> input;
 ff::model::ModelParams<kJoints> params;
 rp::Setup<kJoints> setup;
 
-void print_timing(const char* what, const rp::TimingStats& s, std::uint32_t ns_per_tick) {
-  if (s.count == 0) return;
-  // -icount shift=0: 1 ns of emulated time per instruction.
-  const unsigned long long max_i = static_cast<unsigned long long>(s.max) * ns_per_tick;
-  const unsigned long long mean_i = s.sum * ns_per_tick / s.count;
-  const unsigned long long min_i = static_cast<unsigned long long>(s.min) * ns_per_tick;
-  print("timing: %-12s n=%-6llu instructions min %llu mean %llu max %llu (+-%u)\n", what,
-        static_cast<unsigned long long>(s.count), min_i, mean_i, max_i, ns_per_tick);
-}
 
-}  // namespace
-
-int main() {
-  paint_stack();
-  char cmdline[256] = {};
+// The input file named on the semihosting command line (its last word): header, set-up and params.
+int open_input(const char*& path) {
+  static char cmdline[256] = {};
   if (!sh::command_line(cmdline, sizeof cmdline)) {
     print("replay: no command line (give the input file with -semihosting-config ...,arg=IMAGE,arg=INPUT)\n");
-    return 2;
+    return kExitBadInput;
   }
-  const char* path = cmdline;
+  path = cmdline;
   for (char* c = cmdline; *c != '\0'; ++c)
     if (*c == ' ') path = c + 1;
   if (!input.open(path)) {
     print("replay: cannot open %s\n", path);
-    return 2;
+    return kExitBadInput;
   }
-  rp::Reader in(input);
-  rp::Header header;
-  if (!rp::read_header(in, header)) {
-    print("replay: %s is not a replay input of version %u\n", path, rp::kVersion);
-    return 2;
-  }
-  if (!rp::read_setup<kJoints>(in, header, setup, params)) {
-    print("replay: %s: %s (this image: N = %d)\n", path, setup.error, kJoints);
-    return 2;
-  }
-  print("replay: %s, %s input, N = %d: %u start-up polls, %u cycles\n", path, header.mode == 1 ? "velocity" : "torque",
-        kJoints, setup.startup_records, setup.cycle_records);
+  return kExitOk;
+}
 
-  bm::CmsdkTimer timer(bm::board::kTimer0Base, bm::board::kSysclkHz);
-  timer.start();
-  TimerSource timer_source(timer);
-  auto* replay = new (replay_storage) rp::Replay<kJoints>(params, setup);
-  const rp::Result r = replay->run(in, &timer_source);
-
-  if (r.error != nullptr) {
-    char fault[160];
-    ff::canopen::describe(r.fault, fault, sizeof fault);
-    print("replay: ERROR after %u records: %s (master: %s)\n", r.records, r.error, fault);
-    return 2;
-  }
+// What the replay found: the frames and commands compared, the first mismatch, the timings, the
+// stack and RAM figures.
+void print_result(const rp::Result& r, std::uint32_t ns_per_tick) {
   print("replay: %u start-up polls, %u cycles, %u executive steps (%u outer)\n", r.startup_polls, r.cycles, r.steps,
         r.outer_steps);
   print("replay: firmware frames %llu/%llu equal; RPDO payloads %llu/%llu bit-exact; frames fed %llu\n",
@@ -118,7 +93,6 @@ int main() {
   if (r.stepped_mismatches != 0)
     print("replay: the executive ran in %llu cycles where the recorded one did not (or not where it did)\n",
           static_cast<unsigned long long>(r.stepped_mismatches));
-  const std::uint32_t ns_per_tick = 1'000'000'000u / timer.pclk_hz();
   print_timing("poll outer", r.poll_outer, ns_per_tick);
   print_timing("poll inner", r.poll_inner, ns_per_tick);
   print_timing("step outer", r.step_outer, ns_per_tick);
@@ -134,5 +108,38 @@ int main() {
                               sizeof(ff::canopen::CanopenMaster<kJoints>) - sizeof(ff::executive::Executive<kJoints>) +
                               sizeof(input) + sizeof(params) + sizeof(setup)));
   print("replay: %s\n", r.passed() ? "PASS" : "FAIL");
-  return r.passed() ? 0 : 1;
+}
+
+}  // namespace
+
+int main() {
+  paint_stack();
+  const char* path = nullptr;
+  if (const int code = open_input(path); code != kExitOk) return code;
+  rp::Reader in(input);
+  rp::Header header;
+  if (!rp::read_header(in, header)) {
+    print("replay: %s is not a replay input of version %u\n", path, rp::kVersion);
+    return kExitBadInput;
+  }
+  if (!rp::read_setup<kJoints>(in, header, setup, params)) {
+    print("replay: %s: %s (this image: N = %d)\n", path, setup.error, kJoints);
+    return kExitBadInput;
+  }
+  print("replay: %s, %s input, N = %d: %u start-up polls, %u cycles\n", path, header.mode == 1 ? "velocity" : "torque",
+        kJoints, setup.startup_records, setup.cycle_records);
+
+  bm::CmsdkTimer timer(bm::board::kTimer0Base, bm::board::kSysclkHz);
+  timer.start();
+  TimerSource timer_source(timer);
+  auto* replay = new (replay_storage) rp::Replay<kJoints>(params, setup);
+  const rp::Result r = replay->run(in, &timer_source);
+  if (r.error != nullptr) {
+    char fault[160];
+    ff::canopen::describe(r.fault, fault, sizeof fault);
+    print("replay: ERROR after %u records: %s (master: %s)\n", r.records, r.error, fault);
+    return kExitBadInput;
+  }
+  print_result(r, 1'000'000'000u / timer.pclk_hz());
+  return r.passed() ? kExitOk : kExitRunFailed;
 }

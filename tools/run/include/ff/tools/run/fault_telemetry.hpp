@@ -51,4 +51,8 @@ class FaultTelemetry {
   std::FILE* events_ = nullptr;
 };
 
+// The executive's frame counters (frames, outer steps, missing measurements, write failures) into
+// the run's summary.
+void record_executive_counters(const executive::ExecutiveCounters& c, RunSummary& s);
+
 }  // namespace ff::tools

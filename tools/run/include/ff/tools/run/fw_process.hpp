@@ -9,11 +9,9 @@
 
 #include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/model/model_params.hpp"
+#include "ff/tools/run/exit_code.hpp"
 
 namespace ff::tools {
-
-// Exit codes of every freefloat command and process.
-enum ExitCode : int { kExitOk = 0, kExitRunFailed = 1, kExitBadInput = 2 };
 
 struct FirmwareRunOptions {
   std::string interface_name = "vcan0";

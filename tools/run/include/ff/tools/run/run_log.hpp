@@ -33,6 +33,17 @@ class RunLog {
   [[nodiscard]] RunResult& result() { return result_; }
 
  private:
+  // What record() derives from the plant for frame k.
+  struct Sample {
+    double t = 0.0;
+    sim::FramePose ee;
+    control::TrajectorySample desired;
+    double e_p = 0.0, e_o = 0.0;  // position and orientation error
+    sim::Momentum momentum;
+  };
+  void summarise(long k, const Sample& x, const sim::PlantState& st, const Eigen::VectorXd& tau);
+  void write_row(long k, const Sample& x, const sim::Plant& plant, const Eigen::VectorXd& tau,
+                 const Eigen::VectorXd& command);
   struct Closer {
     void operator()(std::FILE* f) const {
       if (f) std::fclose(f);

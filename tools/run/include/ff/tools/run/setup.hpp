@@ -39,6 +39,9 @@ std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, descripti
 // The joint drives of a CAN run: node kFirstJointNode + i, the profile's defaults, and a fail-safe
 // holding brake (engaged whenever the power stage is off), as space-arm joints have.
 std::vector<sim::Cia402DriveConfig> drive_configs(const description::Scenario& s);
+// The start of the earliest fault the scenario injects, in seconds after frame 0 (< 0: none): the
+// time origin of the fault telemetry's detection latencies.
+double first_fault_start_s(const std::vector<sim::FaultSpec>& faults);
 
 // The direct port's measurements from the plant's state at time t_ns: every joint healthy, the
 // navigation sample taken now.
