@@ -144,6 +144,35 @@ class Reader {
     return v;
   }
 
+  // The one of two alternative keys of `n` that is given ("" for neither); both is an error.
+  std::string either(const YAML::Node& n, const std::string& prefix, const std::string& a,
+                     const std::string& b) const {
+    const bool has_a = present(child(n, a));
+    const bool has_b = present(child(n, b));
+    if (has_a && has_b) {
+      fail(prefix + ": give either '" + join(prefix, a) + "' or '" + join(prefix, b) + "', not both");
+    }
+    return has_a ? a : has_b ? b : std::string();
+  }
+
+  // The same, one of the two required.
+  std::string need_either(const YAML::Node& n, const std::string& prefix, const std::string& a,
+                          const std::string& b) const {
+    const std::string key = either(n, prefix, a, b);
+    if (key.empty()) fail("missing field '" + join(prefix, a) + "' (or '" + join(prefix, b) + "')");
+    return key;
+  }
+
+  // `v` scaled to unit length; `zero` is the problem reported for a zero vector.
+  template <std::size_t K>
+  void normalize(std::array<double, K>& v, const std::string& zero) const {
+    double squares = 0.0;
+    for (const double c : v) squares += c * c;
+    const double norm = std::sqrt(squares);
+    if (!(norm > 1e-12)) fail(zero);
+    for (double& c : v) c /= norm;
+  }
+
   void positive(double v, const std::string& field) const {
     if (!(v > 0.0)) fail("field '" + field + "' is " + fmt(v) + ", must be > 0");
   }
@@ -230,74 +259,103 @@ double fault_number(const Reader& rd, const YAML::Node& n, const std::string& fi
   return v;
 }
 
+// The fault's type, from its `type` key: it says which other keys belong.
+sim::FaultType fault_type(const Reader& rd, const YAML::Node& n, const std::string& item) {
+  const YAML::Node tn = Reader::child(n, "type");
+  if (!Reader::present(tn)) rd.fail(item + ".type: missing (one of: " + std::string(sim::fault_type_list()) + ")");
+  if (!tn.IsScalar()) rd.fail(item + ".type: must be a string" + Reader::line_of(tn));
+  sim::FaultType type{};
+  if (!sim::parse_fault_type(tn.Scalar(), type))
+    rd.fail(item + ".type: unknown fault type '" + tn.Scalar() + "' (one of: " + sim::fault_type_list() + ")" +
+            Reader::line_of(tn));
+  return type;
+}
+
+// Every key of the fault is a fault key, and one that this type uses.
+void check_fault_keys(const Reader& rd, const YAML::Node& n, const std::string& item, sim::FaultType type) {
+  const std::vector<std::string> own = fault_keys(type);
+  for (const auto& kv : n) {
+    const std::string key = kv.first.as<std::string>();
+    const bool known = std::find(kAllFaultKeys.begin(), kAllFaultKeys.end(), key) != kAllFaultKeys.end();
+    if (!known) {
+      std::string keys;
+      for (const std::string& k : kAllFaultKeys) keys += (keys.empty() ? "" : ", ") + k;
+      rd.fail(item + "." + key + ": unknown key" + Reader::line_of(kv.first) + " (expected one of: " + keys + ")");
+    }
+    const bool common = key == "type" || key == "node" || key == "at" || key == "duration";
+    if (!common && std::find(own.begin(), own.end(), key) == own.end())
+      rd.fail(item + "." + key + ": not used by " + sim::to_string(type) + Reader::line_of(kv.first));
+  }
+}
+
+// The fault's `node`: joint1..jointN, navigation or firmware.
+void parse_fault_node(const Reader& rd, const YAML::Node& n, const std::string& item, const RobotDescription& robot,
+                      sim::FaultSpec& f) {
+  const std::size_t nj = robot.joints.size();
+  const YAML::Node nn = Reader::child(n, "node");
+  if (!Reader::present(nn))
+    rd.fail(item + ".node: missing (joint1..joint" + std::to_string(nj) + ", navigation or firmware)");
+  if (!nn.IsScalar()) rd.fail(item + ".node: must be a string" + Reader::line_of(nn));
+  const std::string node = nn.Scalar();
+  if (node == "navigation") {
+    f.target = sim::FaultTarget::kNavigation;
+  } else if (node == "firmware") {
+    f.target = sim::FaultTarget::kFirmware;
+  } else if (node.rfind("joint", 0) == 0 && node.size() > 5 &&
+             node.find_first_not_of("0123456789", 5) == std::string::npos && node[5] != '0') {
+    const unsigned long j = node.size() > 9 ? 0ul : std::stoul(node.substr(5));
+    if (j < 1 || j > nj)
+      rd.fail(item + ".node: '" + node + "' does not exist: robot '" + robot.name + "' has " + std::to_string(nj) +
+              " joints (joint1..joint" + std::to_string(nj) + ")" + Reader::line_of(nn));
+    f.target = sim::FaultTarget::kJoint;
+    f.joint = static_cast<int>(j) - 1;
+  } else {
+    rd.fail(item + ".node: is '" + node + "', must be joint1..joint" + std::to_string(nj) +
+            ", navigation or firmware" + Reader::line_of(nn));
+  }
+}
+
+// An optional number of the fault: `out` is left as it is when the key is absent.
+void fault_number_if(const Reader& rd, const YAML::Node& n, const std::string& item, const char* key, double& out) {
+  const YAML::Node v = Reader::child(n, key);
+  if (Reader::present(v)) out = fault_number(rd, v, item + "." + key);
+}
+
+// An optional whole number of the fault, in [lo, hi].
+template <typename T>
+void fault_integer_if(const Reader& rd, const YAML::Node& n, const std::string& item, const char* key, long long lo,
+                      long long hi, T& out) {
+  const YAML::Node v = Reader::child(n, key);
+  if (Reader::present(v)) out = static_cast<T>(fault_integer(rd, v, item + "." + key, lo, hi));
+}
+
+// The fault's timing and its type's parameters.
+void parse_fault_values(const Reader& rd, const YAML::Node& n, const std::string& item, sim::FaultSpec& f) {
+  fault_number_if(rd, n, item, "at", f.at_s);
+  fault_number_if(rd, n, item, "duration", f.duration_s);
+  fault_number_if(rd, n, item, "rate", f.rate);
+  fault_integer_if(rd, n, item, "burst", 0, 1000000, f.burst);
+  fault_integer_if(rd, n, item, "delay_cycles", 1, 1000, f.delay_cycles);
+  fault_integer_if(rd, n, item, "mask", 1, 0xFF, f.mask);
+  fault_integer_if(rd, n, item, "can_id", 0, 0x7FF, f.can_id);
+  fault_integer_if(rd, n, item, "frames_per_cycle", 1, 32, f.frames_per_cycle);
+  fault_integer_if(rd, n, item, "emcy_code", 1, 0xFFFF, f.emcy_code);
+  fault_integer_if(rd, n, item, "seed", 0, 0x7FFFFFFFFFFFFFFFll, f.seed);
+}
+
 void parse_faults(const Reader& rd, const YAML::Node& list, Scenario& s) {
   s.faults.clear();
   if (!Reader::present(list)) return;
   if (!list.IsSequence()) rd.fail("faults: must be a list of faults" + Reader::line_of(list));
-  const std::size_t nj = s.robot.joints.size();
   for (std::size_t i = 0; i < list.size(); ++i) {
     const std::string item = "faults[" + std::to_string(i) + "]";
     const YAML::Node n = list[i];
     if (!n.IsMap()) rd.fail(item + ": must be a mapping (type, node, at, ...)" + Reader::line_of(n));
-    // The type first: it says which keys belong.
-    const YAML::Node tn = Reader::child(n, "type");
-    if (!Reader::present(tn)) rd.fail(item + ".type: missing (one of: " + std::string(sim::fault_type_list()) + ")");
-    if (!tn.IsScalar()) rd.fail(item + ".type: must be a string" + Reader::line_of(tn));
     sim::FaultSpec f;
-    if (!sim::parse_fault_type(tn.Scalar(), f.type))
-      rd.fail(item + ".type: unknown fault type '" + tn.Scalar() + "' (one of: " + sim::fault_type_list() + ")" +
-              Reader::line_of(tn));
-    const std::vector<std::string> own = fault_keys(f.type);
-    for (const auto& kv : n) {
-      const std::string key = kv.first.as<std::string>();
-      const bool known = std::find(kAllFaultKeys.begin(), kAllFaultKeys.end(), key) != kAllFaultKeys.end();
-      if (!known) {
-        std::string keys;
-        for (const std::string& k : kAllFaultKeys) keys += (keys.empty() ? "" : ", ") + k;
-        rd.fail(item + "." + key + ": unknown key" + Reader::line_of(kv.first) + " (expected one of: " + keys + ")");
-      }
-      const bool common = key == "type" || key == "node" || key == "at" || key == "duration";
-      if (!common && std::find(own.begin(), own.end(), key) == own.end())
-        rd.fail(item + "." + key + ": not used by " + sim::to_string(f.type) + Reader::line_of(kv.first));
-    }
-    // node
-    const YAML::Node nn = Reader::child(n, "node");
-    if (!Reader::present(nn))
-      rd.fail(item + ".node: missing (joint1..joint" + std::to_string(nj) + ", navigation or firmware)");
-    if (!nn.IsScalar()) rd.fail(item + ".node: must be a string" + Reader::line_of(nn));
-    const std::string node = nn.Scalar();
-    if (node == "navigation") {
-      f.target = sim::FaultTarget::kNavigation;
-    } else if (node == "firmware") {
-      f.target = sim::FaultTarget::kFirmware;
-    } else if (node.rfind("joint", 0) == 0 && node.size() > 5 &&
-               node.find_first_not_of("0123456789", 5) == std::string::npos && node[5] != '0') {
-      const unsigned long j = node.size() > 9 ? 0ul : std::stoul(node.substr(5));
-      if (j < 1 || j > nj)
-        rd.fail(item + ".node: '" + node + "' does not exist: robot '" + s.robot.name + "' has " + std::to_string(nj) +
-                " joints (joint1..joint" + std::to_string(nj) + ")" + Reader::line_of(nn));
-      f.target = sim::FaultTarget::kJoint;
-      f.joint = static_cast<int>(j) - 1;
-    } else {
-      rd.fail(item + ".node: is '" + node + "', must be joint1..joint" + std::to_string(nj) +
-              ", navigation or firmware" + Reader::line_of(nn));
-    }
-    // The other keys.
-    if (Reader::present(n["at"])) f.at_s = fault_number(rd, n["at"], item + ".at");
-    if (Reader::present(n["duration"])) f.duration_s = fault_number(rd, n["duration"], item + ".duration");
-    if (Reader::present(n["rate"])) f.rate = fault_number(rd, n["rate"], item + ".rate");
-    if (Reader::present(n["burst"])) f.burst = static_cast<int>(fault_integer(rd, n["burst"], item + ".burst", 0, 1000000));
-    if (Reader::present(n["delay_cycles"]))
-      f.delay_cycles = static_cast<int>(fault_integer(rd, n["delay_cycles"], item + ".delay_cycles", 1, 1000));
-    if (Reader::present(n["mask"])) f.mask = static_cast<std::uint8_t>(fault_integer(rd, n["mask"], item + ".mask", 1, 0xFF));
-    if (Reader::present(n["can_id"]))
-      f.can_id = static_cast<std::uint32_t>(fault_integer(rd, n["can_id"], item + ".can_id", 0, 0x7FF));
-    if (Reader::present(n["frames_per_cycle"]))
-      f.frames_per_cycle = static_cast<int>(fault_integer(rd, n["frames_per_cycle"], item + ".frames_per_cycle", 1, 32));
-    if (Reader::present(n["emcy_code"]))
-      f.emcy_code = static_cast<std::uint16_t>(fault_integer(rd, n["emcy_code"], item + ".emcy_code", 1, 0xFFFF));
-    if (Reader::present(n["seed"]))
-      f.seed = static_cast<std::uint64_t>(fault_integer(rd, n["seed"], item + ".seed", 0, 0x7FFFFFFFFFFFFFFFll));
+    f.type = fault_type(rd, n, item);
+    check_fault_keys(rd, n, item, f.type);
+    parse_fault_node(rd, n, item, s.robot, f);
+    parse_fault_values(rd, n, item, f);
     std::string key, problem;
     if (!sim::validate_fault(f, key, problem)) {
       const YAML::Node at = Reader::child(n, key);
@@ -310,16 +368,10 @@ void parse_faults(const Reader& rd, const YAML::Node& list, Scenario& s) {
   }
 }
 
-void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path& yaml_path,
-           Scenario& s) {
-  if (!doc.IsMap()) rd.fail("is not a scenario: the top level must be a YAML mapping");
-  rd.expect_map(doc, "",
-                {"name", "robot", "end_effector", "initial", "path", "gains", "rates", "mode",
-                 "drives", "duration", "faults"});
+// ---- the other sections ----
 
-  s.name = rd.text(rd.need(doc, "", "name"), "name");
-
-  // The robot, relative to the YAML file.
+// The robot's URDF, relative to the YAML file, with the end effector the scenario names.
+void parse_robot(const Reader& rd, const YAML::Node& doc, const std::filesystem::path& yaml_path, Scenario& s) {
   const std::string robot_rel = rd.text(rd.need(doc, "", "robot"), "robot");
   std::string ee;
   if (Reader::present(doc["end_effector"])) ee = rd.text(doc["end_effector"], "end_effector");
@@ -330,213 +382,214 @@ void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path&
   if (!load_urdf(urdf.string(), ee, s.robot, urdf_error)) {
     rd.fail("field 'robot': " + urdf_error);
   }
-  const std::size_t nj = s.robot.joints.size();
+}
 
-  // initial
-  {
-    const YAML::Node n = rd.need(doc, "", "initial");
-    rd.expect_map(n, "initial",
-                  {"base_position", "base_attitude_wxyz", "q_deg", "q_rad", "dq", "dq_deg",
-                   "base_velocity", "base_angular_velocity"});
-    InitialState& in = s.initial;
-    if (Reader::present(n["base_position"])) {
-      in.base_position = rd.fixed<3>(n["base_position"], "initial.base_position");
-    }
-    if (Reader::present(n["base_attitude_wxyz"])) {
-      auto q = rd.fixed<4>(n["base_attitude_wxyz"], "initial.base_attitude_wxyz");
-      const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-      if (!(norm > 1e-12)) rd.fail("field 'initial.base_attitude_wxyz' is a zero quaternion");
-      for (double& c : q) c /= norm;
-      in.base_attitude_wxyz = q;
-    }
-    const bool deg = Reader::present(n["q_deg"]);
-    const bool rad = Reader::present(n["q_rad"]);
-    if (deg && rad) rd.fail("initial: give either 'initial.q_deg' or 'initial.q_rad', not both");
-    if (!deg && !rad) rd.fail("missing field 'initial.q_deg' (or 'initial.q_rad')");
-    const std::string qf = deg ? "initial.q_deg" : "initial.q_rad";
-    const YAML::Node qn = deg ? n["q_deg"] : n["q_rad"];
-    if (!qn.IsSequence())
-      rd.fail("field '" + qf + "' must be a list of numbers" + Reader::line_of(qn));
-    in.q = rd.per_joint(qn, qf, s.robot);
-    if (deg) {
-      for (double& v : in.q) v *= kDeg;
-    }
-    const bool dq_rad = Reader::present(n["dq"]);
-    const bool dq_deg = Reader::present(n["dq_deg"]);
-    if (dq_rad && dq_deg)
-      rd.fail("initial: give either 'initial.dq' or 'initial.dq_deg', not both");
-    if (dq_rad) {
-      in.dq = rd.per_joint(n["dq"], "initial.dq", s.robot);
-    } else if (dq_deg) {
-      in.dq = rd.per_joint(n["dq_deg"], "initial.dq_deg", s.robot);
-      for (double& v : in.dq) v *= kDeg;
-    } else {
-      in.dq.assign(nj, 0.0);
-    }
-    if (Reader::present(n["base_velocity"])) {
-      in.base_velocity = rd.fixed<3>(n["base_velocity"], "initial.base_velocity");
-    }
-    if (Reader::present(n["base_angular_velocity"])) {
-      in.base_angular_velocity =
-          rd.fixed<3>(n["base_angular_velocity"], "initial.base_angular_velocity");
+void degrees_to_radians(std::vector<double>& v) {
+  for (double& x : v) x *= kDeg;
+}
+
+// initial: the base's pose and twist, the joint angles (q_deg or q_rad) and rates (dq or dq_deg).
+void parse_initial(const Reader& rd, const YAML::Node& doc, Scenario& s) {
+  const YAML::Node n = rd.need(doc, "", "initial");
+  rd.expect_map(n, "initial",
+                {"base_position", "base_attitude_wxyz", "q_deg", "q_rad", "dq", "dq_deg",
+                 "base_velocity", "base_angular_velocity"});
+  InitialState& in = s.initial;
+  if (Reader::present(n["base_position"])) {
+    in.base_position = rd.fixed<3>(n["base_position"], "initial.base_position");
+  }
+  if (Reader::present(n["base_attitude_wxyz"])) {
+    auto q = rd.fixed<4>(n["base_attitude_wxyz"], "initial.base_attitude_wxyz");
+    rd.normalize(q, "field 'initial.base_attitude_wxyz' is a zero quaternion");
+    in.base_attitude_wxyz = q;
+  }
+  const std::string q_key = rd.need_either(n, "initial", "q_deg", "q_rad");
+  const std::string qf = "initial." + q_key;
+  const YAML::Node qn = n[q_key];
+  if (!qn.IsSequence())
+    rd.fail("field '" + qf + "' must be a list of numbers" + Reader::line_of(qn));
+  in.q = rd.per_joint(qn, qf, s.robot);
+  if (q_key == "q_deg") degrees_to_radians(in.q);
+  const std::string dq_key = rd.either(n, "initial", "dq", "dq_deg");
+  if (dq_key.empty()) {
+    in.dq.assign(s.robot.joints.size(), 0.0);
+  } else {
+    in.dq = rd.per_joint(n[dq_key], "initial." + dq_key, s.robot);
+    if (dq_key == "dq_deg") degrees_to_radians(in.dq);
+  }
+  if (Reader::present(n["base_velocity"])) {
+    in.base_velocity = rd.fixed<3>(n["base_velocity"], "initial.base_velocity");
+  }
+  if (Reader::present(n["base_angular_velocity"])) {
+    in.base_angular_velocity =
+        rd.fixed<3>(n["base_angular_velocity"], "initial.base_angular_velocity");
+  }
+}
+
+// path.orientation slerp: a unit rotation axis and an angle (rotation_angle_deg or _rad).
+void parse_path_rotation(const Reader& rd, const YAML::Node& n, PathSpec& p) {
+  const YAML::Node axis = rd.need(n, "path", "rotation_axis");
+  p.rotation_axis = rd.fixed<3>(axis, "path.rotation_axis");
+  rd.normalize(p.rotation_axis, "field 'path.rotation_axis' is a zero vector");
+  const std::string angle_key = rd.need_either(n, "path", "rotation_angle_deg", "rotation_angle_rad");
+  p.rotation_angle = angle_key == "rotation_angle_deg"
+                         ? rd.number(n["rotation_angle_deg"], "path.rotation_angle_deg") * kDeg
+                         : rd.number(n["rotation_angle_rad"], "path.rotation_angle_rad");
+}
+
+void parse_path(const Reader& rd, const YAML::Node& doc, Scenario& s) {
+  const YAML::Node n = rd.need(doc, "", "path");
+  rd.expect_map(n, "path",
+                {"displacement", "duration", "orientation", "rotation_axis", "rotation_angle_deg",
+                 "rotation_angle_rad"});
+  PathSpec& p = s.path;
+  p.displacement = rd.fixed<3>(rd.need(n, "path", "displacement"), "path.displacement");
+  p.duration = rd.number(rd.need(n, "path", "duration"), "path.duration");
+  rd.positive(p.duration, "path.duration");
+  p.orientation = "hold";
+  if (Reader::present(n["orientation"]))
+    p.orientation = rd.text(n["orientation"], "path.orientation");
+  if (p.orientation == "hold") {
+    p.rotation_angle = 0.0;
+  } else if (p.orientation == "slerp") {
+    parse_path_rotation(rd, n, p);
+  } else {
+    rd.fail("field 'path.orientation' is '" + p.orientation + "', must be 'hold' or 'slerp'" +
+            Reader::line_of(n["orientation"]));
+  }
+}
+
+// gains: all required
+void parse_gains(const Reader& rd, const YAML::Node& doc, Scenario& s) {
+  const YAML::Node n = rd.need(doc, "", "gains");
+  rd.expect_map(n, "gains",
+                {"kp", "ko", "k_lv", "k_av", "alpha_l", "alpha_a", "beta_l", "beta_a"});
+  GainSpec& g = s.gains;
+  g.kp = rd.number(rd.need(n, "gains", "kp"), "gains.kp");
+  g.ko = rd.number(rd.need(n, "gains", "ko"), "gains.ko");
+  rd.positive(g.kp, "gains.kp");
+  rd.positive(g.ko, "gains.ko");
+  g.k_lv = rd.fixed_or_scalar<3>(rd.need(n, "gains", "k_lv"), "gains.k_lv");
+  g.k_av = rd.fixed_or_scalar<3>(rd.need(n, "gains", "k_av"), "gains.k_av");
+  for (std::size_t i = 0; i < 3; ++i) {
+    rd.positive(g.k_lv[i], "gains.k_lv[" + std::to_string(i) + "]");
+    rd.positive(g.k_av[i], "gains.k_av[" + std::to_string(i) + "]");
+  }
+  g.alpha_l = rd.number(rd.need(n, "gains", "alpha_l"), "gains.alpha_l");
+  g.alpha_a = rd.number(rd.need(n, "gains", "alpha_a"), "gains.alpha_a");
+  rd.non_negative(g.alpha_l, "gains.alpha_l");
+  rd.non_negative(g.alpha_a, "gains.alpha_a");
+  g.beta_l = rd.number(rd.need(n, "gains", "beta_l"), "gains.beta_l");
+  g.beta_a = rd.number(rd.need(n, "gains", "beta_a"), "gains.beta_a");
+  for (const auto& [v, f] :
+       {std::pair{g.beta_l, "gains.beta_l"}, std::pair{g.beta_a, "gains.beta_a"}}) {
+    if (!(v >= 0.0 && v <= 1.0))
+      rd.fail("field '" + std::string(f) + "' is " + fmt(v) + ", must be in [0, 1]");
+  }
+}
+
+// rates: optional, defaults T = 0.01, T1 = 0.001, physics_dt = 1e-4
+void parse_rates(const Reader& rd, const YAML::Node& doc, Scenario& s) {
+  RateSpec& r = s.rates;
+  r = RateSpec{};
+  const YAML::Node n = doc["rates"];
+  if (Reader::present(n)) {
+    rd.expect_map(n, "rates", {"outer_period", "inner_period", "physics_dt"});
+    if (Reader::present(n["outer_period"]))
+      r.outer_period = rd.number(n["outer_period"], "rates.outer_period");
+    if (Reader::present(n["inner_period"]))
+      r.inner_period = rd.number(n["inner_period"], "rates.inner_period");
+    if (Reader::present(n["physics_dt"]))
+      r.physics_dt = rd.number(n["physics_dt"], "rates.physics_dt");
+  }
+  rd.positive(r.outer_period, "rates.outer_period");
+  rd.positive(r.inner_period, "rates.inner_period");
+  rd.positive(r.physics_dt, "rates.physics_dt");
+  long ratio = 0;
+  if (!whole_multiple(r.outer_period, r.inner_period, ratio)) {
+    rd.fail("field 'rates.outer_period' (" + fmt(r.outer_period) +
+            " s) must be a whole multiple of 'rates.inner_period' (" + fmt(r.inner_period) +
+            " s)");
+  }
+  if (!whole_multiple(r.inner_period, r.physics_dt, ratio)) {
+    rd.fail("field 'rates.inner_period' (" + fmt(r.inner_period) +
+            " s) must be a whole multiple of 'rates.physics_dt' (" + fmt(r.physics_dt) + " s)");
+  }
+}
+
+// drives.pi_kp and drives.pi_ki: required with the PI velocity drive.
+void parse_drive_pi_gains(const Reader& rd, const YAML::Node& n, const RobotDescription& robot,
+                          DriveSpec& d) {
+  const YAML::Node kp = Reader::child(n, "pi_kp");
+  const YAML::Node ki = Reader::child(n, "pi_ki");
+  const bool need_pi = d.velocity_drive == VelocityDrive::kPi;
+  if (Reader::present(kp)) {
+    d.pi_kp = rd.per_joint(kp, "drives.pi_kp", robot);
+  } else if (need_pi) {
+    rd.fail("missing field 'drives.pi_kp' (required with drives.velocity_drive: pi)");
+  }
+  if (Reader::present(ki)) {
+    d.pi_ki = rd.per_joint(ki, "drives.pi_ki", robot);
+  } else if (need_pi) {
+    rd.fail("missing field 'drives.pi_ki' (required with drives.velocity_drive: pi)");
+  }
+  for (std::size_t i = 0; i < d.pi_kp.size(); ++i)
+    rd.positive(d.pi_kp[i], "drives.pi_kp[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < d.pi_ki.size(); ++i)
+    rd.non_negative(d.pi_ki[i], "drives.pi_ki[" + std::to_string(i) + "]");
+}
+
+// drives: optional
+void parse_drives(const Reader& rd, const YAML::Node& doc, Scenario& s) {
+  DriveSpec& d = s.drives;
+  d = DriveSpec{};
+  const YAML::Node n = doc["drives"];
+  if (Reader::present(n)) {
+    rd.expect_map(n, "drives", {"velocity_drive", "torque_limit", "pi_kp", "pi_ki"});
+  }
+  const YAML::Node vd = Reader::child(n, "velocity_drive");
+  if (Reader::present(vd)) {
+    const std::string v = rd.text(vd, "drives.velocity_drive");
+    if (!parse_velocity_drive(v, d.velocity_drive)) {
+      rd.fail("field 'drives.velocity_drive' is '" + v + "', must be 'ideal' or 'pi'" +
+              Reader::line_of(vd));
     }
   }
-
-  // path
-  {
-    const YAML::Node n = rd.need(doc, "", "path");
-    rd.expect_map(n, "path",
-                  {"displacement", "duration", "orientation", "rotation_axis", "rotation_angle_deg",
-                   "rotation_angle_rad"});
-    PathSpec& p = s.path;
-    p.displacement = rd.fixed<3>(rd.need(n, "path", "displacement"), "path.displacement");
-    p.duration = rd.number(rd.need(n, "path", "duration"), "path.duration");
-    rd.positive(p.duration, "path.duration");
-    p.orientation = "hold";
-    if (Reader::present(n["orientation"]))
-      p.orientation = rd.text(n["orientation"], "path.orientation");
-    if (p.orientation == "hold") {
-      p.rotation_angle = 0.0;
-    } else if (p.orientation == "slerp") {
-      const YAML::Node axis = rd.need(n, "path", "rotation_axis");
-      p.rotation_axis = rd.fixed<3>(axis, "path.rotation_axis");
-      const double norm = std::sqrt(p.rotation_axis[0] * p.rotation_axis[0] +
-                                    p.rotation_axis[1] * p.rotation_axis[1] +
-                                    p.rotation_axis[2] * p.rotation_axis[2]);
-      if (!(norm > 1e-12)) rd.fail("field 'path.rotation_axis' is a zero vector");
-      for (double& c : p.rotation_axis) c /= norm;
-      const bool deg = Reader::present(n["rotation_angle_deg"]);
-      const bool rad = Reader::present(n["rotation_angle_rad"]);
-      if (deg && rad)
-        rd.fail(
-            "path: give either 'path.rotation_angle_deg' or 'path.rotation_angle_rad', not both");
-      if (!deg && !rad)
-        rd.fail("missing field 'path.rotation_angle_deg' (or 'path.rotation_angle_rad')");
-      p.rotation_angle = deg ? rd.number(n["rotation_angle_deg"], "path.rotation_angle_deg") * kDeg
-                             : rd.number(n["rotation_angle_rad"], "path.rotation_angle_rad");
-    } else {
-      rd.fail("field 'path.orientation' is '" + p.orientation + "', must be 'hold' or 'slerp'" +
-              Reader::line_of(n["orientation"]));
+  const YAML::Node tl = Reader::child(n, "torque_limit");
+  if (Reader::present(tl)) {
+    d.torque_limit = rd.per_joint(tl, "drives.torque_limit", s.robot);
+  } else {  // the URDF's effort limits where given, else no limit
+    d.torque_limit.clear();
+    for (const Joint& j : s.robot.joints) {
+      d.torque_limit.push_back(j.effort_limit > 0.0 ? j.effort_limit : kNoTorqueLimit);
     }
   }
-
-  // gains: all required
-  {
-    const YAML::Node n = rd.need(doc, "", "gains");
-    rd.expect_map(n, "gains",
-                  {"kp", "ko", "k_lv", "k_av", "alpha_l", "alpha_a", "beta_l", "beta_a"});
-    GainSpec& g = s.gains;
-    g.kp = rd.number(rd.need(n, "gains", "kp"), "gains.kp");
-    g.ko = rd.number(rd.need(n, "gains", "ko"), "gains.ko");
-    rd.positive(g.kp, "gains.kp");
-    rd.positive(g.ko, "gains.ko");
-    g.k_lv = rd.fixed_or_scalar<3>(rd.need(n, "gains", "k_lv"), "gains.k_lv");
-    g.k_av = rd.fixed_or_scalar<3>(rd.need(n, "gains", "k_av"), "gains.k_av");
-    for (std::size_t i = 0; i < 3; ++i) {
-      rd.positive(g.k_lv[i], "gains.k_lv[" + std::to_string(i) + "]");
-      rd.positive(g.k_av[i], "gains.k_av[" + std::to_string(i) + "]");
-    }
-    g.alpha_l = rd.number(rd.need(n, "gains", "alpha_l"), "gains.alpha_l");
-    g.alpha_a = rd.number(rd.need(n, "gains", "alpha_a"), "gains.alpha_a");
-    rd.non_negative(g.alpha_l, "gains.alpha_l");
-    rd.non_negative(g.alpha_a, "gains.alpha_a");
-    g.beta_l = rd.number(rd.need(n, "gains", "beta_l"), "gains.beta_l");
-    g.beta_a = rd.number(rd.need(n, "gains", "beta_a"), "gains.beta_a");
-    for (const auto& [v, f] :
-         {std::pair{g.beta_l, "gains.beta_l"}, std::pair{g.beta_a, "gains.beta_a"}}) {
-      if (!(v >= 0.0 && v <= 1.0))
-        rd.fail("field '" + std::string(f) + "' is " + fmt(v) + ", must be in [0, 1]");
-    }
+  for (std::size_t i = 0; i < d.torque_limit.size(); ++i) {
+    rd.positive(d.torque_limit[i], "drives.torque_limit[" + std::to_string(i) + "]");
   }
+  parse_drive_pi_gains(rd, n, s.robot, d);
+}
 
-  // rates: optional, defaults T = 0.01, T1 = 0.001, physics_dt = 1e-4
-  {
-    RateSpec& r = s.rates;
-    r = RateSpec{};
-    const YAML::Node n = doc["rates"];
-    if (Reader::present(n)) {
-      rd.expect_map(n, "rates", {"outer_period", "inner_period", "physics_dt"});
-      if (Reader::present(n["outer_period"]))
-        r.outer_period = rd.number(n["outer_period"], "rates.outer_period");
-      if (Reader::present(n["inner_period"]))
-        r.inner_period = rd.number(n["inner_period"], "rates.inner_period");
-      if (Reader::present(n["physics_dt"]))
-        r.physics_dt = rd.number(n["physics_dt"], "rates.physics_dt");
-    }
-    rd.positive(r.outer_period, "rates.outer_period");
-    rd.positive(r.inner_period, "rates.inner_period");
-    rd.positive(r.physics_dt, "rates.physics_dt");
-    long ratio = 0;
-    if (!whole_multiple(r.outer_period, r.inner_period, ratio)) {
-      rd.fail("field 'rates.outer_period' (" + fmt(r.outer_period) +
-              " s) must be a whole multiple of 'rates.inner_period' (" + fmt(r.inner_period) +
-              " s)");
-    }
-    if (!whole_multiple(r.inner_period, r.physics_dt, ratio)) {
-      rd.fail("field 'rates.inner_period' (" + fmt(r.inner_period) +
-              " s) must be a whole multiple of 'rates.physics_dt' (" + fmt(r.physics_dt) + " s)");
-    }
+void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path& yaml_path,
+           Scenario& s) {
+  if (!doc.IsMap()) rd.fail("is not a scenario: the top level must be a YAML mapping");
+  rd.expect_map(doc, "",
+                {"name", "robot", "end_effector", "initial", "path", "gains", "rates", "mode",
+                 "drives", "duration", "faults"});
+  s.name = rd.text(rd.need(doc, "", "name"), "name");
+  parse_robot(rd, doc, yaml_path, s);
+  parse_initial(rd, doc, s);
+  parse_path(rd, doc, s);
+  parse_gains(rd, doc, s);
+  parse_rates(rd, doc, s);
+  const std::string m = rd.text(rd.need(doc, "", "mode"), "mode");
+  if (!parse_mode(m, s.mode)) {
+    rd.fail("field 'mode' is '" + m + "', must be 'torque' or 'velocity'" +
+            Reader::line_of(doc["mode"]));
   }
-
-  // mode
-  {
-    const std::string m = rd.text(rd.need(doc, "", "mode"), "mode");
-    if (!parse_mode(m, s.mode)) {
-      rd.fail("field 'mode' is '" + m + "', must be 'torque' or 'velocity'" +
-              Reader::line_of(doc["mode"]));
-    }
-  }
-
-  // drives: optional
-  {
-    DriveSpec& d = s.drives;
-    d = DriveSpec{};
-    const YAML::Node n = doc["drives"];
-    if (Reader::present(n)) {
-      rd.expect_map(n, "drives", {"velocity_drive", "torque_limit", "pi_kp", "pi_ki"});
-    }
-    const YAML::Node vd = Reader::child(n, "velocity_drive");
-    if (Reader::present(vd)) {
-      const std::string v = rd.text(vd, "drives.velocity_drive");
-      if (!parse_velocity_drive(v, d.velocity_drive)) {
-        rd.fail("field 'drives.velocity_drive' is '" + v + "', must be 'ideal' or 'pi'" +
-                Reader::line_of(vd));
-      }
-    }
-    const YAML::Node tl = Reader::child(n, "torque_limit");
-    if (Reader::present(tl)) {
-      d.torque_limit = rd.per_joint(tl, "drives.torque_limit", s.robot);
-    } else {  // the URDF's effort limits where given, else no limit
-      d.torque_limit.clear();
-      for (const Joint& j : s.robot.joints) {
-        d.torque_limit.push_back(j.effort_limit > 0.0 ? j.effort_limit : kNoTorqueLimit);
-      }
-    }
-    for (std::size_t i = 0; i < d.torque_limit.size(); ++i) {
-      rd.positive(d.torque_limit[i], "drives.torque_limit[" + std::to_string(i) + "]");
-    }
-    const YAML::Node kp = Reader::child(n, "pi_kp");
-    const YAML::Node ki = Reader::child(n, "pi_ki");
-    const bool need_pi = d.velocity_drive == VelocityDrive::kPi;
-    if (Reader::present(kp)) {
-      d.pi_kp = rd.per_joint(kp, "drives.pi_kp", s.robot);
-    } else if (need_pi) {
-      rd.fail("missing field 'drives.pi_kp' (required with drives.velocity_drive: pi)");
-    }
-    if (Reader::present(ki)) {
-      d.pi_ki = rd.per_joint(ki, "drives.pi_ki", s.robot);
-    } else if (need_pi) {
-      rd.fail("missing field 'drives.pi_ki' (required with drives.velocity_drive: pi)");
-    }
-    for (std::size_t i = 0; i < d.pi_kp.size(); ++i)
-      rd.positive(d.pi_kp[i], "drives.pi_kp[" + std::to_string(i) + "]");
-    for (std::size_t i = 0; i < d.pi_ki.size(); ++i)
-      rd.non_negative(d.pi_ki[i], "drives.pi_ki[" + std::to_string(i) + "]");
-  }
-
+  parse_drives(rd, doc, s);
   s.duration = rd.number(rd.need(doc, "", "duration"), "duration");
   rd.positive(s.duration, "duration");
-
   parse_faults(rd, doc["faults"], s);
 }
 
