@@ -305,54 +305,86 @@ class Loader {
   }
 
   bool run(const std::string& end_effector, RobotDescription& out) {
-    std::ifstream in(path_, std::ios::binary);
-    if (!in) return fail("cannot open the file");
-    std::stringstream ss;
-    ss << in.rdbuf();
+    std::string file;
+    if (!read_file(file)) return false;
     // TinyXML (2.6.2, Debian's, under urdfdom too) steps over a UTF-8 sequence by the length its
     // first byte announces, also past the end of the text when the file ends inside one (found by
     // fuzz_urdf_loader: a heap read overflow). Both parsers get the text followed by kXmlPadding
     // NUL bytes, where any such step stops; they read it up to the first NUL.
-    const std::string file = ss.str();
     const std::string text = file + std::string(kXmlPadding, '\0');
+    if (!check_robot_xml(file, text)) return false;
+    if (!parse_model(text)) return false;
+    const urdf::LinkConstSharedPtr root = model_->getRoot();
+    if (!root) return fail("is not valid URDF: no root link");
 
-    // Is it XML with a <robot> root at all? (A clearer message than urdfdom's.)
-    {
-      const auto not_urdf = [this](const std::string& why) {
-        error_ = path_ + " is not URDF: " + why;
-        return false;
-      };
-      const std::size_t start = file.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // UTF-8 BOM
-      const auto first = file.find_first_not_of(" \t\r\n", start);
-      if (first == std::string::npos) return not_urdf("the file is empty");
-      if (file[first] != '<') {
-        return not_urdf("not an XML document (a URDF file starts with '<')");
-      }
-      // The parsers would stop at a NUL and read what comes before it as the whole file.
-      if (const std::size_t nul = file.find('\0'); nul != std::string::npos) {
-        return not_urdf("a NUL byte at offset " + std::to_string(nul) + " (XML text has none)");
-      }
-      if (const std::size_t depth = xml_depth(file); depth > kMaxXmlDepth) {
-        return not_urdf("elements nested " + std::to_string(depth) + " deep (at most " +
-                        std::to_string(kMaxXmlDepth) + ")");
-      }
-      TiXmlDocument doc;
-      doc.Parse(text.c_str());
-      if (doc.Error()) {
-        return not_urdf(std::string("not well-formed XML (") + doc.ErrorDesc() +
-                        (doc.ErrorRow() > 0 ? " at line " + std::to_string(doc.ErrorRow()) : "") +
-                        ")");
-      }
-      const TiXmlElement* root = doc.RootElement();
-      if (root == nullptr) return not_urdf("no XML element in the file");
-      if (std::string(root->Value()) != "robot") {
-        return not_urdf(std::string("the root element is <") + root->Value() + ">, not <robot>");
-      }
-      if (const std::string why = joint_graph_error(*root); !why.empty()) {
-        return fail("is not valid URDF: " + why);
-      }
+    out = RobotDescription{};
+    out.name = model_->getName();
+    out.source_file = path_;
+    out.base_link = root->name;
+    LinkBodies link_body;
+    std::vector<BodyGroup> groups;
+    if (!walk_chain(root, out, link_body, groups)) return false;
+    if (out.joints.empty()) return fail("has no revolute or continuous joint");
+
+    std::string ee = end_effector;
+    if (ee.empty() && !deepest_leaf(groups.back(), ee)) return false;
+    return place_end_effector(ee, link_body, out);
+  }
+
+ private:
+  using LinkBodies = std::map<std::string, std::pair<int, Frame>>;  // link -> (body index, placement)
+
+  bool not_urdf(const std::string& why) {
+    error_ = path_ + " is not URDF: " + why;
+    return false;
+  }
+
+  bool read_file(std::string& file) {
+    std::ifstream in(path_, std::ios::binary);
+    if (!in) return fail("cannot open the file");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    file = ss.str();
+    return true;
+  }
+
+  // Is it XML with a <robot> root at all? (A clearer message than urdfdom's.) `text` is `file`
+  // with its padding.
+  bool check_robot_xml(const std::string& file, const std::string& text) {
+    const std::size_t start = file.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // UTF-8 BOM
+    const auto first = file.find_first_not_of(" \t\r\n", start);
+    if (first == std::string::npos) return not_urdf("the file is empty");
+    if (file[first] != '<') {
+      return not_urdf("not an XML document (a URDF file starts with '<')");
     }
+    // The parsers would stop at a NUL and read what comes before it as the whole file.
+    if (const std::size_t nul = file.find('\0'); nul != std::string::npos) {
+      return not_urdf("a NUL byte at offset " + std::to_string(nul) + " (XML text has none)");
+    }
+    if (const std::size_t depth = xml_depth(file); depth > kMaxXmlDepth) {
+      return not_urdf("elements nested " + std::to_string(depth) + " deep (at most " +
+                      std::to_string(kMaxXmlDepth) + ")");
+    }
+    TiXmlDocument doc;
+    doc.Parse(text.c_str());
+    if (doc.Error()) {
+      return not_urdf(std::string("not well-formed XML (") + doc.ErrorDesc() +
+                      (doc.ErrorRow() > 0 ? " at line " + std::to_string(doc.ErrorRow()) : "") +
+                      ")");
+    }
+    const TiXmlElement* root = doc.RootElement();
+    if (root == nullptr) return not_urdf("no XML element in the file");
+    if (std::string(root->Value()) != "robot") {
+      return not_urdf(std::string("the root element is <") + root->Value() + ">, not <robot>");
+    }
+    if (const std::string why = joint_graph_error(*root); !why.empty()) {
+      return fail("is not valid URDF: " + why);
+    }
+    return true;
+  }
 
+  // urdfdom's model of the text; what urdfdom reports while it parses is the error.
+  bool parse_model(const std::string& text) {
     CapturingHandler handler;
     {
       const ScopedCapture capture(handler);
@@ -369,17 +401,12 @@ class Loader {
                                                ? std::string("urdfdom rejected it")
                                                : handler.messages));
     }
-    const urdf::LinkConstSharedPtr root = model_->getRoot();
-    if (!root) return fail("is not valid URDF: no root link");
+    return true;
+  }
 
-    out = RobotDescription{};
-    out.name = model_->getName();
-    out.source_file = path_;
-    out.base_link = root->name;
-
-    // Walk the chain body by body.
-    std::map<std::string, std::pair<int, Frame>> link_body;  // link -> (body index, placement)
-    std::vector<BodyGroup> groups;
+  // Walks the chain body by body from the root: the base, then each moving joint and its body.
+  bool walk_chain(const urdf::LinkConstSharedPtr& root, RobotDescription& out, LinkBodies& link_body,
+                  std::vector<BodyGroup>& groups) {
     BodyGroup g;
     if (!collect(root, g)) return false;
     int body = -1;
@@ -394,71 +421,82 @@ class Loader {
       }
       groups.push_back(g);
       if (g.moving_children.empty()) break;
-      if (g.moving_children.size() > 1) {
-        std::string names;
-        for (const auto& mc : g.moving_children)
-          names += (names.empty() ? "'" : ", '") + mc.first->name + "'";
-        return fail("the kinematic tree branches: link '" + g.links[0].first->name +
-                    "' (with its fixed children) carries " +
-                    std::to_string(g.moving_children.size()) + " moving joints " + names +
-                    "; a single serial chain is required");
-      }
+      if (g.moving_children.size() > 1) return fail_branching(g);
       const auto& [j, parent_placement] = g.moving_children[0];
       Joint joint;
-      joint.name = j->name;
-      joint.child_link = j->child_link_name;
-      const Frame jf = compose(parent_placement, from_pose(j->parent_to_joint_origin_transform));
-      joint.rotation = jf.R;
-      joint.translation = jf.p;
-      const Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
-      const double n = axis.norm();
-      if (!(n > 1e-9) || !std::isfinite(n)) {
-        return fail("joint '" + j->name + "' has a zero axis");
-      }
-      joint.axis = axis / n;
-      if (j->limits) {
-        joint.effort_limit = j->limits->effort;
-        joint.velocity_limit = j->limits->velocity;
-        // URDF gives lower = upper = 0 when the limits are absent; continuous joints have none.
-        if (j->type == urdf::Joint::REVOLUTE && j->limits->lower < j->limits->upper) {
-          joint.position_lower = j->limits->lower;
-          joint.position_upper = j->limits->upper;
-        }
-      }
+      if (!make_joint(*j, parent_placement, joint)) return false;
       out.joints.push_back(joint);
       const urdf::LinkConstSharedPtr child = model_->getLink(j->child_link_name);
       if (!child) return fail("joint '" + j->name + "' has no child link");
       if (!collect(child, g)) return false;
       ++body;
     }
-    if (out.joints.empty()) return fail("has no revolute or continuous joint");
+    return true;
+  }
 
-    // The end effector.
-    std::string ee = end_effector;
-    if (ee.empty()) {
-      // The deepest leaf of the tip body (depth counted in fixed joints from its primary link).
-      const BodyGroup& tip = groups.back();
-      std::map<std::string, int> depth;
-      depth[tip.links[0].first->name] = 0;
-      int best = -1;
-      std::vector<std::string> best_links;
-      for (const auto& [l, f] : tip.links) {  // parents come before children
-        const int d = depth[l->name];
-        for (const auto& cj : l->child_joints) depth[cj->child_link_name] = d + 1;
-        if (!l->child_joints.empty()) continue;
-        if (d > best) {
-          best = d;
-          best_links = {l->name};
-        } else if (d == best) {
-          best_links.push_back(l->name);
-        }
-      }
-      if (best_links.size() != 1) {
-        return fail("the end effector is ambiguous: leaf links '" + best_links[0] + "' and '" +
-                    best_links[1] + "' are equally deep; name one");
-      }
-      ee = best_links[0];
+  bool fail_branching(const BodyGroup& g) {
+    std::string names;
+    for (const auto& mc : g.moving_children)
+      names += (names.empty() ? "'" : ", '") + mc.first->name + "'";
+    return fail("the kinematic tree branches: link '" + g.links[0].first->name +
+                "' (with its fixed children) carries " +
+                std::to_string(g.moving_children.size()) + " moving joints " + names +
+                "; a single serial chain is required");
+  }
+
+  // A moving joint: its frame in the parent body (whose link sits at `parent_placement`), its
+  // unit axis and its limits.
+  bool make_joint(const urdf::Joint& j, const Frame& parent_placement, Joint& joint) {
+    joint.name = j.name;
+    joint.child_link = j.child_link_name;
+    const Frame jf = compose(parent_placement, from_pose(j.parent_to_joint_origin_transform));
+    joint.rotation = jf.R;
+    joint.translation = jf.p;
+    const Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+    const double n = axis.norm();
+    if (!(n > 1e-9) || !std::isfinite(n)) {
+      return fail("joint '" + j.name + "' has a zero axis");
     }
+    joint.axis = axis / n;
+    if (j.limits) {
+      joint.effort_limit = j.limits->effort;
+      joint.velocity_limit = j.limits->velocity;
+      // URDF gives lower = upper = 0 when the limits are absent; continuous joints have none.
+      if (j.type == urdf::Joint::REVOLUTE && j.limits->lower < j.limits->upper) {
+        joint.position_lower = j.limits->lower;
+        joint.position_upper = j.limits->upper;
+      }
+    }
+    return true;
+  }
+
+  // The end effector when none is named: the deepest leaf of the tip body (depth counted in fixed
+  // joints from its primary link).
+  bool deepest_leaf(const BodyGroup& tip, std::string& ee) {
+    std::map<std::string, int> depth;
+    depth[tip.links[0].first->name] = 0;
+    int best = -1;
+    std::vector<std::string> best_links;
+    for (const auto& [l, f] : tip.links) {  // parents come before children
+      const int d = depth[l->name];
+      for (const auto& cj : l->child_joints) depth[cj->child_link_name] = d + 1;
+      if (!l->child_joints.empty()) continue;
+      if (d > best) {
+        best = d;
+        best_links = {l->name};
+      } else if (d == best) {
+        best_links.push_back(l->name);
+      }
+    }
+    if (best_links.size() != 1) {
+      return fail("the end effector is ambiguous: leaf links '" + best_links[0] + "' and '" +
+                  best_links[1] + "' are equally deep; name one");
+    }
+    ee = best_links[0];
+    return true;
+  }
+
+  bool place_end_effector(const std::string& ee, const LinkBodies& link_body, RobotDescription& out) {
     const auto it = link_body.find(ee);
     if (it == link_body.end()) {
       return fail("end-effector link '" + ee + "' is not a link of the robot");
@@ -470,7 +508,6 @@ class Loader {
     return true;
   }
 
- private:
   std::string path_;
   std::string& error_;
   urdf::ModelInterfaceSharedPtr model_;
