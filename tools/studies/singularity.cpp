@@ -289,6 +289,92 @@ std::string fmt(const char* f, double x) {
   return buf;
 }
 
+// One law's rows: time, the scalar series and the clip flag, then each joint's demand, command,
+// q, dq and tau.
+bool write_law_csv(const LawRun& run, const std::string& path, std::string& error) {
+  std::ofstream f(path);
+  if (!f) {
+    error = path + ": cannot write";
+    return false;
+  }
+  const LawSeries& s = run.series;
+  const std::size_t n = s.demand.size();
+  f << "t,sigma_min,sigma_max,eP_norm,eO_rad,demand_norm,command_norm,dq_norm,tau_norm,clipped";
+  for (const char* col : {"demand", "command", "q", "dq", "tau"})
+    for (std::size_t i = 0; i < n; ++i) f << ',' << col << i + 1;
+  f << '\n';
+  char buf[64];
+  auto put = [&](double x) {
+    std::snprintf(buf, sizeof buf, ",%.9g", x);
+    f << buf;
+  };
+  for (std::size_t k = 0; k < s.t.size(); ++k) {
+    std::snprintf(buf, sizeof buf, "%.4f", s.t[k]);
+    f << buf;
+    for (double x : {s.sigma_min[k], s.sigma_max[k], s.e_p[k], s.e_o[k], s.demand_norm[k], s.command_norm[k], s.dq_norm[k],
+                     s.tau_norm[k]})
+      put(x);
+    f << ',' << s.clipped[k];
+    for (const auto* m : {&s.demand, &s.command, &s.q, &s.dq, &s.tau})
+      for (std::size_t i = 0; i < n; ++i) put((*m)[i][k]);
+    f << '\n';
+  }
+  if (!f) {
+    error = path + ": write failed";
+    return false;
+  }
+  return true;
+}
+
+// nlohmann/json writes a non-finite number (a peak demand of a torque-input law) as null.
+using Json = nlohmann::ordered_json;  // the keys in the order written
+
+Json law_summary_json(const LawSummary& m) {
+  Json l;
+  l["input"] = m.input;
+  l["min_sigma"] = m.min_sigma;
+  l["t_min_sigma_s"] = m.t_min_sigma;
+  l["peak_demand_rad_s"] = m.peak_demand;
+  l["peak_demand_norm_rad_s"] = m.peak_demand_norm;
+  l["peak_dq_rad_s"] = m.peak_dq;
+  l["peak_dq_norm_rad_s"] = m.peak_dq_norm;
+  l["peak_tau_nm"] = m.peak_tau;
+  l["peak_tau_norm_nm"] = m.peak_tau_norm;
+  l["max_eP_m"] = m.max_e_p;
+  l["t_max_eP_s"] = m.t_max_e_p;
+  l["max_eP_until_min_sigma_m"] = m.max_e_p_until_min_sigma;
+  l["eP_at_end_m"] = m.e_p_at_end;
+  l["max_eO_deg"] = m.max_e_o * 180.0 / std::numbers::pi;
+  l["law_steps"] = m.law_steps;
+  l["clipped_steps"] = m.clipped_steps;
+  l["first_clip_time_s"] = m.first_clip_time < 0.0 ? Json(nullptr) : Json(m.first_clip_time);
+  l["singular_steps"] = m.singular_steps;
+  l["over_limit_frames"] = m.over_limit_frames;
+  return l;
+}
+
+// summary.json: the study's settings, then each law's summary under its name.
+Json summary_json(const SingularityResult& r) {
+  Json j;
+  j["scenario"] = r.scenario;
+  j["joints"] = r.joints;
+  Json rows = Json::array();
+  for (const int row : r.task_rows) rows.push_back(kRowNames[row]);
+  j["task_rows"] = std::move(rows);
+  j["velocity_limit_rad_s"] = r.velocity_limit;
+  j["rmrc_gain_per_s"] = r.rmrc_gain;
+  j["rmrc_period_s"] = r.rmrc_period;
+  j["outer_period_s"] = r.outer_period;
+  j["inner_period_s"] = r.inner_period;
+  j["duration_s"] = r.duration;
+  j["path_duration_s"] = r.path_duration;
+  j["wall_time_s"] = r.wall_time;
+  Json laws = Json::object();
+  for (const LawRun& run : r.runs) laws[run.summary.name] = law_summary_json(run.summary);
+  j["laws"] = std::move(laws);
+  return j;
+}
+
 }  // namespace
 
 SingularityResult run_singularity(const Scenario& scenario, const SingularityOptions& options) {
@@ -339,88 +425,15 @@ bool write_singularity_outputs(const SingularityResult& r, const std::string& di
     return false;
   }
   for (const LawRun& run : r.runs) {
-    const std::string path = dir + "/" + run.summary.name + ".csv";
-    std::ofstream f(path);
-    if (!f) {
-      error = path + ": cannot write";
-      return false;
-    }
-    const LawSeries& s = run.series;
-    const std::size_t n = s.demand.size();
-    f << "t,sigma_min,sigma_max,eP_norm,eO_rad,demand_norm,command_norm,dq_norm,tau_norm,clipped";
-    for (const char* col : {"demand", "command", "q", "dq", "tau"})
-      for (std::size_t i = 0; i < n; ++i) f << ',' << col << i + 1;
-    f << '\n';
-    char buf[64];
-    auto put = [&](double x) {
-      std::snprintf(buf, sizeof buf, ",%.9g", x);
-      f << buf;
-    };
-    for (std::size_t k = 0; k < s.t.size(); ++k) {
-      std::snprintf(buf, sizeof buf, "%.4f", s.t[k]);
-      f << buf;
-      for (double x : {s.sigma_min[k], s.sigma_max[k], s.e_p[k], s.e_o[k], s.demand_norm[k], s.command_norm[k], s.dq_norm[k],
-                       s.tau_norm[k]})
-        put(x);
-      f << ',' << s.clipped[k];
-      for (const auto* m : {&s.demand, &s.command, &s.q, &s.dq, &s.tau})
-        for (std::size_t i = 0; i < n; ++i) put((*m)[i][k]);
-      f << '\n';
-    }
-    if (!f) {
-      error = path + ": write failed";
-      return false;
-    }
+    if (!write_law_csv(run, dir + "/" + run.summary.name + ".csv", error)) return false;
   }
-  // nlohmann/json writes a non-finite number (a peak demand of a torque-input law) as null.
-  using Json = nlohmann::ordered_json;  // the keys in the order written
-  Json j;
-  j["scenario"] = r.scenario;
-  j["joints"] = r.joints;
-  Json rows = Json::array();
-  for (const int row : r.task_rows) rows.push_back(kRowNames[row]);
-  j["task_rows"] = std::move(rows);
-  j["velocity_limit_rad_s"] = r.velocity_limit;
-  j["rmrc_gain_per_s"] = r.rmrc_gain;
-  j["rmrc_period_s"] = r.rmrc_period;
-  j["outer_period_s"] = r.outer_period;
-  j["inner_period_s"] = r.inner_period;
-  j["duration_s"] = r.duration;
-  j["path_duration_s"] = r.path_duration;
-  j["wall_time_s"] = r.wall_time;
-  Json laws = Json::object();
-  for (const LawRun& run : r.runs) {
-    const LawSummary& m = run.summary;
-    Json l;
-    l["input"] = m.input;
-    l["min_sigma"] = m.min_sigma;
-    l["t_min_sigma_s"] = m.t_min_sigma;
-    l["peak_demand_rad_s"] = m.peak_demand;
-    l["peak_demand_norm_rad_s"] = m.peak_demand_norm;
-    l["peak_dq_rad_s"] = m.peak_dq;
-    l["peak_dq_norm_rad_s"] = m.peak_dq_norm;
-    l["peak_tau_nm"] = m.peak_tau;
-    l["peak_tau_norm_nm"] = m.peak_tau_norm;
-    l["max_eP_m"] = m.max_e_p;
-    l["t_max_eP_s"] = m.t_max_e_p;
-    l["max_eP_until_min_sigma_m"] = m.max_e_p_until_min_sigma;
-    l["eP_at_end_m"] = m.e_p_at_end;
-    l["max_eO_deg"] = m.max_e_o * 180.0 / std::numbers::pi;
-    l["law_steps"] = m.law_steps;
-    l["clipped_steps"] = m.clipped_steps;
-    l["first_clip_time_s"] = m.first_clip_time < 0.0 ? Json(nullptr) : Json(m.first_clip_time);
-    l["singular_steps"] = m.singular_steps;
-    l["over_limit_frames"] = m.over_limit_frames;
-    laws[m.name] = std::move(l);
-  }
-  j["laws"] = std::move(laws);
   const std::string path = dir + "/summary.json";
   std::ofstream f(path);
   if (!f) {
     error = path + ": cannot write";
     return false;
   }
-  f << j.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+  f << summary_json(r).dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
   f.close();
   if (!f) {
     error = path + ": write failed";
