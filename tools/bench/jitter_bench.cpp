@@ -40,6 +40,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -209,328 +210,491 @@ Json json_stats(const Stats& s) {
 // a / b, null when there is no b.
 Json json_ratio(double a, double b) { return b > 0 ? Json(a / b) : Json(nullptr); }
 
-}  // namespace
+void print_error(const std::string& what) { std::fprintf(stderr, "%s: error: %s\n", kName, what.c_str()); }
 
-int main(int argc, char** argv) {
-  CLI::App app{"freefloat-jitter: the firmware's 1 kHz wake-up latency beside cyclictest's, alternating segments"};
+// The command line.
+struct Options {
   double duration = 30.0;
-  const long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-  int segments = 20, priority = 80, cpu = ncpu >= 2 ? static_cast<int>(ncpu - 1) : -1, hist_max_us = 20000;
+  int segments = 20, priority = 80, cpu = -1, hist_max_us = 20000;
   int plant_cpu = -1, plant_priority = 0;
+  bool plant_cpu_given = false;
   double plant_poll_us = 100.0;
   std::string plant = "thread";
   std::string scenario_path = FF_DEFAULT_SCENARIO, mode, out_dir, cyclictest = "cyclictest";
-  std::string plot_script = FF_JITTER_PLOT, python = "/usr/bin/python3";
-  app.add_option("--duration", duration, "total seconds, both programs together (default 30)")->check(CLI::PositiveNumber);
-  app.add_option("--segments", segments, "alternating segments, even (default 20: 10 firmware, 10 cyclictest)")
+  std::string python = "/usr/bin/python3";
+};
+
+// Fills `o` from the command line; false when the program ends here, with `exit_code` (0 after
+// --help, 2 for bad input).
+bool parse_options(int argc, char** argv, Options& o, int& exit_code) {
+  CLI::App app{"freefloat-jitter: the firmware's 1 kHz wake-up latency beside cyclictest's, alternating segments"};
+  const long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+  o.cpu = ncpu >= 2 ? static_cast<int>(ncpu - 1) : -1;
+  app.add_option("--duration", o.duration, "total seconds, both programs together (default 30)")->check(CLI::PositiveNumber);
+  app.add_option("--segments", o.segments, "alternating segments, even (default 20: 10 firmware, 10 cyclictest)")
       ->check(CLI::Range(2, 1000));
-  app.add_option("--priority", priority, "SCHED_FIFO priority of both (default 80)")->check(CLI::Range(1, 99));
-  app.add_option("--cpu", cpu, "pin both to this CPU, -1: no affinity (default: the last CPU)");
-  app.add_option("--plant", plant, "the simulator on its own thread (default) or inline on the loop's thread")
+  app.add_option("--priority", o.priority, "SCHED_FIFO priority of both (default 80)")->check(CLI::Range(1, 99));
+  app.add_option("--cpu", o.cpu, "pin both to this CPU, -1: no affinity (default: the last CPU)");
+  app.add_option("--plant", o.plant, "the simulator on its own thread (default) or inline on the loop's thread")
       ->check(CLI::IsMember({"thread", "inline"}));
-  app.add_option("--plant-cpu", plant_cpu, "pin the plant thread to this CPU, -1: none (default: another CPU than --cpu)");
-  app.add_option("--plant-priority", plant_priority, "the plant thread's SCHED_FIFO priority (default 0: SCHED_OTHER)")
+  app.add_option("--plant-cpu", o.plant_cpu, "pin the plant thread to this CPU, -1: none (default: another CPU than --cpu)");
+  app.add_option("--plant-priority", o.plant_priority, "the plant thread's SCHED_FIFO priority (default 0: SCHED_OTHER)")
       ->check(CLI::Range(0, 99));
-  app.add_option("--plant-poll-us", plant_poll_us, "the plant thread polls for commands this often (default 100; 0: "
-                                                   "futex doorbell rung by the loop)")->check(CLI::Range(0.0, 1e5));
-  app.add_option("--scenario", scenario_path, "scenario of the firmware loop (default: the paper scenario)");
-  app.add_option("--mode", mode, "input mode (default: the scenario's)")->check(CLI::IsMember({"torque", "velocity"}));
-  app.add_option("--hist-max-us", hist_max_us, "histogram range, us (default 20000)")->check(CLI::Range(100, 1000000));
-  app.add_option("--cyclictest", cyclictest, "cyclictest executable (default: from PATH; Debian package rt-tests)");
-  app.add_option("--python", python, "Python with matplotlib for the PNG (default /usr/bin/python3)");
-  app.add_option("--out", out_dir, "output directory")->required();
+  app.add_option("--plant-poll-us", o.plant_poll_us, "the plant thread polls for commands this often (default 100; 0: "
+                                                     "futex doorbell rung by the loop)")->check(CLI::Range(0.0, 1e5));
+  app.add_option("--scenario", o.scenario_path, "scenario of the firmware loop (default: the paper scenario)");
+  app.add_option("--mode", o.mode, "input mode (default: the scenario's)")->check(CLI::IsMember({"torque", "velocity"}));
+  app.add_option("--hist-max-us", o.hist_max_us, "histogram range, us (default 20000)")->check(CLI::Range(100, 1000000));
+  app.add_option("--cyclictest", o.cyclictest, "cyclictest executable (default: from PATH; Debian package rt-tests)");
+  app.add_option("--python", o.python, "Python with matplotlib for the PNG (default /usr/bin/python3)");
+  app.add_option("--out", o.out_dir, "output directory")->required();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    exit_code = app.exit(e) == 0 ? 0 : 2;
+    return false;
   }
-  if (segments % 2 != 0) ++segments;
+  o.plant_cpu_given = app.count("--plant-cpu") != 0;
+  if (o.segments % 2 != 0) ++o.segments;
+  return true;
+}
 
+// The firmware loop under test and the segments' length.
+struct Bench {
+  Options o;
   ff::description::Scenario scenario;
-  std::string error;
-  if (!ff::description::load_scenario(scenario_path, scenario, error)) {
-    std::fprintf(stderr, "%s: error: %s\n", kName, error.c_str());
-    return 2;
-  }
-  const ff::description::Mode run_mode = mode.empty() ? scenario.mode
-                                         : mode == "velocity" ? ff::description::Mode::kVelocity
-                                                              : ff::description::Mode::kTorque;
+  ff::description::Mode mode = ff::description::Mode::kTorque;
   rt::StatsConfig sc;
-  sc.latency_bins = static_cast<std::size_t>(hist_max_us);
-  ff::tools::DirectLoopOptions lo;
-  lo.plant = plant == "inline" ? ff::tools::PlantPlacement::kInline : ff::tools::PlantPlacement::kThread;
-  lo.link.cpu = app.count("--plant-cpu") ? plant_cpu : ff::tools::other_cpu(cpu);
-  lo.link.priority = plant_priority;
-  lo.link.poll_ns = static_cast<std::uint64_t>(plant_poll_us * 1e3);
-  const std::string load_before = load_average();
-  const auto loop = ff::tools::DirectRtLoop::create(scenario, run_mode, scenario.drives.velocity_drive, sc, error, lo);
-  if (!loop) {
-    std::fprintf(stderr, "%s: error: %s\n", kName, error.c_str());
-    return 2;
+  std::unique_ptr<ff::tools::DirectRtLoop> loop;
+  std::string load_before;
+  std::uint64_t period_ns = 0, interval_us = 0, seg_cycles = 0;
+  double seg_s = 0.0;
+  std::string ct_exe;  // empty: cyclictest not found
+};
+
+// Loads the scenario and builds the firmware loop; false (after the message) on bad input.
+bool set_up(Bench& b) {
+  std::string error;
+  if (!ff::description::load_scenario(b.o.scenario_path, b.scenario, error)) {
+    print_error(error);
+    return false;
   }
-  mkdir(out_dir.c_str(), 0777);
-  const std::uint64_t period_ns = loop->period_ns();
-  const std::uint64_t interval_us = period_ns / 1000;
-  const auto seg_cycles =
-      static_cast<std::uint64_t>(std::llround(duration / segments * 1e9 / static_cast<double>(period_ns)));
-  const std::string ct_exe = find_in_path(cyclictest);
-  if (ct_exe.empty())
+  b.mode = b.o.mode.empty()         ? b.scenario.mode
+           : b.o.mode == "velocity" ? ff::description::Mode::kVelocity
+                                    : ff::description::Mode::kTorque;
+  b.sc.latency_bins = static_cast<std::size_t>(b.o.hist_max_us);
+  ff::tools::DirectLoopOptions lo;
+  lo.plant = b.o.plant == "inline" ? ff::tools::PlantPlacement::kInline : ff::tools::PlantPlacement::kThread;
+  lo.link.cpu = b.o.plant_cpu_given ? b.o.plant_cpu : ff::tools::other_cpu(b.o.cpu);
+  lo.link.priority = b.o.plant_priority;
+  lo.link.poll_ns = static_cast<std::uint64_t>(b.o.plant_poll_us * 1e3);
+  b.load_before = load_average();
+  b.loop = ff::tools::DirectRtLoop::create(b.scenario, b.mode, b.scenario.drives.velocity_drive, b.sc, error, lo);
+  if (!b.loop) {
+    print_error(error);
+    return false;
+  }
+  return true;
+}
+
+// The segments' length from the loop's period, and where cyclictest is.
+void plan_segments(Bench& b) {
+  b.period_ns = b.loop->period_ns();
+  b.interval_us = b.period_ns / 1000;
+  b.seg_cycles = static_cast<std::uint64_t>(
+      std::llround(b.o.duration / b.o.segments * 1e9 / static_cast<double>(b.period_ns)));
+  b.seg_s = static_cast<double>(b.seg_cycles) * static_cast<double>(b.period_ns) * 1e-9;
+  b.ct_exe = find_in_path(b.o.cyclictest);
+  if (b.ct_exe.empty())
     std::fprintf(stderr, "%s: warning: %s not found (Debian: apt-get install rt-tests): firmware segments only\n", kName,
-                 cyclictest.c_str());
+                 b.o.cyclictest.c_str());
+}
 
-  hrt::RealtimeConfig rc;
-  rc.period_ns = period_ns;
-  rc.priority = priority;
-  rc.cpu = cpu;
-  rc.cpu_dma_latency_zero = true;  // as cyclictest does by default
-  hrt::LinuxOs os;
-  hrt::MonotonicClock clock;
-  hrt::PeriodicTask task(clock, period_ns);
-
+void print_plan(const Bench& b) {
   std::printf("%s: %d segments of %.2f s (%llu cycles at %llu us), alternating firmware (%s, %s input) and cyclictest\n"
               "  both %s; %s; load average %s\n",
-              kName, segments, static_cast<double>(seg_cycles) * static_cast<double>(period_ns) * 1e-9,
-              static_cast<unsigned long long>(seg_cycles), static_cast<unsigned long long>(interval_us),
-              scenario.name.c_str(), run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque",
-              cpu >= 0 ? ("on CPU " + std::to_string(cpu)).c_str() : "without CPU affinity", loop->plant_text().c_str(),
-              load_before.c_str());
+              kName, b.o.segments, b.seg_s, static_cast<unsigned long long>(b.seg_cycles),
+              static_cast<unsigned long long>(b.interval_us), b.scenario.name.c_str(), ff::description::to_string(b.mode),
+              b.o.cpu >= 0 ? ("on CPU " + std::to_string(b.o.cpu)).c_str() : "without CPU affinity",
+              b.loop->plant_text().c_str(), b.load_before.c_str());
   std::fflush(stdout);
+}
 
-  rt::Histogram fw_all(1000, sc.latency_bins), ct_all(1000, sc.latency_bins);
+// The firmware loop's real-time set-up and task: cyclictest's settings.
+struct Realtime {
+  explicit Realtime(const Bench& b) : task(clock, b.period_ns) {
+    rc.period_ns = b.period_ns;
+    rc.priority = b.o.priority;
+    rc.cpu = b.o.cpu;
+    rc.cpu_dma_latency_zero = true;  // as cyclictest does by default
+  }
+  hrt::RealtimeConfig rc;
+  hrt::LinuxOs os;
+  hrt::MonotonicClock clock;
+  hrt::PeriodicTask task;
+};
+
+// What the alternating segments measured.
+struct Runs {
+  explicit Runs(const Bench& b)
+      : fw_all(1000, b.sc.latency_bins), ct_all(1000, b.sc.latency_bins), ct_failed(b.ct_exe.empty()) {}
+  rt::Histogram fw_all, ct_all;
   std::vector<Segment> segs;
-  hrt::RealtimeSetup setup;
-  bool have_setup = false, ct_failed = ct_exe.empty();
+  hrt::RealtimeSetup setup;  // the firmware loop's, from its first segment
+  bool have_setup = false, ct_failed;
   std::string ct_policy = "not run", ct_error;
-  for (int i = 0; i < segments; ++i) {
+};
+
+// Measurements the plant thread had not answered in time (stale or missing); none inline.
+std::uint64_t stale_measurements(const ff::tools::DirectRtLoop& loop) {
+  const rt::PlantLink* l = loop.link();
+  return l ? l->counters().stale + l->counters().missing : 0;
+}
+
+void run_firmware_segment(Bench& b, Realtime& r, Runs& runs, Segment& seg, rt::Histogram& h) {
+  const hrt::LoopCounters before = r.task.counters();
+  const std::uint64_t stale_before = stale_measurements(*b.loop);
+  // Its own thread: the set-up (SCHED_FIFO, affinity) stays off the main thread, which forks
+  // cyclictest.
+  std::thread t([&] {
+    hrt::RealtimeRuntime runtime(r.os, runs.have_setup ? nullptr : stderr);
+    const hrt::RealtimeSetup& s = runtime.setup(r.rc);
+    if (!runs.have_setup) runs.setup = s;
+    SegmentMonitor m(h);
+    b.loop->run(r.task, b.seg_cycles, &m);
+  });
+  t.join();
+  runs.have_setup = true;
+  seg.slips = r.task.counters().slips - before.slips;
+  seg.overruns = r.task.counters().overruns - before.overruns;
+  seg.stale = stale_measurements(*b.loop) - stale_before;
+  seg.policy = runs.setup.policy_text();
+  runs.fw_all.merge(h);
+}
+
+// Runs cyclictest at the firmware loop's policy, or SCHED_OTHER when that fails.
+void run_cyclictest_segment(const Bench& b, Runs& runs, Segment& seg, rt::Histogram& h) {
+  const std::string histfile = b.o.out_dir + "/cyclictest_" + std::to_string(seg.index) + ".txt";
+  const std::string errfile = b.o.out_dir + "/cyclictest_" + std::to_string(seg.index) + ".err";
+  const hrt::RealtimeSetup& setup = runs.setup;
+  bool fifo = setup.fifo;
+  int code = run_cyclictest(b.ct_exe, fifo ? setup.priority : 0, fifo, setup.cpu, b.interval_us, b.seg_cycles,
+                            b.o.hist_max_us, histfile, errfile);
+  if (code != 0 && fifo) {
+    std::fprintf(stderr, "%s: warning: cyclictest at SCHED_FIFO %d failed (exit %d, see %s): retrying SCHED_OTHER\n",
+                 kName, setup.priority, code, errfile.c_str());
+    fifo = false;
+    code = run_cyclictest(b.ct_exe, 0, false, setup.cpu, b.interval_us, b.seg_cycles, b.o.hist_max_us, histfile, errfile);
+  }
+  seg.policy = fifo ? "SCHED_FIFO priority " + std::to_string(setup.priority) : "SCHED_OTHER";
+  if (code != 0 || !parse_cyclictest(histfile, h, runs.ct_error)) {
+    if (code != 0) {
+      // cyclictest 2.x refuses to start at all without SCHED_FIFO privileges, --policy=other too.
+      const std::string why = read_first_line(errfile);
+      runs.ct_error = "cyclictest exited with " + std::to_string(code) + (why.empty() ? "" : ": " + why) + " (" +
+                      errfile + ")";
+    }
+    print_error(runs.ct_error);
+    runs.ct_failed = true;
+    seg.ok = false;
+  } else {
+    runs.ct_policy = seg.policy;
+    runs.ct_all.merge(h);
+    unlink(errfile.c_str());
+  }
+}
+
+void print_segment(const Segment& seg) {
+  const std::string tail = seg.firmware ? ", slips " + std::to_string(seg.slips) + " (own computation " +
+                                              std::to_string(seg.overruns) + "), stale measurements " +
+                                              std::to_string(seg.stale)
+                                        : std::string(seg.ok ? "" : " (failed)");
+  std::printf("  segment %2d %-10s %-22s p50 %4.0f  p99 %5.0f  p99.9 %5.0f  max %6.0f us%s\n", seg.index,
+              seg.firmware ? "firmware" : "cyclictest", seg.policy.c_str(), seg.latency.p50, seg.latency.p99,
+              seg.latency.p999, seg.latency.max, tail.c_str());
+  std::fflush(stdout);
+}
+
+// The segments in turn: firmware on the even ones, cyclictest (while it works) on the odd ones.
+void run_segments(Bench& b, Realtime& r, Runs& runs) {
+  for (int i = 0; i < b.o.segments; ++i) {
     Segment seg;
     seg.index = i;
     seg.firmware = i % 2 == 0;
-    rt::Histogram h(1000, sc.latency_bins);
+    rt::Histogram h(1000, b.sc.latency_bins);
     if (seg.firmware) {
-      const hrt::LoopCounters before = task.counters();
-      const std::uint64_t stale_before = loop->link() ? loop->link()->counters().stale + loop->link()->counters().missing : 0;
-      // Its own thread: the set-up (SCHED_FIFO, affinity) stays off the main thread, which forks
-      // cyclictest.
-      std::thread t([&] {
-        hrt::RealtimeRuntime runtime(os, have_setup ? nullptr : stderr);
-        const hrt::RealtimeSetup& s = runtime.setup(rc);
-        if (!have_setup) setup = s;
-        SegmentMonitor m(h);
-        loop->run(task, seg_cycles, &m);
-      });
-      t.join();
-      have_setup = true;
-      seg.slips = task.counters().slips - before.slips;
-      seg.overruns = task.counters().overruns - before.overruns;
-      seg.stale = (loop->link() ? loop->link()->counters().stale + loop->link()->counters().missing : 0) - stale_before;
-      seg.policy = setup.policy_text();
-      fw_all.merge(h);
-    } else if (!ct_failed) {
-      const std::string histfile = out_dir + "/cyclictest_" + std::to_string(i) + ".txt";
-      const std::string errfile = out_dir + "/cyclictest_" + std::to_string(i) + ".err";
-      bool fifo = setup.fifo;
-      int code = run_cyclictest(ct_exe, fifo ? setup.priority : 0, fifo, setup.cpu, interval_us, seg_cycles,
-                                hist_max_us, histfile, errfile);
-      if (code != 0 && fifo) {
-        std::fprintf(stderr, "%s: warning: cyclictest at SCHED_FIFO %d failed (exit %d, see %s): retrying SCHED_OTHER\n",
-                     kName, setup.priority, code, errfile.c_str());
-        fifo = false;
-        code = run_cyclictest(ct_exe, 0, false, setup.cpu, interval_us, seg_cycles, hist_max_us, histfile, errfile);
-      }
-      seg.policy = fifo ? "SCHED_FIFO priority " + std::to_string(setup.priority) : "SCHED_OTHER";
-      if (code != 0 || !parse_cyclictest(histfile, h, ct_error)) {
-        if (code != 0) {
-          // cyclictest 2.x refuses to start at all without SCHED_FIFO privileges, --policy=other too.
-          const std::string why = read_first_line(errfile);
-          ct_error = "cyclictest exited with " + std::to_string(code) + (why.empty() ? "" : ": " + why) + " (" + errfile + ")";
-        }
-        std::fprintf(stderr, "%s: error: %s\n", kName, ct_error.c_str());
-        ct_failed = true;
-        seg.ok = false;
-      } else {
-        ct_policy = seg.policy;
-        ct_all.merge(h);
-        unlink(errfile.c_str());
-      }
+      run_firmware_segment(b, r, runs, seg, h);
+    } else if (!runs.ct_failed) {
+      run_cyclictest_segment(b, runs, seg, h);
     } else {
       seg.ok = false;
     }
     seg.latency = stats_of(h);
-    const std::string tail = seg.firmware ? ", slips " + std::to_string(seg.slips) + " (own computation " +
-                                                std::to_string(seg.overruns) + "), stale measurements " +
-                                                std::to_string(seg.stale)
-                                          : std::string(seg.ok ? "" : " (failed)");
-    std::printf("  segment %2d %-10s %-22s p50 %4.0f  p99 %5.0f  p99.9 %5.0f  max %6.0f us%s\n", i,
-                seg.firmware ? "firmware" : "cyclictest", seg.policy.c_str(), seg.latency.p50, seg.latency.p99,
-                seg.latency.p999, seg.latency.max, tail.c_str());
-    std::fflush(stdout);
-    segs.push_back(seg);
+    print_segment(seg);
+    runs.segs.push_back(seg);
   }
+}
 
-  const Stats fw = stats_of(fw_all), ct = stats_of(ct_all);
-  const hrt::LoopCounters& lc = task.counters();
-  rt::TimingSummary ts = rt::make_summary(loop->stats(), lc, hrt::RunStatus::kCompleted, setup, period_ns);
-  ts.label = "freefloat-jitter: firmware loop, " + scenario.name + ", direct port";
-  loop->stop_plant();
-  ts.notes = ff::tools::direct_notes(*loop);
-  ts.extra_counters = loop->handoff_counters();
-  if (const rt::PlantLink* l = loop->link(); l != nullptr && !l->plant_warning().empty()) ts.setup.warnings.push_back(l->plant_warning());
-  const std::string load_after = load_average();
-  std::printf("\n");
-  rt::print_summary(stdout, ts);
-  const rt::MetricSummary compute = rt::summarize("own_compute", loop->stats().own_compute());
-  const std::uint64_t stale = loop->link() ? loop->link()->counters().stale + loop->link()->counters().missing : 0;
+// The whole run's figures, for the printed table and the files.
+struct Totals {
+  Stats fw, ct;
+  hrt::LoopCounters lc;
+  rt::TimingSummary ts;
+  rt::MetricSummary compute;
+  std::uint64_t stale = 0;
+  std::string load_after;
+  bool goal = false;  // firmware p99 within 1.2x of cyclictest's
+};
 
-  // ---- machine ----
+// Stops the plant thread and sums up the run.
+Totals totals_of(Bench& b, const Realtime& r, const Runs& runs) {
+  Totals t;
+  t.fw = stats_of(runs.fw_all);
+  t.ct = stats_of(runs.ct_all);
+  t.lc = r.task.counters();
+  t.ts = rt::make_summary(b.loop->stats(), t.lc, hrt::RunStatus::kCompleted, runs.setup, b.period_ns);
+  t.ts.label = "freefloat-jitter: firmware loop, " + b.scenario.name + ", direct port";
+  b.loop->stop_plant();
+  t.ts.notes = ff::tools::direct_notes(*b.loop);
+  t.ts.extra_counters = b.loop->handoff_counters();
+  if (const rt::PlantLink* l = b.loop->link(); l != nullptr && !l->plant_warning().empty())
+    t.ts.setup.warnings.push_back(l->plant_warning());
+  t.load_after = load_average();
+  t.compute = rt::summarize("own_compute", b.loop->stats().own_compute());
+  t.stale = stale_measurements(*b.loop);
+  t.goal = t.ct.count > 0 && t.fw.p99 <= 1.2 * t.ct.p99;
+  return t;
+}
+
+// The machine the run was on, and when.
+struct Machine {
+  std::string release, kernel, clocksource, date;
+};
+
+Machine this_machine() {
+  Machine m;
   utsname u{};
   uname(&u);
-  const std::string kernel = std::string(u.release) + " " + u.version;
-  const std::string clocksource = read_first_line("/sys/devices/system/clocksource/clocksource0/current_clocksource");
+  m.release = u.release;
+  m.kernel = std::string(u.release) + " " + u.version;
+  m.clocksource = read_first_line("/sys/devices/system/clocksource/clocksource0/current_clocksource");
   char date[64];
   const std::time_t now = std::time(nullptr);
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  m.date = date;
+  return m;
+}
 
-  // ---- printed table ----
+void print_table(const Bench& b, const Runs& runs, const Totals& t) {
+  const Stats& fw = t.fw;
+  const Stats& ct = t.ct;
   std::printf("\nwake-up latency, us       cycles    min    p50    p99  p99.9    max\n");
   std::printf("  firmware            %10llu %6.0f %6.0f %6.0f %6.0f %6.0f   slips %llu: own computation %llu, "
               "wake-up latency/preemption %llu\n",
               static_cast<unsigned long long>(fw.count), fw.min, fw.p50, fw.p99, fw.p999, fw.max,
-              static_cast<unsigned long long>(lc.slips), static_cast<unsigned long long>(lc.overruns),
-              static_cast<unsigned long long>(lc.latency_slips));
+              static_cast<unsigned long long>(t.lc.slips), static_cast<unsigned long long>(t.lc.overruns),
+              static_cast<unsigned long long>(t.lc.latency_slips));
   std::printf("  cyclictest          %10llu %6.0f %6.0f %6.0f %6.0f %6.0f\n", static_cast<unsigned long long>(ct.count),
               ct.min, ct.p50, ct.p99, ct.p999, ct.max);
   std::printf("  ratio fw/cyclictest %10s %6s %6s %6s %6s %6s\n", "", "", ratio(fw.p50, ct.p50).c_str(),
               ratio(fw.p99, ct.p99).c_str(), ratio(fw.p999, ct.p999).c_str(), ratio(fw.max, ct.max).c_str());
-  std::printf("  policy: firmware %s, cyclictest %s; %s\n", setup.policy_text().c_str(), ct_policy.c_str(),
-              cpu >= 0 ? ("both on CPU " + std::to_string(cpu)).c_str() : "no CPU affinity");
+  std::printf("  policy: firmware %s, cyclictest %s; %s\n", runs.setup.policy_text().c_str(), runs.ct_policy.c_str(),
+              b.o.cpu >= 0 ? ("both on CPU " + std::to_string(b.o.cpu)).c_str() : "no CPU affinity");
   std::printf("  own compute per cycle: p50 %.1f us, p99 %.1f us, max %.1f us; stale measurements %llu; load average "
               "%s before, %s after\n",
-              static_cast<double>(compute.p50_ns) / 1e3, static_cast<double>(compute.p99_ns) / 1e3,
-              static_cast<double>(compute.max_ns) / 1e3, static_cast<unsigned long long>(stale), load_before.c_str(),
-              load_after.c_str());
+              static_cast<double>(t.compute.p50_ns) / 1e3, static_cast<double>(t.compute.p99_ns) / 1e3,
+              static_cast<double>(t.compute.max_ns) / 1e3, static_cast<unsigned long long>(t.stale),
+              b.load_before.c_str(), t.load_after.c_str());
+}
 
-  // ---- files ----
-  const std::string p_csv = out_dir + "/jitter_hist.csv", p_json = out_dir + "/jitter.json",
-                    p_md = out_dir + "/jitter.md", p_png = out_dir + "/jitter.png";
-  {
-    std::ofstream f(p_csv);
-    f << "latency_us,firmware,cyclictest\n";
-    std::size_t last = 0;
-    for (std::size_t i = 0; i < fw_all.bins(); ++i)
-      if (fw_all.bin(i) || ct_all.bin(i)) last = i;
-    for (std::size_t i = 0; i <= last; ++i) f << i << ',' << fw_all.bin(i) << ',' << ct_all.bin(i) << '\n';
-    f << "overflow," << fw_all.overflow() << ',' << ct_all.overflow() << '\n';
-  }
-  const double seg_s = static_cast<double>(seg_cycles) * static_cast<double>(period_ns) * 1e-9;
-  const bool goal = ct.count > 0 && fw.p99 <= 1.2 * ct.p99;
-  {
-    Json j;
-    j["date"] = date;
-    j["kernel"] = kernel;
-    j["clocksource"] = clocksource;
-    j["scenario"] = scenario.name;
-    j["mode"] = run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque";
-    j["duration_s"] = duration;
-    j["load_average_before"] = load_before;
-    j["load_average_after"] = load_after;
-    j["plant"] = loop->plant_text();
-    j["segments"] = segments;
-    j["segment_s"] = seg_s;
-    j["interval_us"] = interval_us;
-    j["priority_requested"] = priority;
-    j["cpu"] = cpu;
-    j["firmware_policy"] = setup.policy_text();
-    j["cyclictest_policy"] = ct_policy;
-    j["firmware"] = json_stats(fw);
-    j["cyclictest"] = json_stats(ct);
-    j["ratio"] = Json{{"p50", json_ratio(fw.p50, ct.p50)}, {"p99", json_ratio(fw.p99, ct.p99)},
-                      {"p99_9", json_ratio(fw.p999, ct.p999)}, {"max", json_ratio(fw.max, ct.max)}};
-    j["p99_goal_1_2x_met"] = goal;
-    j["slips"] = lc.slips;
-    j["overruns"] = lc.overruns;
-    j["slips_own_compute"] = lc.overruns;
-    j["slips_latency"] = lc.latency_slips;
-    j["stale_measurements"] = stale;
-    j["missed_deadlines"] = lc.missed_deadlines;
-    j["own_compute_us"] = Json{{"p50", static_cast<double>(compute.p50_ns) / 1e3},
-                               {"p99", static_cast<double>(compute.p99_ns) / 1e3},
-                               {"max", static_cast<double>(compute.max_ns) / 1e3}};
-    Json detail = Json::array();
-    for (const Segment& s : segs)
-      detail.push_back(Json{{"index", s.index}, {"program", s.firmware ? "firmware" : "cyclictest"}, {"ok", s.ok},
-                            {"policy", s.policy}, {"latency", json_stats(s.latency)}, {"slips", s.slips},
-                            {"slips_own_compute", s.overruns}, {"stale_measurements", s.stale}});
-    j["segments_detail"] = std::move(detail);
-    j["cyclictest_error"] = ct_error;
-    std::ofstream f(p_json);
-    // The kernel's version string and cyclictest's message are outside text: invalid UTF-8 is replaced.
-    f << j.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
-    if (!f) std::fprintf(stderr, "%s: error: %s: write failed\n", kName, p_json.c_str());
-  }
-  {
-    std::ofstream f(p_md);
-    f << "Wake-up latency of the 1 kHz loop (scheduled deadline to the clock read after `clock_nanosleep`), "
-         "the firmware beside cyclictest in the same run: "
-      << segments << " alternating segments of " << fmt(seg_s * 1000) << " ms ("
-      << (ct_exe.empty() ? "cyclictest missing" : "firmware first") << "), " << scenario.name << " scenario, "
-      << (run_mode == ff::description::Mode::kVelocity ? "velocity" : "torque") << " input. Each firmware cycle: "
-      << (loop->link() != nullptr ? "the newest measurement from the plant thread, `Executive::step`, the command to "
-                                    "the plant thread (" + loop->plant_text() + ")"
+// jitter_hist.csv: both merged histograms up to the last bin either has samples in.
+void write_histogram_csv(const std::string& path, const Runs& runs) {
+  std::ofstream f(path);
+  f << "latency_us,firmware,cyclictest\n";
+  std::size_t last = 0;
+  for (std::size_t i = 0; i < runs.fw_all.bins(); ++i)
+    if (runs.fw_all.bin(i) || runs.ct_all.bin(i)) last = i;
+  for (std::size_t i = 0; i <= last; ++i) f << i << ',' << runs.fw_all.bin(i) << ',' << runs.ct_all.bin(i) << '\n';
+  f << "overflow," << runs.fw_all.overflow() << ',' << runs.ct_all.overflow() << '\n';
+}
+
+Json json_segments(const std::vector<Segment>& segs) {
+  Json detail = Json::array();
+  for (const Segment& s : segs)
+    detail.push_back(Json{{"index", s.index}, {"program", s.firmware ? "firmware" : "cyclictest"}, {"ok", s.ok},
+                          {"policy", s.policy}, {"latency", json_stats(s.latency)}, {"slips", s.slips},
+                          {"slips_own_compute", s.overruns}, {"stale_measurements", s.stale}});
+  return detail;
+}
+
+void write_json(const std::string& path, const Bench& b, const Runs& runs, const Totals& t, const Machine& m) {
+  Json j;
+  j["date"] = m.date;
+  j["kernel"] = m.kernel;
+  j["clocksource"] = m.clocksource;
+  j["scenario"] = b.scenario.name;
+  j["mode"] = ff::description::to_string(b.mode);
+  j["duration_s"] = b.o.duration;
+  j["load_average_before"] = b.load_before;
+  j["load_average_after"] = t.load_after;
+  j["plant"] = b.loop->plant_text();
+  j["segments"] = b.o.segments;
+  j["segment_s"] = b.seg_s;
+  j["interval_us"] = b.interval_us;
+  j["priority_requested"] = b.o.priority;
+  j["cpu"] = b.o.cpu;
+  j["firmware_policy"] = runs.setup.policy_text();
+  j["cyclictest_policy"] = runs.ct_policy;
+  j["firmware"] = json_stats(t.fw);
+  j["cyclictest"] = json_stats(t.ct);
+  j["ratio"] = Json{{"p50", json_ratio(t.fw.p50, t.ct.p50)}, {"p99", json_ratio(t.fw.p99, t.ct.p99)},
+                    {"p99_9", json_ratio(t.fw.p999, t.ct.p999)}, {"max", json_ratio(t.fw.max, t.ct.max)}};
+  j["p99_goal_1_2x_met"] = t.goal;
+  j["slips"] = t.lc.slips;
+  j["overruns"] = t.lc.overruns;
+  j["slips_own_compute"] = t.lc.overruns;
+  j["slips_latency"] = t.lc.latency_slips;
+  j["stale_measurements"] = t.stale;
+  j["missed_deadlines"] = t.lc.missed_deadlines;
+  j["own_compute_us"] = Json{{"p50", static_cast<double>(t.compute.p50_ns) / 1e3},
+                             {"p99", static_cast<double>(t.compute.p99_ns) / 1e3},
+                             {"max", static_cast<double>(t.compute.max_ns) / 1e3}};
+  j["segments_detail"] = json_segments(runs.segs);
+  j["cyclictest_error"] = runs.ct_error;
+  std::ofstream f(path);
+  // The kernel's version string and cyclictest's message are outside text: invalid UTF-8 is replaced.
+  f << j.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+  if (!f) print_error(path + ": write failed");
+}
+
+// jitter.md's first paragraph: how the run was made, on what.
+void md_setting(std::ostream& f, const Bench& b, const Runs& runs, const Totals& t, const Machine& m) {
+  f << "Wake-up latency of the 1 kHz loop (scheduled deadline to the clock read after `clock_nanosleep`), "
+       "the firmware beside cyclictest in the same run: "
+    << b.o.segments << " alternating segments of " << fmt(b.seg_s * 1000) << " ms ("
+    << (b.ct_exe.empty() ? "cyclictest missing" : "firmware first") << "), " << b.scenario.name << " scenario, "
+    << ff::description::to_string(b.mode) << " input. Each firmware cycle: "
+    << (b.loop->link() != nullptr ? "the newest measurement from the plant thread, `Executive::step`, the command to "
+                                    "the plant thread (" + b.loop->plant_text() + ")"
                                   : std::string("`Executive::step` and the simulator's step, both on the real-time thread"))
-      << ". Both: interval " << interval_us << " us, CLOCK_MONOTONIC absolute deadlines, `mlockall`, "
-      << "`/dev/cpu_dma_latency` 0, " << (cpu >= 0 ? "pinned to CPU " + std::to_string(cpu) : std::string("no CPU affinity"))
-      << "; policy obtained: firmware " << setup.policy_text() << ", cyclictest " << ct_policy << " (requested SCHED_FIFO "
-      << priority << "). Percentiles: nearest rank on 1 us bins. " << date << ", kernel " << u.release
-      << ", clock source " << clocksource << ", load average " << load_before << " before, " << load_after
-      << " after (1, 5, 15 min).\n\n";
-    f << "| wake-up latency (us) | cycles | min | p50 | p99 | p99.9 | max | slips: own computation | slips: latency/preemption |\n";
-    f << "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-    f << "| firmware loop | " << fw.count << " | " << fmt(fw.min) << " | " << fmt(fw.p50) << " | " << fmt(fw.p99) << " | "
-      << fmt(fw.p999) << " | " << fmt(fw.max) << " | " << lc.overruns << " | " << lc.latency_slips << " |\n";
-    f << "| cyclictest | " << ct.count << " | " << fmt(ct.min) << " | " << fmt(ct.p50) << " | " << fmt(ct.p99) << " | "
-      << fmt(ct.p999) << " | " << fmt(ct.max) << " | | |\n";
-    f << "| **ratio firmware / cyclictest** | | | " << ratio(fw.p50, ct.p50) << " | " << ratio(fw.p99, ct.p99) << " | "
-      << ratio(fw.p999, ct.p999) << " | " << ratio(fw.max, ct.max) << " | | |\n\n";
-    char buf[768];
-    std::snprintf(buf, sizeof buf,
-                  "Own computation per cycle (the sum of its measured phases: read, estimate, outer law, inner loop, "
-                  "write, port I/O%s): p50 %.1f us, p99 %.1f us, max %.1f us of the %llu us period. Slips (a cycle "
-                  "that ended after the next deadline): %llu, %llu caused by the own computation (own computation "
-                  "longer than the period), %llu by wake-up latency or preemption; deadlines skipped: %llu. Stale "
-                  "measurements (the plant thread had not answered the previous command in time; the frame ran on "
-                  "the older one): %llu of %llu frames.\n\n",
-                  loop->link() != nullptr ? "" : ", simulator step",
-                  static_cast<double>(compute.p50_ns) / 1e3, static_cast<double>(compute.p99_ns) / 1e3,
-                  static_cast<double>(compute.max_ns) / 1e3, static_cast<unsigned long long>(interval_us),
-                  static_cast<unsigned long long>(lc.slips), static_cast<unsigned long long>(lc.overruns),
-                  static_cast<unsigned long long>(lc.latency_slips),
-                  static_cast<unsigned long long>(lc.missed_deadlines), static_cast<unsigned long long>(stale),
-                  static_cast<unsigned long long>(lc.cycles));
-    f << buf;
-    if (ct.count == 0)
-      f << "Goal (firmware p99 within 1.2x of cyclictest's): not measured: " << (ct_error.empty() ? "cyclictest not run" : ct_error) << ".\n\n";
-    else if (goal)
-      f << "Goal (firmware p99 within 1.2x of cyclictest's): met (" << ratio(fw.p99, ct.p99) << "x).\n\n";
-    else
-      f << "Goal (firmware p99 within 1.2x of cyclictest's): missed: " << ratio(fw.p99, ct.p99) << "x, "
-        << fmt(fw.p99 - 1.2 * ct.p99) << " us over the bound.\n\n";
-    f << "Goal (zero slips caused by its own computation): " << (lc.overruns == 0 ? "met" : "missed") << " ("
-      << lc.overruns << " of " << lc.slips << " slips).\n\n";
-    f << "| segment | program | policy | p50 | p99 | p99.9 | max | slips (own computation) | stale measurements |\n"
-         "|---:|---|---|---:|---:|---:|---:|---:|---:|\n";
-    for (const Segment& s : segs)
-      f << "| " << s.index << " | " << (s.firmware ? "firmware" : "cyclictest") << (s.ok ? "" : " (not run)") << " | "
-        << s.policy << " | " << fmt(s.latency.p50) << " | " << fmt(s.latency.p99) << " | " << fmt(s.latency.p999) << " | "
-        << fmt(s.latency.max) << " | "
-        << (s.firmware ? std::to_string(s.slips) + " (" + std::to_string(s.overruns) + ")" : std::string()) << " | "
-        << (s.firmware ? std::to_string(s.stale) : std::string()) << " |\n";
-  }
-  std::string title = "1 kHz wake-up latency: firmware (" + setup.policy_text() + ") vs cyclictest, " + scenario.name;
-  const std::string cmd = "'" + python + "' '" + plot_script + "' '" + p_csv + "' '" + p_png + "' '" + title + "'";
+    << ". Both: interval " << b.interval_us << " us, CLOCK_MONOTONIC absolute deadlines, `mlockall`, "
+    << "`/dev/cpu_dma_latency` 0, "
+    << (b.o.cpu >= 0 ? "pinned to CPU " + std::to_string(b.o.cpu) : std::string("no CPU affinity"))
+    << "; policy obtained: firmware " << runs.setup.policy_text() << ", cyclictest " << runs.ct_policy
+    << " (requested SCHED_FIFO " << b.o.priority << "). Percentiles: nearest rank on 1 us bins. " << m.date
+    << ", kernel " << m.release << ", clock source " << m.clocksource << ", load average " << b.load_before
+    << " before, " << t.load_after << " after (1, 5, 15 min).\n\n";
+}
+
+void md_latency_table(std::ostream& f, const Totals& t) {
+  const Stats& fw = t.fw;
+  const Stats& ct = t.ct;
+  f << "| wake-up latency (us) | cycles | min | p50 | p99 | p99.9 | max | slips: own computation | slips: latency/preemption |\n";
+  f << "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  f << "| firmware loop | " << fw.count << " | " << fmt(fw.min) << " | " << fmt(fw.p50) << " | " << fmt(fw.p99) << " | "
+    << fmt(fw.p999) << " | " << fmt(fw.max) << " | " << t.lc.overruns << " | " << t.lc.latency_slips << " |\n";
+  f << "| cyclictest | " << ct.count << " | " << fmt(ct.min) << " | " << fmt(ct.p50) << " | " << fmt(ct.p99) << " | "
+    << fmt(ct.p999) << " | " << fmt(ct.max) << " | | |\n";
+  f << "| **ratio firmware / cyclictest** | | | " << ratio(fw.p50, ct.p50) << " | " << ratio(fw.p99, ct.p99) << " | "
+    << ratio(fw.p999, ct.p999) << " | " << ratio(fw.max, ct.max) << " | | |\n\n";
+}
+
+// The own computation per cycle and how the slips divide.
+void md_compute(std::ostream& f, const Bench& b, const Totals& t) {
+  const hrt::LoopCounters& lc = t.lc;
+  char buf[768];
+  std::snprintf(buf, sizeof buf,
+                "Own computation per cycle (the sum of its measured phases: read, estimate, outer law, inner loop, "
+                "write, port I/O%s): p50 %.1f us, p99 %.1f us, max %.1f us of the %llu us period. Slips (a cycle "
+                "that ended after the next deadline): %llu, %llu caused by the own computation (own computation "
+                "longer than the period), %llu by wake-up latency or preemption; deadlines skipped: %llu. Stale "
+                "measurements (the plant thread had not answered the previous command in time; the frame ran on "
+                "the older one): %llu of %llu frames.\n\n",
+                b.loop->link() != nullptr ? "" : ", simulator step",
+                static_cast<double>(t.compute.p50_ns) / 1e3, static_cast<double>(t.compute.p99_ns) / 1e3,
+                static_cast<double>(t.compute.max_ns) / 1e3, static_cast<unsigned long long>(b.interval_us),
+                static_cast<unsigned long long>(lc.slips), static_cast<unsigned long long>(lc.overruns),
+                static_cast<unsigned long long>(lc.latency_slips),
+                static_cast<unsigned long long>(lc.missed_deadlines), static_cast<unsigned long long>(t.stale),
+                static_cast<unsigned long long>(lc.cycles));
+  f << buf;
+}
+
+void md_goals(std::ostream& f, const Runs& runs, const Totals& t) {
+  const Stats& fw = t.fw;
+  const Stats& ct = t.ct;
+  if (ct.count == 0)
+    f << "Goal (firmware p99 within 1.2x of cyclictest's): not measured: "
+      << (runs.ct_error.empty() ? "cyclictest not run" : runs.ct_error) << ".\n\n";
+  else if (t.goal)
+    f << "Goal (firmware p99 within 1.2x of cyclictest's): met (" << ratio(fw.p99, ct.p99) << "x).\n\n";
+  else
+    f << "Goal (firmware p99 within 1.2x of cyclictest's): missed: " << ratio(fw.p99, ct.p99) << "x, "
+      << fmt(fw.p99 - 1.2 * ct.p99) << " us over the bound.\n\n";
+  f << "Goal (zero slips caused by its own computation): " << (t.lc.overruns == 0 ? "met" : "missed") << " ("
+    << t.lc.overruns << " of " << t.lc.slips << " slips).\n\n";
+}
+
+void md_segments(std::ostream& f, const std::vector<Segment>& segs) {
+  f << "| segment | program | policy | p50 | p99 | p99.9 | max | slips (own computation) | stale measurements |\n"
+       "|---:|---|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const Segment& s : segs)
+    f << "| " << s.index << " | " << (s.firmware ? "firmware" : "cyclictest") << (s.ok ? "" : " (not run)") << " | "
+      << s.policy << " | " << fmt(s.latency.p50) << " | " << fmt(s.latency.p99) << " | " << fmt(s.latency.p999) << " | "
+      << fmt(s.latency.max) << " | "
+      << (s.firmware ? std::to_string(s.slips) + " (" + std::to_string(s.overruns) + ")" : std::string()) << " | "
+      << (s.firmware ? std::to_string(s.stale) : std::string()) << " |\n";
+}
+
+void write_markdown(const std::string& path, const Bench& b, const Runs& runs, const Totals& t, const Machine& m) {
+  std::ofstream f(path);
+  md_setting(f, b, runs, t, m);
+  md_latency_table(f, t);
+  md_compute(f, b, t);
+  md_goals(f, runs, t);
+  md_segments(f, runs.segs);
+}
+
+// jitter.png from jitter_hist.csv, by jitter_plot.py.
+void plot(const Bench& b, const Runs& runs, const std::string& csv, const std::string& png) {
+  std::string title = "1 kHz wake-up latency: firmware (" + runs.setup.policy_text() + ") vs cyclictest, " +
+                      b.scenario.name;
+  const std::string cmd = "'" + b.o.python + "' '" + FF_JITTER_PLOT + "' '" + csv + "' '" + png + "' '" + title + "'";
   if (std::system(cmd.c_str()) != 0)
-    std::fprintf(stderr, "%s: warning: the plot failed (%s): no %s\n", kName, cmd.c_str(), p_png.c_str());
-  if (std::string e; !rt::write_summary_json(out_dir + "/summary.json", ts, e)) std::fprintf(stderr, "%s: error: %s\n", kName, e.c_str());
+    std::fprintf(stderr, "%s: warning: the plot failed (%s): no %s\n", kName, cmd.c_str(), png.c_str());
+}
+
+void write_files(const Bench& b, const Runs& runs, const Totals& t, const Machine& m) {
+  const std::string& dir = b.o.out_dir;
+  const std::string p_csv = dir + "/jitter_hist.csv", p_json = dir + "/jitter.json", p_md = dir + "/jitter.md",
+                    p_png = dir + "/jitter.png";
+  write_histogram_csv(p_csv, runs);
+  write_json(p_json, b, runs, t, m);
+  write_markdown(p_md, b, runs, t, m);
+  plot(b, runs, p_csv, p_png);
+  if (std::string e; !rt::write_summary_json(dir + "/summary.json", t.ts, e))
+    print_error(e);
   std::printf("  wrote %s, %s, %s, %s, %s/summary.json\n", p_md.c_str(), p_png.c_str(), p_json.c_str(), p_csv.c_str(),
-              out_dir.c_str());
-  return ct_failed ? 1 : 0;
+              dir.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Bench b;
+  if (int exit_code = 0; !parse_options(argc, argv, b.o, exit_code)) return exit_code;
+  if (!set_up(b)) return 2;
+  mkdir(b.o.out_dir.c_str(), 0777);
+  plan_segments(b);
+  Realtime r(b);
+  print_plan(b);
+  Runs runs(b);
+  run_segments(b, r, runs);
+  const Totals t = totals_of(b, r, runs);
+  std::printf("\n");
+  rt::print_summary(stdout, t.ts);
+  const Machine m = this_machine();
+  print_table(b, runs, t);
+  write_files(b, runs, t, m);
+  return runs.ct_failed ? 1 : 0;
 }
