@@ -149,21 +149,9 @@ void touch(T& x) {
   benchmark::ClobberMemory();
 }
 
-}  // namespace
-
-std::vector<KdlPair> kdl_pairs() {
-  return {
-      {"H_m: JntToMass", "vs_kdl/mass/kdl", "vs_kdl/mass/freefloat"},
-      {"c_m: JntToCoriolis", "vs_kdl/coriolis/kdl", "vs_kdl/coriolis/freefloat"},
-      {"FK: ChainFkSolverPos_recursive", "vs_kdl/fk/kdl", "vs_kdl/fk/freefloat"},
-      {"J_m: ChainJntToJacSolver", "vs_kdl/jacobian/kdl", "vs_kdl/jacobian/freefloat"},
-  };
-}
-
-void register_kdl_benchmarks() {
-  static KdlFixture f(load_scenario_or_die(source_path(scenario_file(kN))));
-  if (f.dyn_chain.getNrOfJoints() != kN) die("the KDL chain does not have 7 joints");
-  const std::array<double, 4> worst = check(f);
+// Prints the check's worst relative differences (and gives them to the benchmark's context); stops
+// the program if any is above the tolerance.
+void report_check(const std::array<double, 4>& worst) {
   const char* what[4] = {"H_m vs JntToMass", "c_m vs JntToCoriolis", "p_E,R_E vs ChainFkSolverPos_recursive",
                          "J_m vs ChainJntToJacSolver"};
   const char* key[4] = {"kdl_check_mass", "kdl_check_coriolis", "kdl_check_fk", "kdl_check_jacobian"};
@@ -178,17 +166,10 @@ void register_kdl_benchmarks() {
   }
   if (!ok) die("the KDL chain and the project's model disagree (see above): the comparison would be meaningless");
   std::fflush(stdout);
+}
 
-  // A configuration away from zero for the timing.
-  model::JointVector<kN> q, dq;
-  for (int i = 0; i < kN; ++i) {
-    q(i) = 0.3 + 0.2 * i;
-    dq(i) = 0.1 * (i % 3) - 0.05;
-  }
-  f.set_state(q, dq);
-  KdlFixture* p = &f;
-  p->model.update_kinematics(p->d, p->base, p->ff_q);
-  p->model.update_inertia(p->d);  // update_generalized_jacobian reads H_b⁻¹ H_bm for J*
+// The timed pieces, each pair's KDL side before the project's, on the fixture's joint state.
+void add_timed_pieces(KdlFixture* p) {
   add_piece("vs_kdl/mass/kdl", [p] {
     touch(p->q);
     p->dyn.JntToMass(p->q, p->mass);
@@ -235,6 +216,35 @@ void register_kdl_benchmarks() {
     p->model.update_generalized_jacobian(p->d);
     touch(p->d);
   });
+}
+
+}  // namespace
+
+std::vector<KdlPair> kdl_pairs() {
+  return {
+      {"H_m: JntToMass", "vs_kdl/mass/kdl", "vs_kdl/mass/freefloat"},
+      {"c_m: JntToCoriolis", "vs_kdl/coriolis/kdl", "vs_kdl/coriolis/freefloat"},
+      {"FK: ChainFkSolverPos_recursive", "vs_kdl/fk/kdl", "vs_kdl/fk/freefloat"},
+      {"J_m: ChainJntToJacSolver", "vs_kdl/jacobian/kdl", "vs_kdl/jacobian/freefloat"},
+  };
+}
+
+void register_kdl_benchmarks() {
+  static KdlFixture f(load_scenario_or_die(source_path(scenario_file(kN))));
+  if (f.dyn_chain.getNrOfJoints() != kN) die("the KDL chain does not have 7 joints");
+  report_check(check(f));
+
+  // A configuration away from zero for the timing.
+  model::JointVector<kN> q, dq;
+  for (int i = 0; i < kN; ++i) {
+    q(i) = 0.3 + 0.2 * i;
+    dq(i) = 0.1 * (i % 3) - 0.05;
+  }
+  f.set_state(q, dq);
+  KdlFixture* p = &f;
+  p->model.update_kinematics(p->d, p->base, p->ff_q);
+  p->model.update_inertia(p->d);  // update_generalized_jacobian reads H_b⁻¹ H_bm for J*
+  add_timed_pieces(p);
 }
 
 }  // namespace ff::bench
