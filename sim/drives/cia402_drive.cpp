@@ -351,116 +351,127 @@ std::uint32_t Cia402Drive::check_entry(std::uint32_t entry, bool transmit) {
 std::uint32_t Cia402Drive::pdo_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size,
                                      bool size_indicated) {
   int p = -1;
-  const auto sized = [&](std::uint8_t object_size) { return od::check_size(object_size, size, size_indicated); };
-  // ---- communication parameters ----
-  std::uint32_t* cob_id = nullptr;
-  std::uint8_t* type = nullptr;
-  Tpdo* tpdo = nullptr;
-  Rpdo* rpdo = nullptr;
   if ((p = pdo_of(index, obj::kRpdoCommunication)) >= 0) {
-    rpdo = &rpdo_[static_cast<std::size_t>(p)];
-    cob_id = &rpdo->cob_id;
-    type = &rpdo->type;
     if (sub > co::kPdoTransmissionTypeSub) return co::sdo::kAbortNoSubindex;
-  } else if ((p = pdo_of(index, obj::kTpdoCommunication)) >= 0) {
-    tpdo = &tpdo_[static_cast<std::size_t>(p)];
-    cob_id = &tpdo->cob_id;
-    type = &tpdo->type;
+    return pdo_communication_write(&rpdo_[static_cast<std::size_t>(p)], nullptr, sub, value, size, size_indicated);
+  }
+  if ((p = pdo_of(index, obj::kTpdoCommunication)) >= 0) {
     if (sub == 4 || sub > co::kPdoSyncStartSub) return co::sdo::kAbortNoSubindex;
+    return pdo_communication_write(nullptr, &tpdo_[static_cast<std::size_t>(p)], sub, value, size, size_indicated);
   }
-  if (cob_id != nullptr) {
-    const bool valid = pdo_valid(*cob_id);
-    switch (sub) {
-      case 0:
-        return co::sdo::kAbortReadOnly;
-      case co::kPdoCobIdSub: {
-        if (const std::uint32_t code = sized(4); code != 0) return code;
-        if ((value & kCobIdExtendedBit) != 0 || (value & ~kCobIdWritableBits) != 0) return co::sdo::kAbortValueRange;
-        const bool becomes_valid = pdo_valid(value);
-        const std::uint32_t can_id = value & hal::CanFrame::kStandardMask;
-        if (becomes_valid && restricted_can_id(can_id)) return co::sdo::kAbortValueRange;
-        // Nor on SYNC or on this node's own EMCY: its frames would pose as the one or the other.
-        if (becomes_valid && (can_id == co::kSyncId || can_id == co::emcy_id(node_id())))
-          return co::sdo::kAbortValueRange;
-        if (valid && becomes_valid && can_id != (*cob_id & hal::CanFrame::kStandardMask))
-          return co::sdo::kAbortDeviceState;  // the CAN-id of a valid PDO cannot change
-        *cob_id = value;
-        if (tpdo != nullptr) {
-          tpdo->started = false;
-          tpdo->due = false;
-          tpdo->sent_once = false;
-        }
-        if (rpdo != nullptr) rpdo->pending = false;
-        return 0;
-      }
-      case co::kPdoTransmissionTypeSub:
-        if (const std::uint32_t code = sized(1); code != 0) return code;
-        value = od::mask(value, 1);
-        if (!transmission_type_ok(value)) return co::sdo::kAbortValueRange;
-        *type = static_cast<std::uint8_t>(value);
-        if (tpdo != nullptr) {
-          tpdo->started = false;
-          tpdo->due = false;
-        }
-        return 0;
-      case 3:
-        if (const std::uint32_t code = sized(2); code != 0) return code;
-        if (valid) return co::sdo::kAbortDeviceState;
-        tpdo->inhibit_100us = static_cast<std::uint16_t>(od::mask(value, 2));
-        return 0;
-      case 5:
-        if (const std::uint32_t code = sized(2); code != 0) return code;
-        tpdo->event_timer_ms = static_cast<std::uint16_t>(od::mask(value, 2));
-        return 0;
-      case co::kPdoSyncStartSub:
-        if (const std::uint32_t code = sized(1); code != 0) return code;
-        value = od::mask(value, 1);
-        if (value > 240u) return co::sdo::kAbortValueRange;
-        if (valid) return co::sdo::kAbortDeviceState;
-        tpdo->sync_start = static_cast<std::uint8_t>(value);
-        tpdo->started = false;
-        return 0;
-      default:
-        return co::sdo::kAbortNoSubindex;
-    }
-  }
-  // ---- mapping parameters ----
-  Mapping* map = nullptr;
-  bool transmit = false;
-  bool valid = false;
   if ((p = pdo_of(index, obj::kRpdoMapping)) >= 0) {
-    rpdo = &rpdo_[static_cast<std::size_t>(p)];
-    map = &rpdo->map;
-    valid = pdo_valid(rpdo->cob_id);
-  } else if ((p = pdo_of(index, obj::kTpdoMapping)) >= 0) {
-    tpdo = &tpdo_[static_cast<std::size_t>(p)];
-    map = &tpdo->map;
-    valid = pdo_valid(tpdo->cob_id);
-    transmit = true;
+    Rpdo& r = rpdo_[static_cast<std::size_t>(p)];
+    return pdo_mapping_write(r.map, pdo_valid(r.cob_id), false, &r, sub, value, size, size_indicated);
   }
-  if (map == nullptr) return co::sdo::kAbortNoObject;
+  if ((p = pdo_of(index, obj::kTpdoMapping)) >= 0) {
+    Tpdo& t = tpdo_[static_cast<std::size_t>(p)];
+    return pdo_mapping_write(t.map, pdo_valid(t.cob_id), true, nullptr, sub, value, size, size_indicated);
+  }
+  return co::sdo::kAbortNoObject;
+}
+
+std::uint32_t Cia402Drive::pdo_communication_write(Rpdo* rpdo, Tpdo* tpdo, std::uint8_t sub, std::uint32_t value,
+                                                   std::uint8_t size, bool size_indicated) {
+  switch (sub) {
+    case 0:
+      return co::sdo::kAbortReadOnly;
+    case co::kPdoCobIdSub:
+      return pdo_cob_id_write(rpdo, tpdo, value, size, size_indicated);
+    case co::kPdoTransmissionTypeSub: {
+      if (const std::uint32_t code = od::check_size(1, size, size_indicated); code != 0) return code;
+      value = od::mask(value, 1);
+      if (!transmission_type_ok(value)) return co::sdo::kAbortValueRange;
+      std::uint8_t& type = rpdo != nullptr ? rpdo->type : tpdo->type;
+      type = static_cast<std::uint8_t>(value);
+      if (tpdo != nullptr) {
+        tpdo->started = false;
+        tpdo->due = false;
+      }
+      return 0;
+    }
+    case 3:
+    case 5:
+    case co::kPdoSyncStartSub:
+      return tpdo_timing_write(*tpdo, sub, value, size, size_indicated);
+    default:
+      return co::sdo::kAbortNoSubindex;
+  }
+}
+
+std::uint32_t Cia402Drive::pdo_cob_id_write(Rpdo* rpdo, Tpdo* tpdo, std::uint32_t value, std::uint8_t size,
+                                            bool size_indicated) {
+  std::uint32_t& cob_id = rpdo != nullptr ? rpdo->cob_id : tpdo->cob_id;
+  const bool valid = pdo_valid(cob_id);
+  if (const std::uint32_t code = od::check_size(4, size, size_indicated); code != 0) return code;
+  if ((value & kCobIdExtendedBit) != 0 || (value & ~kCobIdWritableBits) != 0) return co::sdo::kAbortValueRange;
+  const bool becomes_valid = pdo_valid(value);
+  const std::uint32_t can_id = value & hal::CanFrame::kStandardMask;
+  if (becomes_valid && restricted_can_id(can_id)) return co::sdo::kAbortValueRange;
+  // Nor on SYNC or on this node's own EMCY: its frames would pose as the one or the other.
+  if (becomes_valid && (can_id == co::kSyncId || can_id == co::emcy_id(node_id())))
+    return co::sdo::kAbortValueRange;
+  if (valid && becomes_valid && can_id != (cob_id & hal::CanFrame::kStandardMask))
+    return co::sdo::kAbortDeviceState;  // the CAN-id of a valid PDO cannot change
+  cob_id = value;
+  if (tpdo != nullptr) {
+    tpdo->started = false;
+    tpdo->due = false;
+    tpdo->sent_once = false;
+  }
+  if (rpdo != nullptr) rpdo->pending = false;
+  return 0;
+}
+
+std::uint32_t Cia402Drive::tpdo_timing_write(Tpdo& tpdo, std::uint8_t sub, std::uint32_t value, std::uint8_t size,
+                                             bool size_indicated) {
+  const bool valid = pdo_valid(tpdo.cob_id);
+  switch (sub) {
+    case 3:
+      if (const std::uint32_t code = od::check_size(2, size, size_indicated); code != 0) return code;
+      if (valid) return co::sdo::kAbortDeviceState;
+      tpdo.inhibit_100us = static_cast<std::uint16_t>(od::mask(value, 2));
+      return 0;
+    case 5:
+      if (const std::uint32_t code = od::check_size(2, size, size_indicated); code != 0) return code;
+      tpdo.event_timer_ms = static_cast<std::uint16_t>(od::mask(value, 2));
+      return 0;
+    case co::kPdoSyncStartSub:
+      if (const std::uint32_t code = od::check_size(1, size, size_indicated); code != 0) return code;
+      value = od::mask(value, 1);
+      if (value > 240u) return co::sdo::kAbortValueRange;
+      if (valid) return co::sdo::kAbortDeviceState;
+      tpdo.sync_start = static_cast<std::uint8_t>(value);
+      tpdo.started = false;
+      return 0;
+    default:
+      return co::sdo::kAbortNoSubindex;
+  }
+}
+
+std::uint32_t Cia402Drive::pdo_mapping_write(Mapping& map, bool valid, bool transmit, Rpdo* rpdo, std::uint8_t sub,
+                                             std::uint32_t value, std::uint8_t size, bool size_indicated) {
   if (sub > kMaxMapEntries) return co::sdo::kAbortNoSubindex;
   if (sub == 0) {
-    if (const std::uint32_t code = sized(1); code != 0) return code;
+    if (const std::uint32_t code = od::check_size(1, size, size_indicated); code != 0) return code;
     value = od::mask(value, 1);
     if (valid) return co::sdo::kAbortDeviceState;
     if (value > kMaxMapEntries) return co::sdo::kAbortMappingTooLong;
     unsigned bits = 0;
     for (std::uint32_t i = 0; i < value; ++i) {
-      if (const std::uint32_t code = check_entry(map->entry[i], transmit); code != 0) return code;
-      bits += map->entry[i] & 0xFFu;
+      if (const std::uint32_t code = check_entry(map.entry[i], transmit); code != 0) return code;
+      bits += map.entry[i] & 0xFFu;
     }
     if (bits > 64u) return co::sdo::kAbortMappingTooLong;
-    map->count = static_cast<std::uint8_t>(value);
+    map.count = static_cast<std::uint8_t>(value);
     if (rpdo != nullptr) rpdo->pending = false;
     return 0;
   }
-  if (const std::uint32_t code = sized(4); code != 0) return code;
-  if (valid || map->count != 0) return co::sdo::kAbortDeviceState;  // CiA 301: invalidate, sub0 = 0 first
+  if (const std::uint32_t code = od::check_size(4, size, size_indicated); code != 0) return code;
+  if (valid || map.count != 0) return co::sdo::kAbortDeviceState;  // CiA 301: invalidate, sub0 = 0 first
   if (value != 0) {
     if (const std::uint32_t code = check_entry(value, transmit); code != 0) return code;
   }
-  map->entry[sub - 1u] = value;
+  map.entry[sub - 1u] = value;
   return 0;
 }
 

@@ -225,6 +225,17 @@ class Cia402Drive : public CanopenSlave {
   std::uint32_t pdo_read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value, std::uint8_t& size) const;
   std::uint32_t pdo_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size,
                           bool size_indicated);
+  // The communication parameters of one PDO: exactly one of `rpdo` and `tpdo` is set, and `sub` is
+  // one that the PDO has.
+  std::uint32_t pdo_communication_write(Rpdo* rpdo, Tpdo* tpdo, std::uint8_t sub, std::uint32_t value,
+                                        std::uint8_t size, bool size_indicated);
+  std::uint32_t pdo_cob_id_write(Rpdo* rpdo, Tpdo* tpdo, std::uint32_t value, std::uint8_t size, bool size_indicated);
+  // Inhibit time (sub 3), event timer (sub 5) and SYNC start value (sub 6) of a TPDO.
+  static std::uint32_t tpdo_timing_write(Tpdo& tpdo, std::uint8_t sub, std::uint32_t value, std::uint8_t size,
+                                         bool size_indicated);
+  // The mapping of a PDO whose COB-ID is `valid` or not; `rpdo` is the PDO if it is an RPDO.
+  static std::uint32_t pdo_mapping_write(Mapping& map, bool valid, bool transmit, Rpdo* rpdo, std::uint8_t sub,
+                                         std::uint32_t value, std::uint8_t size, bool size_indicated);
   // 0 if `entry` can be mapped (into a TPDO if `transmit`, else an RPDO), else the abort code.
   static std::uint32_t check_entry(std::uint32_t entry, bool transmit);
   void apply_controlword(std::uint16_t cw);
