@@ -177,6 +177,12 @@ void FloatingBaseDynamics::compute_kinematics(const PlantState& s, bool base_ide
 }
 
 void FloatingBaseDynamics::aba_inertias(const PlantState& s, const Eigen::VectorXd& tau) const {
+  aba_velocity_pass(s);
+  aba_inertia_pass(tau);
+  factor_base_inertia();
+}
+
+void FloatingBaseDynamics::aba_velocity_pass(const PlantState& s) const {
   Workspace& k = ws_;
   k.r0 = rotation_of(s.base_attitude);
   const std::size_t nb = bodies_.size();
@@ -213,6 +219,11 @@ void FloatingBaseDynamics::aba_inertias(const PlantState& s, const Eigen::Vector
     x.ia_b << 0.0, -c.h.z(), c.h.y(), c.h.z(), 0.0, -c.h.x(), -c.h.y(), c.h.x(), 0.0;
     x.ia_c = Sym3{c.mass, 0.0, 0.0, c.mass, 0.0, c.mass};
   }
+}
+
+void FloatingBaseDynamics::aba_inertia_pass(const Eigen::VectorXd& tau) const {
+  Workspace& k = ws_;
+  const std::size_t nb = bodies_.size();
   // Articulated-body inertias and bias forces, leaves to root. S = e_z, so U = I^A S is the third
   // column of I^A and D = A_zz.
   for (std::size_t b = nb - 1; b >= 1; --b) {
@@ -258,6 +269,10 @@ void FloatingBaseDynamics::aba_inertias(const PlantState& s, const Eigen::Vector
     p.pf += fr;
     p.pn += x.jr.to_parent(pn) + c.t.cross(fr);
   }
+}
+
+void FloatingBaseDynamics::factor_base_inertia() const {
+  Workspace& k = ws_;
   // The base's articulated inertia [A B; B^T C], factored (lower triangle).
   const BodyVars& x0 = k.body[0];
   double m[6][6];
@@ -402,6 +417,48 @@ double FloatingBaseDynamics::kinetic_energy(const PlantState& s) const {
   return e;
 }
 
+void FloatingBaseDynamics::cache_composite_inertia(const PlantState& s) const {
+  Workspace& w = ws_;
+  compute_kinematics(s, true, true, true, false);
+  subtree_momenta();  // h_dq, with the base at rest
+  const std::size_t nb = bodies_.size();
+  for (std::size_t b = 0; b < nb; ++b) {
+    BodyVars& x = w.body[b];
+    x.sub_mass = bodies_[b].mass;
+    x.sub_h = bodies_[b].h;
+    x.sub_i = bodies_[b].ibar;
+  }
+  for (std::size_t b = nb - 1; b >= 1; --b) {
+    const Body& c = bodies_[b];
+    const BodyVars& x = w.body[b];
+    BodyVars& p = w.body[c.parent];
+    spatial::add_rigid_to_parent(x.jr, c.t, x.sub_mass, x.sub_h, x.sub_i, p.sub_h, p.sub_i);
+    p.sub_mass += x.sub_mass;
+  }
+  // Ic = [I, h~; h~^T, M 1]: [n; f] = Ic [w; v] gives v = (f + h x w)/M and J w = n - h x f / M,
+  // J = I - (h.h 1 - h h^T)/M the inertia about the system's CoM.
+  const BodyVars& x0 = w.body[0];
+  const double mass = x0.sub_mass;
+  const Vector3d& h = x0.sub_h;
+  const Sym3& ib = x0.sub_i;
+  const double hh = h.squaredNorm() / mass;
+  double j[3][3];
+  j[0][0] = ib.xx - hh + h.x() * h.x() / mass;
+  j[1][0] = ib.xy + h.y() * h.x() / mass;
+  j[1][1] = ib.yy - hh + h.y() * h.y() / mass;
+  j[2][0] = ib.xz + h.z() * h.x() / mass;
+  j[2][1] = ib.yz + h.z() * h.y() / mass;
+  j[2][2] = ib.zz - hh + h.z() * h.z() / mass;
+  spatial::factor_spd<3>(j, w.jc_ld, w.jc_dinv);
+  w.sys_mass = mass;
+  w.sys_h = h;
+  w.h_dq_n = x0.pn;
+  w.h_dq_f = x0.pf;
+  w.twist_cache_q = s.q;
+  w.twist_cache_dq = s.dq;
+  w.twist_cache_valid = true;
+}
+
 void FloatingBaseDynamics::set_base_twist_for_momentum(PlantState& s, const Momentum& m) const {
   check_state(model_, s);
   // Everything in base coordinates at the base origin: h = Ic v0 + h_dq, where the system's
@@ -411,46 +468,7 @@ void FloatingBaseDynamics::set_base_twist_for_momentum(PlantState& s, const Mome
   const auto bytes = static_cast<std::size_t>(s.q.size()) * sizeof(double);
   const bool hit = w.twist_cache_valid && std::memcmp(w.twist_cache_q.data(), s.q.data(), bytes) == 0 &&
                    std::memcmp(w.twist_cache_dq.data(), s.dq.data(), bytes) == 0;
-  if (!hit) {
-    compute_kinematics(s, true, true, true, false);
-    subtree_momenta();  // h_dq, with the base at rest
-    const std::size_t nb = bodies_.size();
-    for (std::size_t b = 0; b < nb; ++b) {
-      BodyVars& x = w.body[b];
-      x.sub_mass = bodies_[b].mass;
-      x.sub_h = bodies_[b].h;
-      x.sub_i = bodies_[b].ibar;
-    }
-    for (std::size_t b = nb - 1; b >= 1; --b) {
-      const Body& c = bodies_[b];
-      const BodyVars& x = w.body[b];
-      BodyVars& p = w.body[c.parent];
-      spatial::add_rigid_to_parent(x.jr, c.t, x.sub_mass, x.sub_h, x.sub_i, p.sub_h, p.sub_i);
-      p.sub_mass += x.sub_mass;
-    }
-    // Ic = [I, h~; h~^T, M 1]: [n; f] = Ic [w; v] gives v = (f + h x w)/M and J w = n - h x f / M,
-    // J = I - (h.h 1 - h h^T)/M the inertia about the system's CoM.
-    const BodyVars& x0 = w.body[0];
-    const double mass = x0.sub_mass;
-    const Vector3d& h = x0.sub_h;
-    const Sym3& ib = x0.sub_i;
-    const double hh = h.squaredNorm() / mass;
-    double j[3][3];
-    j[0][0] = ib.xx - hh + h.x() * h.x() / mass;
-    j[1][0] = ib.xy + h.y() * h.x() / mass;
-    j[1][1] = ib.yy - hh + h.y() * h.y() / mass;
-    j[2][0] = ib.xz + h.z() * h.x() / mass;
-    j[2][1] = ib.yz + h.z() * h.y() / mass;
-    j[2][2] = ib.zz - hh + h.z() * h.z() / mass;
-    spatial::factor_spd<3>(j, w.jc_ld, w.jc_dinv);
-    w.sys_mass = mass;
-    w.sys_h = h;
-    w.h_dq_n = x0.pn;
-    w.h_dq_f = x0.pf;
-    w.twist_cache_q = s.q;
-    w.twist_cache_dq = s.dq;
-    w.twist_cache_valid = true;
-  }
+  if (!hit) cache_composite_inertia(s);
   // The target momentum, Σ_I about its origin -> base coordinates about the base origin.
   const Matrix3d r = s.base_attitude.normalized().toRotationMatrix();
   const Vector3d f = r.transpose() * m.linear - w.h_dq_f;

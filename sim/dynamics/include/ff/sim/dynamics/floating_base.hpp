@@ -138,11 +138,18 @@ class FloatingBaseDynamics {
   // velocity_terms false the velocity-product accelerations are left out (for the response to
   // torques alone, after aba_torque_bias).
   void aba_inertias(const PlantState& s, const Eigen::VectorXd& tau) const;
+  // aba_inertias' steps: velocities, rigid-body inertias and velocity bias forces (root to leaves);
+  // articulated inertias and bias forces (leaves to root); the factors of the base's.
+  void aba_velocity_pass(const PlantState& s) const;
+  void aba_inertia_pass(const Eigen::VectorXd& tau) const;
+  void factor_base_inertia() const;
   void aba_accelerations(bool velocity_terms, Eigen::VectorXd& ddq) const;
   // Bias forces of torques tau alone (no velocity terms), with the inertias of the last aba_inertias.
   void aba_torque_bias(const Eigen::VectorXd& tau) const;
   // Momentum of every subtree about its root's origin, in its coordinates, into pn/pf; needs v.
   void subtree_momenta() const;
+  // set_base_twist_for_momentum's cache (Workspace::sys_mass .. twist_cache_valid) for s's q and dq.
+  void cache_composite_inertia(const PlantState& s) const;
 
   PlantModel model_;
   std::vector<Body> bodies_;
