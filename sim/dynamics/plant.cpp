@@ -140,11 +140,25 @@ void Plant::advance(double duration, const Eigen::VectorXd& command) {
   }
   const auto steps = static_cast<long long>(steps_round);
   if (steps == 0) return;
-  const DriveConfig& drive = config_.drive;
+  switch (config_.drive.kind) {
+    case DriveKind::kTorque:
+      advance_torque(steps, command);
+      break;
+    case DriveKind::kVelocityIdeal:
+      advance_velocity_ideal(steps, command);
+      break;
+    case DriveKind::kVelocityPi:
+      advance_velocity_pi(duration, steps, command);
+      break;
+  }
+  step_count_ += steps;
+  time_ = static_cast<double>(step_count_) * dt;
+}
 
-  Workspace& w = ws_;
+void Plant::rk4_torque_step(double h) {
   // The torque drives: tau (ws_.tau) held over a physics step.
-  const auto torque_rhs = [this, &w](const PlantState& x, Derivative& k) {
+  Workspace& w = ws_;
+  rk4_step(h, [this, &w](const PlantState& x, Derivative& k) {
     dynamics_.forward_dynamics(x, w.tau, w.acc);
     k.d_position = x.base_velocity;
     k.d_attitude = quaternion_rate(x.base_attitude, x.base_angular_velocity);
@@ -152,79 +166,81 @@ void Plant::advance(double duration, const Eigen::VectorXd& command) {
     k.d_angular_velocity = w.acc.base_angular;
     k.d_q = x.dq;
     k.d_dq = w.acc.ddq;
-  };
+  });
+}
 
-  switch (drive.kind) {
-    case DriveKind::kTorque: {
-      w.tau = command;
-      clamp_torque(w.tau, drive.torque_limit);
-      for (long long i = 0; i < steps; ++i) rk4_step(dt, torque_rhs);
-      applied_torque_ = w.tau;
-      break;
-    }
-    case DriveKind::kVelocityIdeal: {
-      const double interval = static_cast<double>(steps) * dt;
-      Eigen::MatrixXd h_star;
-      Eigen::VectorXd c_star;
-      dynamics_.reduced_dynamics(state_, h_star, c_star);
-      applied_torque_ = h_star * (command - state_.dq) / interval + c_star;
-      const Momentum m0 = dynamics_.momentum(state_);
-      state_.dq = command;
-      // The stage state is never ws_.stage itself here: rk4_step evaluates at state_ and at
-      // ws_.stage, and this copies into ws_.stage only when x is state_.
-      const auto f = [this, &w, &m0, &command](const PlantState& x_in, Derivative& k) {
-        PlantState& x = w.stage;
-        if (&x_in != &x) x = x_in;
-        x.dq = command;
-        dynamics_.set_base_twist_for_momentum(x, m0);
-        k.d_position = x.base_velocity;
-        k.d_attitude = quaternion_rate(x.base_attitude, x.base_angular_velocity);
-        k.d_velocity.setZero();  // the base twist is not integrated: it follows from m0
-        k.d_angular_velocity.setZero();
-        k.d_q = command;
-        k.d_dq.setZero();
-      };
-      dynamics_.set_base_twist_for_momentum(state_, m0);
-      for (long long i = 0; i < steps; ++i) {
-        rk4_step(dt, f);
-        state_.dq = command;
-        dynamics_.set_base_twist_for_momentum(state_, m0);
-      }
-      break;
-    }
-    case DriveKind::kVelocityPi: {
-      // The drive's loop period; the interval must be a whole number of them.
-      double pdt = dt;
-      long long psteps = steps;
-      if (drive.pi_period > 0.0 && drive.pi_period < dt) {
-        const double r = std::round(duration / drive.pi_period);
-        if (std::abs(r * drive.pi_period - duration) > 1e-9)
-          throw std::invalid_argument("Plant::advance: duration " + std::to_string(duration) +
-                                      " s is not a whole multiple of the PI drive's period " +
-                                      std::to_string(drive.pi_period));
-        pdt = drive.pi_period;
-        psteps = static_cast<long long>(r);
-      }
-      w.tau_sum.setZero();
-      for (long long i = 0; i < psteps; ++i) {
-        w.err = command - state_.dq;
-        w.raw = drive.pi_kp.cwiseProduct(w.err) + drive.pi_ki.cwiseProduct(pi_integral_);
-        w.tau = w.raw;
-        clamp_torque(w.tau, drive.torque_limit);
-        for (Eigen::Index j = 0; j < n; ++j) {
-          const bool saturated = w.tau(j) != w.raw(j);
-          // Conditional integration: freeze while saturated, unless the error unwinds the integral.
-          if (!saturated || w.err(j) * w.raw(j) < 0.0) pi_integral_(j) += w.err(j) * pdt;
-        }
-        rk4_step(pdt, torque_rhs);
-        w.tau_sum += w.tau;
-      }
-      applied_torque_ = w.tau_sum / static_cast<double>(psteps);
-      break;
-    }
+void Plant::advance_torque(long long steps, const Eigen::VectorXd& command) {
+  Workspace& w = ws_;
+  w.tau = command;
+  clamp_torque(w.tau, config_.drive.torque_limit);
+  for (long long i = 0; i < steps; ++i) rk4_torque_step(config_.physics_dt);
+  applied_torque_ = w.tau;
+}
+
+void Plant::advance_velocity_ideal(long long steps, const Eigen::VectorXd& command) {
+  Workspace& w = ws_;
+  const double dt = config_.physics_dt;
+  const double interval = static_cast<double>(steps) * dt;
+  Eigen::MatrixXd h_star;
+  Eigen::VectorXd c_star;
+  dynamics_.reduced_dynamics(state_, h_star, c_star);
+  applied_torque_ = h_star * (command - state_.dq) / interval + c_star;
+  const Momentum m0 = dynamics_.momentum(state_);
+  state_.dq = command;
+  // The stage state is never ws_.stage itself here: rk4_step evaluates at state_ and at
+  // ws_.stage, and this copies into ws_.stage only when x is state_.
+  const auto f = [this, &w, &m0, &command](const PlantState& x_in, Derivative& k) {
+    PlantState& x = w.stage;
+    if (&x_in != &x) x = x_in;
+    x.dq = command;
+    dynamics_.set_base_twist_for_momentum(x, m0);
+    k.d_position = x.base_velocity;
+    k.d_attitude = quaternion_rate(x.base_attitude, x.base_angular_velocity);
+    k.d_velocity.setZero();  // the base twist is not integrated: it follows from m0
+    k.d_angular_velocity.setZero();
+    k.d_q = command;
+    k.d_dq.setZero();
+  };
+  dynamics_.set_base_twist_for_momentum(state_, m0);
+  for (long long i = 0; i < steps; ++i) {
+    rk4_step(dt, f);
+    state_.dq = command;
+    dynamics_.set_base_twist_for_momentum(state_, m0);
   }
-  step_count_ += steps;
-  time_ = static_cast<double>(step_count_) * dt;
+}
+
+void Plant::advance_velocity_pi(double duration, long long steps, const Eigen::VectorXd& command) {
+  const DriveConfig& drive = config_.drive;
+  const Eigen::Index n = dynamics_.joint_count();
+  Workspace& w = ws_;
+  // The drive's loop period; the interval must be a whole number of them.
+  const double dt = config_.physics_dt;
+  double pdt = dt;
+  long long psteps = steps;
+  if (drive.pi_period > 0.0 && drive.pi_period < dt) {
+    const double r = std::round(duration / drive.pi_period);
+    if (std::abs(r * drive.pi_period - duration) > 1e-9)
+      throw std::invalid_argument("Plant::advance: duration " + std::to_string(duration) +
+                                  " s is not a whole multiple of the PI drive's period " +
+                                  std::to_string(drive.pi_period));
+    pdt = drive.pi_period;
+    psteps = static_cast<long long>(r);
+  }
+  w.tau_sum.setZero();
+  for (long long i = 0; i < psteps; ++i) {
+    w.err = command - state_.dq;
+    w.raw = drive.pi_kp.cwiseProduct(w.err) + drive.pi_ki.cwiseProduct(pi_integral_);
+    w.tau = w.raw;
+    clamp_torque(w.tau, drive.torque_limit);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const bool saturated = w.tau(j) != w.raw(j);
+      // Conditional integration: freeze while saturated, unless the error unwinds the integral.
+      if (!saturated || w.err(j) * w.raw(j) < 0.0) pi_integral_(j) += w.err(j) * pdt;
+    }
+    rk4_torque_step(pdt);
+    w.tau_sum += w.tau;
+  }
+  applied_torque_ = w.tau_sum / static_cast<double>(psteps);
 }
 
 }  // namespace ff::sim

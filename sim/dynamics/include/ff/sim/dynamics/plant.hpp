@@ -96,6 +96,12 @@ class Plant {
   // One RK4 step of state_ by h; `f(x, k)` writes the derivative at state x into k.
   template <typename F>
   void rk4_step(double h, F&& f);
+  // One RK4 step of state_ by h under the torques ws_.tau.
+  void rk4_torque_step(double h);
+  // advance() for each drive kind, over `steps` physics steps (duration, checked by advance()).
+  void advance_torque(long long steps, const Eigen::VectorXd& command);
+  void advance_velocity_ideal(long long steps, const Eigen::VectorXd& command);
+  void advance_velocity_pi(double duration, long long steps, const Eigen::VectorXd& command);
   Workspace ws_;
 };
 
