@@ -30,15 +30,26 @@ BusPlant::BusPlant(Plant plant, std::span<hal::CanPort* const> joint_ports, hal:
     if (j < 0 || j >= n) throw std::invalid_argument("BusPlant: silent joint " + std::to_string(j) + " out of range");
     silent_[static_cast<std::size_t>(j)] = true;
   }
+  std::vector<FaultSlot> slots;
+  const std::vector<std::vector<FaultSpec>> port_faults = sort_faults(n, slots);
+  make_drives(joint_ports, port_faults);
+  make_nav(nav_port, port_faults[static_cast<std::size_t>(n)]);
+  for (const FaultSlot& sl : slots) {
+    if (!sl.on_port) {
+      log_slots_.push_back({nullptr, sl.index});
+    } else {
+      log_slots_.push_back({sl.node == static_cast<std::size_t>(n) ? nav_faulty_.get() : joint_faulty_[sl.node].get(),
+                            sl.index});
+    }
+  }
+  plant_.set_drive_kind(DriveKind::kTorque);  // torque off until every drive is enabled
+  command_ = Eigen::VectorXd::Zero(n);
+}
+
+std::vector<std::vector<FaultSpec>> BusPlant::sort_faults(int n, std::vector<FaultSlot>& slots) {
   // The faults: those on a node's frames go to its FaultyPort, the others stay here.
   const auto nn = static_cast<std::size_t>(n);
   std::vector<std::vector<FaultSpec>> port_faults(nn + 1);  // [n]: the navigation node
-  struct Slot {
-    bool on_port;
-    std::size_t node;
-    std::size_t index;
-  };
-  std::vector<Slot> slots;
   for (std::size_t k = 0; k < config_.faults.size(); ++k) {
     const FaultSpec& f = config_.faults[k];
     if (is_controller_fault(f.type)) continue;
@@ -59,7 +70,13 @@ BusPlant::BusPlant(Plant plant, std::span<hal::CanPort* const> joint_ports, hal:
       plant_faults_.push_back(pf);
     }
   }
-  joint_faulty_.resize(nn);
+  return port_faults;
+}
+
+void BusPlant::make_drives(std::span<hal::CanPort* const> joint_ports,
+                           const std::vector<std::vector<FaultSpec>>& port_faults) {
+  const int n = static_cast<int>(joint_ports.size());
+  joint_faulty_.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     hal::CanPort* port = joint_ports[static_cast<std::size_t>(i)];
     if (port == nullptr) throw std::invalid_argument("BusPlant: null joint port");
@@ -79,21 +96,15 @@ BusPlant::BusPlant(Plant plant, std::span<hal::CanPort* const> joint_ports, hal:
       throw std::invalid_argument("BusPlant: drives[" + std::to_string(i) + "].brake_damping_nms must be finite and >= 0");
     drives_.push_back(std::make_unique<Cia402Drive>(*port, dc));
   }
+}
+
+void BusPlant::make_nav(hal::CanPort& nav_port, const std::vector<FaultSpec>& faults) {
   hal::CanPort* nav = &nav_port;
-  if (!port_faults[nn].empty()) {
-    nav_faulty_ = std::make_unique<FaultyPort>(nav_port, port_faults[nn]);
+  if (!faults.empty()) {
+    nav_faulty_ = std::make_unique<FaultyPort>(nav_port, faults);
     nav = nav_faulty_.get();
   }
   nav_ = std::make_unique<NavigationSensor>(*nav, config_.nav);
-  for (const Slot& sl : slots) {
-    if (!sl.on_port) {
-      log_slots_.push_back({nullptr, sl.index});
-    } else {
-      log_slots_.push_back({sl.node == nn ? nav_faulty_.get() : joint_faulty_[sl.node].get(), sl.index});
-    }
-  }
-  plant_.set_drive_kind(DriveKind::kTorque);  // torque off until every drive is enabled
-  command_ = Eigen::VectorXd::Zero(n);
 }
 
 hal::BaseNavState BusPlant::nav_state(const PlantState& st, std::uint64_t stamp_ns) {

@@ -149,6 +149,21 @@ class BusPlant {
     std::uint64_t frames_before = 0;  // the drive's TPDOs / nav frames when it started
   };
   [[nodiscard]] std::uint64_t plant_fault_frames(const PlantFault& pf) const;
+  // Where a fault of config.faults goes: to node `node`'s FaultyPort (on_port; its fault `index`),
+  // or to plant_faults_[index]. Node n is the navigation node.
+  struct FaultSlot {
+    bool on_port;
+    std::size_t node;
+    std::size_t index;
+  };
+  // Checks config.faults and sorts them for a plant of n joints: the plant's into plant_faults_,
+  // the others into the result, one list per node (joints 0..n-1, then the navigation node); one
+  // slot per fault, in their order.
+  std::vector<std::vector<FaultSpec>> sort_faults(int n, std::vector<FaultSlot>& slots);
+  // The drives on joint_ports, each behind a FaultyPort if faults act on its frames.
+  void make_drives(std::span<hal::CanPort* const> joint_ports, const std::vector<std::vector<FaultSpec>>& port_faults);
+  // The navigation node on nav_port, behind a FaultyPort if `faults` is not empty.
+  void make_nav(hal::CanPort& nav_port, const std::vector<FaultSpec>& faults);
 
   Plant plant_;
   BusPlantConfig config_;
