@@ -109,16 +109,18 @@ hal::Status FaultyPort::forward(const hal::CanFrame& frame) {
   return inner_.send(frame);
 }
 
-hal::Status FaultyPort::send(const hal::CanFrame& frame) {
-  // Silence.
+bool FaultyPort::silenced() {
   for (std::size_t i = 0; i < records_.size(); ++i) {
     const FaultType t = records_[i].spec.type;
     if (state_[i].active && (t == FaultType::kNodeDeath || t == FaultType::kNavDropout)) {
       ++records_[i].frames;
-      return hal::Status::kOk;  // the node believes it sent it
+      return true;
     }
   }
-  // Drop.
+  return false;
+}
+
+bool FaultyPort::dropped() {
   for (std::size_t i = 0; i < records_.size(); ++i) {
     if (!state_[i].active || records_[i].spec.type != FaultType::kDropFrames) continue;
     State& st = state_[i];
@@ -127,15 +129,17 @@ hal::Status FaultyPort::send(const hal::CanFrame& frame) {
         --st.burst_left;
         ++records_[i].frames;
         if (st.burst_left == 0) end_fault(i, now_ns_);
-        return hal::Status::kOk;
+        return true;
       }
     } else if (st.rng.uniform() < records_[i].spec.rate) {
       ++records_[i].frames;
-      return hal::Status::kOk;
+      return true;
     }
   }
-  hal::CanFrame f = frame;
-  // Corrupt.
+  return false;
+}
+
+void FaultyPort::corrupt(hal::CanFrame& f) {
   for (std::size_t i = 0; i < records_.size(); ++i) {
     if (!state_[i].active || records_[i].spec.type != FaultType::kCorruptPayload || f.len == 0) continue;
     State& st = state_[i];
@@ -145,33 +149,37 @@ hal::Status FaultyPort::send(const hal::CanFrame& frame) {
       ++records_[i].frames;
     }
   }
+}
+
+bool FaultyPort::enqueue_delayed(const hal::CanFrame& f, std::uint64_t release_cycle) {
+  if (delay_count_ == delay_.size()) {
+    ++overflows_;
+    return false;
+  }
+  Delayed& d = delay_[(delay_head_ + delay_count_) % delay_.size()];
+  d.frame = f;
+  d.release_cycle = release_cycle;
+  ++delay_count_;
+  return true;
+}
+
+hal::Status FaultyPort::send(const hal::CanFrame& frame) {
+  if (silenced() || dropped()) return hal::Status::kOk;  // the node believes it sent it
+  hal::CanFrame f = frame;
+  corrupt(f);
   // Delay.
   for (std::size_t i = 0; i < records_.size(); ++i) {
     if (!state_[i].active || records_[i].spec.type != FaultType::kDelayFrames) continue;
-    if (delay_count_ == delay_.size()) {
-      ++overflows_;
+    if (!enqueue_delayed(f, cycle_ + static_cast<std::uint64_t>(records_[i].spec.delay_cycles)))
       return hal::Status::kBusError;
-    }
-    Delayed& d = delay_[(delay_head_ + delay_count_) % delay_.size()];
-    d.frame = f;
-    d.release_cycle = cycle_ + static_cast<std::uint64_t>(records_[i].spec.delay_cycles);
-    ++delay_count_;
     ++records_[i].frames;
     return hal::Status::kOk;
   }
   // After a delay fault has ended, frames queue behind the delayed ones (and leave with the last
   // of them) so that the node's frames keep their order.
   if (delay_count_ > 0) {
-    if (delay_count_ == delay_.size()) {
-      ++overflows_;
-      return hal::Status::kBusError;
-    }
     const Delayed& tail = delay_[(delay_head_ + delay_count_ - 1) % delay_.size()];
-    Delayed& d = delay_[(delay_head_ + delay_count_) % delay_.size()];
-    d.release_cycle = tail.release_cycle;
-    d.frame = f;
-    ++delay_count_;
-    return hal::Status::kOk;
+    return enqueue_delayed(f, tail.release_cycle) ? hal::Status::kOk : hal::Status::kBusError;
   }
   return forward(f);
 }

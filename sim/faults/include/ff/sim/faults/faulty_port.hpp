@@ -103,6 +103,13 @@ class FaultyPort final : public hal::CanPort {
     std::uint64_t release_cycle = 0;
   };
   hal::Status forward(const hal::CanFrame& frame);
+  // send()'s faults in their order. silenced / dropped: an active fault swallows the frame (and
+  // counts it); corrupt: each active payload fault flips bits of f at its rate.
+  bool silenced();
+  bool dropped();
+  void corrupt(hal::CanFrame& f);
+  // f into the delay ring, to leave at release_cycle; false (an overflow) if the ring is full.
+  bool enqueue_delayed(const hal::CanFrame& f, std::uint64_t release_cycle);
   void end_fault(std::size_t i, std::uint64_t now_ns);
   [[nodiscard]] bool active(FaultType t) const;
 
