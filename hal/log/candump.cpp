@@ -29,9 +29,8 @@ std::string quoted(std::string_view s) {
   return q;
 }
 
-bool parse_frame(std::string_view text, CanFrame& f, std::string& error) {
-  f = CanFrame{};
-  std::size_t digits = 0;
+// The identifier of text ("III#" or "IIIIIIII#") into f.id; digits: 3 or 8.
+bool parse_identifier(std::string_view text, CanFrame& f, std::size_t& digits, std::string& error) {
   if (text.size() > 3 && text[3] == '#') {
     digits = 3;
   } else if (text.size() > 8 && text[8] == '#') {
@@ -68,26 +67,31 @@ bool parse_frame(std::string_view text, CanFrame& f, std::string& error) {
     }
     f.id = id | CanFrame::kExtendedFlag;
   }
+  return true;
+}
 
-  std::size_t i = digits + 1;
-  std::size_t max_len = 8;
-  if (i < text.size() && (text[i] == 'R' || text[i] == 'r')) {
-    if (f.is_error()) {
-      error = "an error frame cannot be a remote frame: " + quoted(text);
+// A remote frame: text[i] is just after the 'R', where an optional length digit 0..8 ends the text.
+bool parse_remote(std::string_view text, std::size_t i, CanFrame& f, std::string& error) {
+  if (f.is_error()) {
+    error = "an error frame cannot be a remote frame: " + quoted(text);
+    return false;
+  }
+  f.id |= CanFrame::kRemoteFlag;
+  if (i < text.size()) {
+    const int v = hex_value(text[i]);
+    if (v < 0 || v > 8 || i + 1 != text.size()) {
+      error = "bad remote frame length in " + quoted(text) + " (expected R or R0..R8)";
       return false;
     }
-    f.id |= CanFrame::kRemoteFlag;
-    ++i;
-    if (i < text.size()) {
-      const int v = hex_value(text[i]);
-      if (v < 0 || v > 8 || i + 1 != text.size()) {
-        error = "bad remote frame length in " + quoted(text) + " (expected R or R0..R8)";
-        return false;
-      }
-      f.len = static_cast<std::uint8_t>(v);
-    }
-    return true;
+    f.len = static_cast<std::uint8_t>(v);
   }
+  return true;
+}
+
+// A data frame from text[i] on: "#F" and the flags digit of a CAN FD frame, then the data bytes
+// (two hex digits each, '.' between them allowed), then a classic frame's "_D" len8_dlc.
+bool parse_data(std::string_view text, std::size_t i, CanFrame& f, std::string& error) {
+  std::size_t max_len = 8;
   if (i < text.size() && text[i] == '#') {
     ++i;
     const int v = i < text.size() ? hex_value(text[i]) : -1;
@@ -124,6 +128,80 @@ bool parse_frame(std::string_view text, CanFrame& f, std::string& error) {
     i += 2;
   }
   f.len = static_cast<std::uint8_t>(len);
+  return true;
+}
+
+bool parse_frame(std::string_view text, CanFrame& f, std::string& error) {
+  f = CanFrame{};
+  std::size_t digits = 0;
+  if (!parse_identifier(text, f, digits, error)) return false;
+  const std::size_t i = digits + 1;
+  if (i < text.size() && (text[i] == 'R' || text[i] == 'r')) return parse_remote(text, i + 1, f, error);
+  return parse_data(text, i, f, error);
+}
+
+// The decimal digits at s[i..] into value (digits: how many), i past them; false at a digit beyond
+// max_digits.
+bool read_decimal(std::string_view s, std::size_t& i, std::size_t max_digits, std::uint64_t& value,
+                  std::size_t& digits) {
+  while (i < s.size() && s[i] >= '0' && s[i] <= '9') {
+    if (digits == max_digits) return false;
+    value = value * 10 + static_cast<std::uint64_t>(s[i] - '0');
+    ++digits;
+    ++i;
+  }
+  return true;
+}
+
+// The "(seconds.fraction)" that starts a line, in ns; i is left just after the ')'.
+bool parse_time_stamp(std::string_view line, std::size_t& i, std::uint64_t& time_ns, std::string& error) {
+  if (line.empty() || line[0] != '(') {
+    error = "expected '(' and a time stamp at the start of the line";
+    return false;
+  }
+  i = 1;
+  std::uint64_t sec = 0;
+  std::size_t sec_digits = 0;
+  if (!read_decimal(line, i, 19, sec, sec_digits)) {
+    error = "time stamp too large";
+    return false;
+  }
+  if (sec_digits == 0 || i >= line.size() || line[i] != '.') {
+    error = "bad time stamp (expected (seconds.microseconds))";
+    return false;
+  }
+  ++i;
+  std::uint64_t frac = 0;
+  std::size_t frac_digits = 0;
+  if (!read_decimal(line, i, 9, frac, frac_digits)) {
+    error = "bad time stamp (more than 9 fractional digits)";
+    return false;
+  }
+  if (frac_digits == 0 || i >= line.size() || line[i] != ')') {
+    error = "bad time stamp (expected (seconds.microseconds))";
+    return false;
+  }
+  ++i;
+  for (std::size_t k = frac_digits; k < 9; ++k) frac *= 10;
+  if (sec > (UINT64_MAX - frac) / 1'000'000'000ull) {
+    error = "time stamp too large";
+    return false;
+  }
+  time_ns = sec * 1'000'000'000ull + frac;
+  return true;
+}
+
+// The optional direction mark after the frame: "T" (sent), "R" (received) or none.
+bool parse_direction(std::string_view mark, Direction& direction, std::string& error) {
+  direction = Direction::kNone;
+  if (mark == "T") {
+    direction = Direction::kSent;
+  } else if (mark == "R") {
+    direction = Direction::kReceived;
+  } else if (!mark.empty()) {
+    error = "unexpected text " + quoted(mark) + " after the frame";
+    return false;
+  }
   return true;
 }
 
@@ -239,48 +317,8 @@ bool CandumpWriter::write(const CanFrame& frame, std::uint64_t time_ns, Directio
 bool parse_line(std::string_view line, CandumpRecord& out, std::string& error) {
   while (!line.empty() && (line.back() == '\n' || line.back() == '\r' || is_space(line.back()))) line.remove_suffix(1);
   std::size_t i = 0;
-  if (line.empty() || line[0] != '(') {
-    error = "expected '(' and a time stamp at the start of the line";
-    return false;
-  }
-  ++i;
-  std::uint64_t sec = 0;
-  std::size_t sec_digits = 0;
-  while (i < line.size() && line[i] >= '0' && line[i] <= '9') {
-    if (sec_digits == 19) {
-      error = "time stamp too large";
-      return false;
-    }
-    sec = sec * 10 + static_cast<std::uint64_t>(line[i] - '0');
-    ++sec_digits;
-    ++i;
-  }
-  if (sec_digits == 0 || i >= line.size() || line[i] != '.') {
-    error = "bad time stamp (expected (seconds.microseconds))";
-    return false;
-  }
-  ++i;
-  std::uint64_t frac = 0;
-  std::size_t frac_digits = 0;
-  while (i < line.size() && line[i] >= '0' && line[i] <= '9') {
-    if (frac_digits == 9) {
-      error = "bad time stamp (more than 9 fractional digits)";
-      return false;
-    }
-    frac = frac * 10 + static_cast<std::uint64_t>(line[i] - '0');
-    ++frac_digits;
-    ++i;
-  }
-  if (frac_digits == 0 || i >= line.size() || line[i] != ')') {
-    error = "bad time stamp (expected (seconds.microseconds))";
-    return false;
-  }
-  ++i;
-  for (std::size_t k = frac_digits; k < 9; ++k) frac *= 10;
-  if (sec > (UINT64_MAX - frac) / 1'000'000'000ull) {
-    error = "time stamp too large";
-    return false;
-  }
+  std::uint64_t time_ns = 0;
+  if (!parse_time_stamp(line, i, time_ns, error)) return false;
 
   auto token = [&]() {
     while (i < line.size() && is_space(line[i])) ++i;
@@ -294,23 +332,15 @@ bool parse_line(std::string_view line, CandumpRecord& out, std::string& error) {
     error = "expected '(time) interface frame'";
     return false;
   }
-  const std::string_view extra = token();
   Direction direction = Direction::kNone;
-  if (extra == "T") {
-    direction = Direction::kSent;
-  } else if (extra == "R") {
-    direction = Direction::kReceived;
-  } else if (!extra.empty()) {
-    error = "unexpected text " + quoted(extra) + " after the frame";
-    return false;
-  }
+  if (!parse_direction(token(), direction, error)) return false;
   if (!token().empty()) {
     error = "unexpected text after the frame";
     return false;
   }
   CanFrame f;
   if (!parse_frame(frame, f, error)) return false;
-  f.stamp_ns = sec * 1'000'000'000ull + frac;
+  f.stamp_ns = time_ns;
   out.time_ns = f.stamp_ns;
   out.interface_name.assign(ifname.data(), ifname.size());
   out.frame = f;
