@@ -41,6 +41,51 @@ bool set_int_option(int fd, int level, int name, int value) {
   return ::setsockopt(fd, level, name, &value, sizeof(value)) == 0;
 }
 
+// The receive time stamp (SCM_TIMESTAMPNS) and the kernel's drop count (SO_RXQ_OVFL, added to
+// rx_overflows since the last one, kernel_drops) of a received message.
+void read_control_messages(msghdr& msg, RxTimes& times, std::uint32_t& kernel_drops, std::uint64_t& rx_overflows) {
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level != SOL_SOCKET) continue;
+    if (c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+      times.kernel_realtime_ns = static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
+    } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
+      std::uint32_t drops = 0;
+      std::memcpy(&drops, CMSG_DATA(c), sizeof(drops));
+      rx_overflows += static_cast<std::uint32_t>(drops - kernel_drops);  // wraps correctly
+      kernel_drops = drops;
+    }
+  }
+}
+
+// A received CAN (is_fd false) or CAN FD frame, its length capped at the kind's maximum.
+CanFrame to_frame(const canfd_frame& cf, bool is_fd) {
+  CanFrame f;
+  f.id = cf.can_id;
+  f.len = is_fd ? (cf.len > CANFD_MAX_DLEN ? std::uint8_t{CANFD_MAX_DLEN} : cf.len)
+                : (cf.len > CAN_MAX_DLEN ? std::uint8_t{CAN_MAX_DLEN} : cf.len);
+  f.flags = is_fd ? static_cast<std::uint8_t>(CanFrame::kFdFlag | (cf.flags & (CANFD_BRS | CANFD_ESI))) : std::uint8_t{0};
+  std::memcpy(f.data.data(), cf.data, f.len);
+  return f;
+}
+
+// A received frame's stamp on the given clock.
+std::uint64_t stamp_ns(StampClock clock, const RxTimes& times) {
+  const std::uint64_t kernel = times.kernel_realtime_ns;
+  switch (clock) {
+    case StampClock::kKernelRealtime:
+      return kernel != 0 ? kernel : times.read_realtime_ns;
+    case StampClock::kMonotonic: {
+      const std::uint64_t age = (kernel != 0 && kernel <= times.read_realtime_ns) ? times.read_realtime_ns - kernel : 0;
+      return times.read_monotonic_ns >= age ? times.read_monotonic_ns - age : 0;
+    }
+    case StampClock::kMonotonicAtRead:
+      return times.read_monotonic_ns;
+  }
+  return 0;
+}
+
 }  // namespace
 
 SocketCanPort::~SocketCanPort() { close(); }
@@ -117,7 +162,12 @@ bool SocketCanPort::open(std::string_view ifname, const SocketCanOptions& option
     return fail("invalid CAN interface name '" + ifname_ + "' (1 to " + std::to_string(IFNAMSIZ - 1) + " characters)");
   if (options.filters.size() > CAN_RAW_FILTER_MAX)
     return fail("too many CAN filters: " + std::to_string(options.filters.size()) + " (at most " + std::to_string(CAN_RAW_FILTER_MAX) + ")");
+  int ifindex = 0;
+  return create_socket() && find_interface(ifindex) && set_can_raw_options(options) && set_socket_options(options) &&
+         bind_interface(ifindex);
+}
 
+bool SocketCanPort::create_socket() {
   fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
   if (fd_ < 0) {
     const int e = errno;
@@ -126,20 +176,26 @@ bool SocketCanPort::open(std::string_view ifname, const SocketCanOptions& option
       return fail("this kernel has no CAN support (socket(PF_CAN) failed: " + errno_text(e) + ")");
     return fail("socket(PF_CAN, SOCK_RAW, CAN_RAW) failed: " + errno_text(e));
   }
+  return true;
+}
 
+bool SocketCanPort::find_interface(int& ifindex) {
   ifreq ifr{};
-  std::memcpy(ifr.ifr_name, ifname.data(), ifname.size());
+  std::memcpy(ifr.ifr_name, ifname_.data(), ifname_.size());
   if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) {
     const int e = errno;
     last_errno_ = e;
     return fail("no network interface '" + ifname_ + "' (SIOCGIFINDEX: " + errno_text(e) +
                 "); create a virtual one with: ip link add dev " + ifname_ + " type vcan && ip link set up " + ifname_);
   }
-  const int ifindex = ifr.ifr_ifindex;
+  ifindex = ifr.ifr_ifindex;
   if (::ioctl(fd_, SIOCGIFMTU, &ifr) == 0) mtu_ = ifr.ifr_mtu;
   if (::ioctl(fd_, SIOCGIFFLAGS, &ifr) == 0 && (ifr.ifr_flags & IFF_UP) == 0)
     return fail("CAN interface '" + ifname_ + "' is down; bring it up with: ip link set up " + ifname_);
+  return true;
+}
 
+bool SocketCanPort::set_can_raw_options(const SocketCanOptions& options) {
   // ENOPROTOOPT for a CAN_RAW or time-stamp option: the socket is a real CAN socket but whoever
   // translates the system calls does not know the option (qemu-user 7.2 refuses every SOL_CAN_RAW
   // option and SO_TIMESTAMPNS; a kernel with CAN never does). The port then does without it where
@@ -178,6 +234,10 @@ bool SocketCanPort::open(std::string_view ifname, const SocketCanOptions& option
       return fail("setsockopt(CAN_RAW_FD_FRAMES) on '" + ifname_ + "' failed: " + errno_text(errno));
     fd_frames_ = true;
   }
+  return true;
+}
+
+bool SocketCanPort::set_socket_options(const SocketCanOptions& options) {
   if (!set_int_option(fd_, SOL_SOCKET, SO_TIMESTAMPNS, 1)) {
     if (errno != ENOPROTOOPT) return fail("setsockopt(SO_TIMESTAMPNS) failed: " + errno_text(errno));
     note_without("SO_TIMESTAMPNS refused: stamps at read time");
@@ -185,7 +245,10 @@ bool SocketCanPort::open(std::string_view ifname, const SocketCanOptions& option
   set_int_option(fd_, SOL_SOCKET, SO_RXQ_OVFL, 1);  // best effort: drop counts
   if (options.sndbuf_bytes > 0) set_int_option(fd_, SOL_SOCKET, SO_SNDBUF, options.sndbuf_bytes);
   if (options.rcvbuf_bytes > 0) set_int_option(fd_, SOL_SOCKET, SO_RCVBUF, options.rcvbuf_bytes);
+  return true;
+}
 
+bool SocketCanPort::bind_interface(int ifindex) {
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifindex;
@@ -282,48 +345,18 @@ bool SocketCanPort::receive(CanFrame& out, RxTimes& times) {
     times = RxTimes{};
     times.read_realtime_ns = clock_ns(CLOCK_REALTIME);
     times.read_monotonic_ns = clock_ns(CLOCK_MONOTONIC);
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level != SOL_SOCKET) continue;
-      if (c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
-        timespec ts{};
-        std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-        times.kernel_realtime_ns = static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
-      } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
-        std::uint32_t drops = 0;
-        std::memcpy(&drops, CMSG_DATA(c), sizeof(drops));
-        counters_.rx_overflows += static_cast<std::uint32_t>(drops - kernel_drops_);  // wraps correctly
-        kernel_drops_ = drops;
-      }
-    }
+    read_control_messages(msg, times, kernel_drops_, counters_.rx_overflows);
     const bool is_fd = n == static_cast<ssize_t>(CANFD_MTU);
     if ((msg.msg_flags & MSG_TRUNC) != 0 || (!is_fd && n != static_cast<ssize_t>(CAN_MTU))) continue;  // not a CAN frame
 
-    CanFrame f;
-    f.id = cf.can_id;
-    f.len = is_fd ? (cf.len > CANFD_MAX_DLEN ? std::uint8_t{CANFD_MAX_DLEN} : cf.len)
-                  : (cf.len > CAN_MAX_DLEN ? std::uint8_t{CAN_MAX_DLEN} : cf.len);
-    f.flags = is_fd ? static_cast<std::uint8_t>(CanFrame::kFdFlag | (cf.flags & (CANFD_BRS | CANFD_ESI))) : std::uint8_t{0};
-    std::memcpy(f.data.data(), cf.data, f.len);
+    CanFrame f = to_frame(cf, is_fd);
     last_times_ = times;
     if (f.is_error()) {
       apply_error_frame(f);
       continue;
     }
     if (!user_filters_.empty() && !passes_user_filter(f.id)) continue;
-    const std::uint64_t kernel = times.kernel_realtime_ns;
-    switch (stamp_clock_) {
-      case StampClock::kKernelRealtime:
-        f.stamp_ns = kernel != 0 ? kernel : times.read_realtime_ns;
-        break;
-      case StampClock::kMonotonic: {
-        const std::uint64_t age = (kernel != 0 && kernel <= times.read_realtime_ns) ? times.read_realtime_ns - kernel : 0;
-        f.stamp_ns = times.read_monotonic_ns >= age ? times.read_monotonic_ns - age : 0;
-        break;
-      }
-      case StampClock::kMonotonicAtRead:
-        f.stamp_ns = times.read_monotonic_ns;
-        break;
-    }
+    f.stamp_ns = stamp_ns(stamp_clock_, times);
     ++counters_.rx_frames;
     out = f;
     return true;

@@ -112,6 +112,12 @@ class SocketCanPort final : public CanPort {
   bool fail(std::string message);
   void reset_state();
   void note_without(const char* what);
+  // open()'s steps; each fails (closing the socket, with error()) or returns true.
+  bool create_socket();
+  bool find_interface(int& ifindex);  // ifname_'s index and MTU; it must be up
+  bool set_can_raw_options(const SocketCanOptions& options);
+  bool set_socket_options(const SocketCanOptions& options);
+  bool bind_interface(int ifindex);
   [[nodiscard]] bool passes_user_filter(std::uint32_t can_id) const;
 
   int fd_ = -1;
