@@ -150,23 +150,7 @@ bool SlcanPort::open(const std::string& spec) { return open(spec, SlcanOptions{}
 bool SlcanPort::open(const std::string& spec, const SlcanOptions& options) {
   close();
   reset_state(options);
-  path_ = spec;
-  const std::size_t at = spec.find_last_of('@');
-  if (at != std::string::npos && spec.find('/', at) == std::string::npos) {
-    path_ = spec.substr(0, at);
-    const std::string rate = spec.substr(at + 1);
-    unsigned long value = 0;
-    bool digits = !rate.empty() && rate.size() <= 8;
-    for (const char c : rate) {
-      digits = digits && c >= '0' && c <= '9';
-      if (digits) value = value * 10 + static_cast<unsigned long>(c - '0');
-    }
-    speed_t unused{};
-    if (!digits || !baud_constant(static_cast<unsigned>(value), unused))
-      return fail("slcan device '" + spec + "': bad baud rate '" + rate + "' (1200 ... 4000000, a standard rate)", EINVAL);
-    baud_ = static_cast<unsigned>(value);
-  }
-  if (path_.empty()) return fail("slcan: no device path in '" + spec + "'", EINVAL);
+  if (!parse_spec(spec)) return false;
 
   const std::uint64_t deadline = monotonic_ns() + static_cast<std::uint64_t>(options_.connect_timeout_ms > 0 ? options_.connect_timeout_ms : 0) * 1'000'000ULL;
   for (;;) {
@@ -189,31 +173,58 @@ bool SlcanPort::open(const std::string& spec, const SlcanOptions& options) {
     if (S_ISCHR(st.st_mode)) return open_terminal() && (!options_.adapter_setup || adapter_setup());
     if (!S_ISSOCK(st.st_mode))
       return fail("slcan device '" + path_ + "': neither a character device (tty) nor a Unix-domain socket", ENOTSOCK);
-
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    if (path_.size() >= sizeof(addr.sun_path))
-      return fail("slcan socket '" + path_ + "': path longer than " + std::to_string(sizeof(addr.sun_path) - 1) + " characters", ENAMETOOLONG);
-    std::memcpy(addr.sun_path, path_.c_str(), path_.size() + 1);
-    fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-    if (fd_ < 0) return fail("slcan socket '" + path_ + "': socket(AF_UNIX) failed: " + errno_text(errno), errno);
-    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): connect(2) takes the generic sockaddr; sockaddr_un is its Unix form
-    if (::connect(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) == 0) {
-      link_ = Link::kSocket;
-      return !options_.adapter_setup || adapter_setup();
-    }
-    const int e = errno;
-    close();
-    // Nobody listens yet (a stale socket file of an earlier run, or the server is starting), or
-    // its backlog is full: retry.
-    if ((e == ECONNREFUSED || e == EAGAIN || e == ENOENT || e == EINTR) && time_left) {
-      sleep_ms(kRetryMs);
-      continue;
-    }
-    return fail("slcan socket '" + path_ + "': connect failed: " + errno_text(e) +
-                    (options_.connect_timeout_ms > 0 ? " (for " + std::to_string(options_.connect_timeout_ms) + " ms)" : std::string()),
-                e);
+    bool retry = false;
+    if (connect_socket(time_left, retry)) return !options_.adapter_setup || adapter_setup();
+    if (!retry) return false;
+    sleep_ms(kRetryMs);
   }
+}
+
+bool SlcanPort::parse_spec(const std::string& spec) {
+  path_ = spec;
+  const std::size_t at = spec.find_last_of('@');
+  if (at != std::string::npos && spec.find('/', at) == std::string::npos) {
+    path_ = spec.substr(0, at);
+    const std::string rate = spec.substr(at + 1);
+    unsigned long value = 0;
+    bool digits = !rate.empty() && rate.size() <= 8;
+    for (const char c : rate) {
+      digits = digits && c >= '0' && c <= '9';
+      if (digits) value = value * 10 + static_cast<unsigned long>(c - '0');
+    }
+    speed_t unused{};
+    if (!digits || !baud_constant(static_cast<unsigned>(value), unused))
+      return fail("slcan device '" + spec + "': bad baud rate '" + rate + "' (1200 ... 4000000, a standard rate)", EINVAL);
+    baud_ = static_cast<unsigned>(value);
+  }
+  if (path_.empty()) return fail("slcan: no device path in '" + spec + "'", EINVAL);
+  return true;
+}
+
+bool SlcanPort::connect_socket(bool time_left, bool& retry) {
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  if (path_.size() >= sizeof(addr.sun_path))
+    return fail("slcan socket '" + path_ + "': path longer than " + std::to_string(sizeof(addr.sun_path) - 1) + " characters", ENAMETOOLONG);
+  std::memcpy(addr.sun_path, path_.c_str(), path_.size() + 1);
+  fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) return fail("slcan socket '" + path_ + "': socket(AF_UNIX) failed: " + errno_text(errno), errno);
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): connect(2) takes the generic sockaddr; sockaddr_un is its Unix form
+  if (::connect(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) == 0) {
+    link_ = Link::kSocket;
+    return true;
+  }
+  const int e = errno;
+  close();
+  // Nobody listens yet (a stale socket file of an earlier run, or the server is starting), or
+  // its backlog is full: retry.
+  if ((e == ECONNREFUSED || e == EAGAIN || e == ENOENT || e == EINTR) && time_left) {
+    retry = true;
+    return false;
+  }
+  return fail("slcan socket '" + path_ + "': connect failed: " + errno_text(e) +
+                  (options_.connect_timeout_ms > 0 ? " (for " + std::to_string(options_.connect_timeout_ms) + " ms)" : std::string()),
+              e);
 }
 
 bool SlcanPort::open_terminal() {

@@ -104,7 +104,12 @@ class SlcanPort final : public CanPort {
  private:
   bool fail(std::string message, int err);
   void reset_state(const SlcanOptions& options);
+  // The open spec "PATH" or "PATH@BAUD" into path_ and baud_.
+  bool parse_spec(const std::string& spec);
   bool open_terminal();
+  // Connects to the Unix-domain socket at path_: true if connected; else false, with retry set if
+  // nobody listens yet and time_left (the socket is closed), or after fail().
+  bool connect_socket(bool time_left, bool& retry);
   bool adapter_setup();
   bool command(const char* text, bool bel_ok);
   bool write_raw(const char* data, std::size_t size);
