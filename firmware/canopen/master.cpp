@@ -159,62 +159,82 @@ void CanopenMaster<N>::run_startup(std::uint64_t now_ns) {
     return;
   }
   switch (phase_) {
-    case MasterPhase::kBoot: {
-      int waiting = -1;
-      for (int i = 0; i < node_count_ && waiting < 0; ++i)
-        if (!nodes_[static_cast<std::size_t>(i)].booted) waiting = i;
-      if (waiting >= 0) {
-        if (now_ns - phase_start_ns_ > config_.boot_timeout_ms * kMs)
-          fail(MasterError::kBootTimeout, nodes_[static_cast<std::size_t>(waiting)].id);
-        return;
-      }
-      phase_ = MasterPhase::kConfigure;  // every node has booted: configure them, from now
-      sdo_node_ = 0;
-      phase_start_ns_ = now_ns;
+    case MasterPhase::kBoot:
+      if (!boot_complete(now_ns)) return;
       [[fallthrough]];
-    }
-    case MasterPhase::kConfigure: {
-      while (sdo_node_ < node_count_) {
-        NodeState& n = nodes_[static_cast<std::size_t>(sdo_node_)];
-        if (n.next_step < n.step_count) {
-          issue_sdo(n.steps[static_cast<std::size_t>(n.next_step)], n.id, now_ns);
-          return;
-        }
-        ++sdo_node_;
-      }
-      phase_ = MasterPhase::kStart;
+    case MasterPhase::kConfigure:
+      if (!configuration_complete(now_ns)) return;
       [[fallthrough]];
-    }
     case MasterPhase::kStart:
-      if (!send(co::encode_nmt(co::NmtCommand::kStart, 0))) {
-        fail(MasterError::kSendFailed, 0);
-        return;
-      }
-      // The nodes are operational from this command on; their next heartbeat confirms it (or tells
-      // otherwise). Waiting for it would start the run at a time set by the heartbeat phases.
-      for (int i = 0; i < node_count_; ++i) {
-        nodes_[static_cast<std::size_t>(i)].nmt = co::NmtState::kOperational;
-        nodes_[static_cast<std::size_t>(i)].start_confirmed = false;
-      }
-      phase_ = MasterPhase::kEnable;
-      enable_joint_ = 0;
-      phase_start_ns_ = now_ns;
-      sdo_node_ = 0;
-      issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(0), now_ns);
+      start_nodes(now_ns);
       return;
     case MasterPhase::kEnable:
-      if (now_ns - phase_start_ns_ > config_.enable_timeout_ms * kMs) {
-        fail(MasterError::kEnableTimeout, joint_node(enable_joint_), co::object::kStatusword, 0,
-             joints_[static_cast<std::size_t>(enable_joint_)].statusword);
-        return;
-      }
-      // Re-read the statusword until the drive has taken the last transition.
-      issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(enable_joint_), now_ns);
+      poll_enable(now_ns);
       return;
     case MasterPhase::kOperational:
     case MasterPhase::kFailed:
       return;
   }
+}
+
+template <int N>
+bool CanopenMaster<N>::boot_complete(std::uint64_t now_ns) {
+  int waiting = -1;
+  for (int i = 0; i < node_count_ && waiting < 0; ++i)
+    if (!nodes_[static_cast<std::size_t>(i)].booted) waiting = i;
+  if (waiting >= 0) {
+    if (now_ns - phase_start_ns_ > config_.boot_timeout_ms * kMs)
+      fail(MasterError::kBootTimeout, nodes_[static_cast<std::size_t>(waiting)].id);
+    return false;
+  }
+  phase_ = MasterPhase::kConfigure;  // every node has booted: configure them, from now
+  sdo_node_ = 0;
+  phase_start_ns_ = now_ns;
+  return true;
+}
+
+template <int N>
+bool CanopenMaster<N>::configuration_complete(std::uint64_t now_ns) {
+  while (sdo_node_ < node_count_) {
+    NodeState& n = nodes_[static_cast<std::size_t>(sdo_node_)];
+    if (n.next_step < n.step_count) {
+      issue_sdo(n.steps[static_cast<std::size_t>(n.next_step)], n.id, now_ns);
+      return false;
+    }
+    ++sdo_node_;
+  }
+  phase_ = MasterPhase::kStart;
+  return true;
+}
+
+template <int N>
+void CanopenMaster<N>::start_nodes(std::uint64_t now_ns) {
+  if (!send(co::encode_nmt(co::NmtCommand::kStart, 0))) {
+    fail(MasterError::kSendFailed, 0);
+    return;
+  }
+  // The nodes are operational from this command on; their next heartbeat confirms it (or tells
+  // otherwise). Waiting for it would start the run at a time set by the heartbeat phases.
+  for (int i = 0; i < node_count_; ++i) {
+    nodes_[static_cast<std::size_t>(i)].nmt = co::NmtState::kOperational;
+    nodes_[static_cast<std::size_t>(i)].start_confirmed = false;
+  }
+  phase_ = MasterPhase::kEnable;
+  enable_joint_ = 0;
+  phase_start_ns_ = now_ns;
+  sdo_node_ = 0;
+  issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(0), now_ns);
+}
+
+template <int N>
+void CanopenMaster<N>::poll_enable(std::uint64_t now_ns) {
+  if (now_ns - phase_start_ns_ > config_.enable_timeout_ms * kMs) {
+    fail(MasterError::kEnableTimeout, joint_node(enable_joint_), co::object::kStatusword, 0,
+         joints_[static_cast<std::size_t>(enable_joint_)].statusword);
+    return;
+  }
+  // Re-read the statusword until the drive has taken the last transition.
+  issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(enable_joint_), now_ns);
 }
 
 // The CiA 402 walk of joint enable_joint_, one SDO at a time: after each statusword read write the

@@ -177,6 +177,12 @@ class CanopenMaster final : public hal::JointIo,
   void handle_nav(int frame, const hal::CanFrame& f);
   void handle_sdo_reply(const hal::CanFrame& f, std::uint64_t now_ns);
   void run_startup(std::uint64_t now_ns);
+  // run_startup's phases. boot_complete / configuration_complete: true once every node has booted /
+  // been configured (the phase then moves on), else false (waiting, an SDO issued, or failed).
+  bool boot_complete(std::uint64_t now_ns);
+  bool configuration_complete(std::uint64_t now_ns);
+  void start_nodes(std::uint64_t now_ns);  // NMT start, then the enable walk's first statusword read
+  void poll_enable(std::uint64_t now_ns);  // the enable timeout, else the next statusword read
   bool send(const hal::CanFrame& f);
   void issue_sdo(const SdoStep& step, std::uint8_t node, std::uint64_t now_ns);
   void sdo_done(std::uint32_t value, std::uint64_t now_ns);
