@@ -19,8 +19,8 @@
 #include <optional>
 #include <vector>
 
-#include "ff/sim/drives/cia402_drive.hpp"
 #include "ff/hal/canopen/protocol.hpp"
+#include "ff/sim/drives/cia402_drive.hpp"
 #include "fuzz_common.hpp"
 
 namespace co = ff::hal::canopen;

@@ -48,3 +48,13 @@ add_test(NAME house_boundaries_catch_violations
 set_tests_properties(house_boundaries_catch_violations PROPERTIES
   PASS_REGULAR_EXPRESSION "house_check: 2 sources, 3 violations")
 set_tests_properties(house_boundaries house_boundaries_catch_violations PROPERTIES LABELS unit)
+
+# Functions over 60 lines in firmware/, hal/, sim/ and tools/ (tools/ci/function_length.py): each
+# needs its reason in tools/ci/long_functions.txt. The fixture tree has one long function without a
+# reason and one stale reason: both are caught.
+add_test(NAME function_length COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/function_length.py ${PROJECT_SOURCE_DIR})
+add_test(NAME function_length_catches_violations
+  COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/function_length.py ${PROJECT_SOURCE_DIR}/tests/data/function_length_bad)
+set_tests_properties(function_length_catches_violations PROPERTIES
+  PASS_REGULAR_EXPRESSION "1 functions over 60 lines, 1 with a reason, 2 errors")
+set_tests_properties(function_length function_length_catches_violations PROPERTIES LABELS unit)

@@ -15,9 +15,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "robots.hpp"
 #include "ff/tools/run/runner.hpp"
 #include "ff/tools/run/summary_json.hpp"
+#include "robots.hpp"
 
 namespace ff {
 namespace {

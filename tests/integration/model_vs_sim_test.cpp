@@ -7,8 +7,8 @@
 
 #include <Eigen/Geometry>
 
-#include "ff/sim/dynamics/plant.hpp"
 #include "ff/firmware/model/free_floating_model.hpp"
+#include "ff/sim/dynamics/plant.hpp"
 #include "robots.hpp"
 
 namespace ff {

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "robots.hpp"
 #include "ff/tools/run/runner.hpp"
+#include "robots.hpp"
 
 namespace ff {
 namespace {

@@ -18,11 +18,11 @@
 #include <vector>
 
 #include "ff/firmware/canopen/master.hpp"
-#include "ff/sim/drives/bus_plant.hpp"
 #include "ff/hal/canopen/can_timing.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 #include "ff/hal/sim/virtual_can_bus.hpp"
+#include "ff/sim/drives/bus_plant.hpp"
 #include "test_robots.hpp"
 
 namespace ff::test {

@@ -19,10 +19,10 @@
 
 #include <Eigen/Geometry>
 
+#include "ff/firmware/model/free_floating_model.hpp"
+#include "ff/hal/sim/lockstep_port.hpp"
 #include "ff/tools/description/converters.hpp"
 #include "ff/tools/description/scenario.hpp"
-#include "ff/hal/sim/lockstep_port.hpp"
-#include "ff/firmware/model/free_floating_model.hpp"
 
 namespace ff::bench {
 

@@ -48,8 +48,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "ff/tools/description/scenario.hpp"
 #include "ff/hal/linux/realtime.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "ff/tools/realtime/cycle_stats.hpp"
 #include "ff/tools/run/rt_direct.hpp"
 

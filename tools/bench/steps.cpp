@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "bench_common.hpp"
-#include "ff/sim/dynamics/plant.hpp"
 #include "ff/firmware/executive/executive.hpp"
+#include "ff/sim/dynamics/plant.hpp"
 #include "ff/tools/run/direct_transport.hpp"
 #include "ff/tools/run/setup.hpp"
 

@@ -14,10 +14,10 @@
 
 #include <climits>
 
+#include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/bus_schedule.hpp"
 #include "ff/tools/run/can_process.hpp"
 #include "ff/tools/run/exit_code.hpp"
-#include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/runner.hpp"
 #include "ff/tools/run/stored_config_writer.hpp"
 

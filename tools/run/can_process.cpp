@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "ff/tools/description/converters.hpp"
-#include "ff/tools/run/joint_dispatch.hpp"
 #include "ff/tools/run/fw_process.hpp"
+#include "ff/tools/run/joint_dispatch.hpp"
 #include "ff/tools/run/setup.hpp"
 
 namespace ff::tools {

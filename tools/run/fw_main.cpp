@@ -26,8 +26,8 @@
 #define FF_FW_SCENARIOS 1
 #endif
 #if FF_FW_SCENARIOS
-#include "ff/tools/run/can_process.hpp"
 #include "ff/tools/description/scenario.hpp"
+#include "ff/tools/run/can_process.hpp"
 #include "ff/tools/run/rt_direct.hpp"
 #endif
 

@@ -10,11 +10,11 @@
 #include <optional>
 #include <vector>
 
+#include "ff/firmware/joint_counts.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/linux/realtime.hpp"
 #include "ff/hal/linux/socketcan_port.hpp"
 #include "ff/hal/log/candump.hpp"
-#include "ff/firmware/joint_counts.hpp"
 #include "ff/tools/realtime/cycle_stats.hpp"
 #include "ff/tools/run/fault_telemetry.hpp"
 #include "ff/tools/run/summary_json.hpp"

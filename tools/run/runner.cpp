@@ -4,17 +4,17 @@
 #include <cmath>
 #include <memory>
 
-#include "ff/tools/description/converters.hpp"
-#include "ff/sim/drives/bus_plant.hpp"
-#include "ff/sim/dynamics/plant.hpp"
 #include "ff/firmware/executive/executive.hpp"
-#include "ff/hal/sim/lockstep_port.hpp"
 #include "ff/firmware/joint_counts.hpp"
 #include "ff/firmware/model/free_floating_model.hpp"
+#include "ff/hal/sim/lockstep_port.hpp"
+#include "ff/sim/drives/bus_plant.hpp"
+#include "ff/sim/dynamics/plant.hpp"
+#include "ff/tools/description/converters.hpp"
 #include "ff/tools/run/bus_run.hpp"
 #include "ff/tools/run/direct_transport.hpp"
-#include "ff/tools/run/joint_dispatch.hpp"
 #include "ff/tools/run/fault_telemetry.hpp"
+#include "ff/tools/run/joint_dispatch.hpp"
 #include "ff/tools/run/progress.hpp"
 #include "ff/tools/run/run_log.hpp"
 #include "ff/tools/run/setup.hpp"

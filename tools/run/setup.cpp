@@ -5,10 +5,10 @@
 
 #include <Eigen/Geometry>
 
-#include "ff/tools/description/converters.hpp"
-#include "ff/sim/drives/bus_plant.hpp"
-#include "ff/hal/sim/lockstep_port.hpp"
 #include "ff/firmware/joint_counts.hpp"
+#include "ff/hal/sim/lockstep_port.hpp"
+#include "ff/sim/drives/bus_plant.hpp"
+#include "ff/tools/description/converters.hpp"
 
 namespace ff::tools {
 

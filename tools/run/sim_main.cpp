@@ -7,8 +7,8 @@
 
 #include <cstdio>
 
-#include "ff/tools/run/can_process.hpp"
 #include "ff/tools/description/scenario.hpp"
+#include "ff/tools/run/can_process.hpp"
 
 int main(int argc, char** argv) {
   const char* name = "freefloat-sim";

@@ -12,12 +12,12 @@
 #include <string_view>
 #include <vector>
 
-#include "ff/sim/drives/bus_plant.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/linux/realtime.hpp"
 #include "ff/hal/linux/slcan_port.hpp"
 #include "ff/hal/linux/socketcan_port.hpp"
 #include "ff/hal/log/candump.hpp"
+#include "ff/sim/drives/bus_plant.hpp"
 #include "ff/tools/run/run_log.hpp"
 #include "ff/tools/run/setup.hpp"
 

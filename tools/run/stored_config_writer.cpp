@@ -5,8 +5,8 @@
 #include <cstring>
 
 #include "ff/firmware/app/byte_reader.hpp"
-#include "ff/tools/description/converters.hpp"
 #include "ff/firmware/joint_counts.hpp"
+#include "ff/tools/description/converters.hpp"
 #include "ff/tools/run/setup.hpp"
 
 namespace ff::tools {

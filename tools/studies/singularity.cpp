@@ -18,14 +18,14 @@
 
 #include "ff/firmware/control/rmrc.hpp"
 #include "ff/firmware/control/trajectory.hpp"
-#include "ff/tools/description/converters.hpp"
-#include "ff/sim/dynamics/plant.hpp"
 #include "ff/firmware/executive/executive.hpp"
-#include "ff/tools/run/direct_transport.hpp"
-#include "ff/tools/run/joint_dispatch.hpp"
-#include "ff/hal/sim/lockstep_port.hpp"
 #include "ff/firmware/joint_counts.hpp"
 #include "ff/firmware/model/free_floating_model.hpp"
+#include "ff/hal/sim/lockstep_port.hpp"
+#include "ff/sim/dynamics/plant.hpp"
+#include "ff/tools/description/converters.hpp"
+#include "ff/tools/run/direct_transport.hpp"
+#include "ff/tools/run/joint_dispatch.hpp"
 #include "ff/tools/run/setup.hpp"
 
 namespace ff::tools {

@@ -25,14 +25,14 @@
 #include <string>
 #include <vector>
 
-#include "ff/tools/description/converters.hpp"
-#include "ff/tools/description/scenario.hpp"
+#include "ff/firmware/joint_counts.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 #include "ff/hal/log/candump.hpp"
-#include "ff/firmware/joint_counts.hpp"
-#include "replay_engine.hpp"
+#include "ff/tools/description/converters.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/setup.hpp"
 #include "ff/tools/run/stored_config_writer.hpp"
+#include "replay_engine.hpp"
 
 namespace {
 

@@ -4,9 +4,9 @@
 #include <deque>
 #include <vector>
 
-#include "ff/sim/drives/cia402_drive.hpp"
 #include "ff/hal/can_port.hpp"
 #include "ff/hal/canopen/protocol.hpp"
+#include "ff/sim/drives/cia402_drive.hpp"
 
 namespace ff::sim::test {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include "loopback_port.hpp"
 #include "ff/sim/sensors/navigation_sensor.hpp"
+#include "loopback_port.hpp"
 
 namespace ff::sim::test {
 namespace {

@@ -10,9 +10,9 @@
 
 #include <Eigen/Dense>
 
+#include "counting_allocator.hpp"
 #include "ff/firmware/control/rmrc.hpp"
 #include "ff/firmware/control/tracking_law.hpp"
-#include "counting_allocator.hpp"
 #include "ff/firmware/model/free_floating_model.hpp"
 #include "test_robots.hpp"
 

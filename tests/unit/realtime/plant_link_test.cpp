@@ -11,9 +11,9 @@
 #include <string>
 #include <thread>
 
-#include "ff/tools/description/scenario.hpp"
 #include "fakes.hpp"
 #include "ff/hal/linux/realtime.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "ff/tools/realtime/plant_link.hpp"
 #include "ff/tools/run/rt_direct.hpp"
 

@@ -8,12 +8,12 @@
 #include <cstdlib>
 #include <new>
 
-#include "ff/firmware/executive/executive.hpp"
 #include "fakes.hpp"
+#include "ff/firmware/executive/executive.hpp"
 #include "ff/hal/linux/realtime.hpp"
+#include "ff/hal/sim/lockstep_port.hpp"
 #include "ff/tools/realtime/cycle_stats.hpp"
 #include "ff/tools/realtime/plant_link.hpp"
-#include "ff/hal/sim/lockstep_port.hpp"
 #include "test_robots.hpp"
 
 #include "counting_allocator.hpp"

@@ -33,15 +33,15 @@
 #include "ff/firmware/app/byte_reader.hpp"
 #include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/app/stored_config.hpp"
+#include "ff/firmware/fault/fault.hpp"
 #include "ff/hal/baremetal/board.hpp"
 #include "ff/hal/baremetal/cmsdk_timer.hpp"
 #include "ff/hal/baremetal/cmsdk_uart.hpp"
 #include "ff/hal/baremetal/semihosting.hpp"
+#include "ff/hal/baremetal/uart_slcan_port.hpp"
+#include "ff/tools/run/exit_code.hpp"
 #include "image_io.hpp"
 #include "timing_stats.hpp"
-#include "ff/hal/baremetal/uart_slcan_port.hpp"
-#include "ff/firmware/fault/fault.hpp"
-#include "ff/tools/run/exit_code.hpp"
 
 #ifndef FF_IMAGE_JOINTS
 #define FF_IMAGE_JOINTS 3

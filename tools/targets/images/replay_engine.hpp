@@ -21,11 +21,11 @@
 #include "ff/firmware/app/stored_config.hpp"
 #include "ff/firmware/canopen/master.hpp"
 #include "ff/firmware/executive/executive.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
 #include "ff/hal/can_port.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 #include "ff/hal/clock.hpp"
-#include "ff/firmware/model/free_floating_model.hpp"
 #include "replay_format.hpp"
 #include "timing_stats.hpp"
 

@@ -14,9 +14,9 @@
 #include "ff/hal/baremetal/board.hpp"
 #include "ff/hal/baremetal/cmsdk_timer.hpp"
 #include "ff/hal/baremetal/semihosting.hpp"
+#include "ff/tools/run/exit_code.hpp"
 #include "image_io.hpp"
 #include "replay_engine.hpp"
-#include "ff/tools/run/exit_code.hpp"
 
 namespace sh = ff::hal::baremetal::semihosting;
 namespace bm = ff::hal::baremetal;

@@ -27,10 +27,10 @@
 #include "ff/firmware/canopen/master.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/firmware/fault/fault.hpp"
-#include "ff/hal/can_port.hpp"
-#include "ff/hal/clock.hpp"
 #include "ff/firmware/model/free_floating_model.hpp"
 #include "ff/firmware/model/model_params.hpp"
+#include "ff/hal/can_port.hpp"
+#include "ff/hal/clock.hpp"
 
 namespace ff::app {
 

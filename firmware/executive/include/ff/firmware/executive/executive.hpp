@@ -15,12 +15,12 @@
 #include "ff/firmware/executive/phase_observer.hpp"
 #include "ff/firmware/fault/fault.hpp"
 #include "ff/firmware/fault/fault_monitor.hpp"
+#include "ff/firmware/model/free_floating_model.hpp"
 #include "ff/hal/clock.hpp"
 #include "ff/hal/drive_control.hpp"
 #include "ff/hal/joint_io.hpp"
 #include "ff/hal/link_health.hpp"
 #include "ff/hal/navigation.hpp"
-#include "ff/firmware/model/free_floating_model.hpp"
 
 namespace ff::executive {
 

@@ -30,10 +30,10 @@
 #include <span>
 
 #include "ff/firmware/fault/fault.hpp"
+#include "ff/firmware/model/model_params.hpp"
 #include "ff/hal/joint_io.hpp"
 #include "ff/hal/link_health.hpp"
 #include "ff/hal/navigation.hpp"
-#include "ff/firmware/model/model_params.hpp"
 
 namespace ff::fault {
 

@@ -85,8 +85,8 @@
 #include <array>
 #include <cstdint>
 
-#include "ff/sim/drives/canopen_slave.hpp"
 #include "ff/hal/canopen/profile.hpp"
+#include "ff/sim/drives/canopen_slave.hpp"
 
 namespace ff::sim {
 

@@ -30,8 +30,8 @@
 #include <span>
 #include <vector>
 
-#include "ff/sim/faults/fault_spec.hpp"
 #include "ff/hal/can_port.hpp"
+#include "ff/sim/faults/fault_spec.hpp"
 
 namespace ff::sim {
 

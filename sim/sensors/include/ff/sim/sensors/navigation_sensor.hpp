@@ -19,9 +19,9 @@
 #include <array>
 #include <cstdint>
 
-#include "ff/sim/drives/canopen_slave.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/navigation.hpp"
+#include "ff/sim/drives/canopen_slave.hpp"
 
 namespace ff::sim {
 

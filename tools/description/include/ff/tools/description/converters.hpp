@@ -3,9 +3,9 @@
 // simulator. Host code: tools may include both firmware/ and sim/ headers (they are plain data).
 #include <string>
 
-#include "ff/tools/description/robot_description.hpp"
-#include "ff/sim/dynamics/plant_model.hpp"
 #include "ff/firmware/model/model_params.hpp"
+#include "ff/sim/dynamics/plant_model.hpp"
+#include "ff/tools/description/robot_description.hpp"
 
 namespace ff::description {
 

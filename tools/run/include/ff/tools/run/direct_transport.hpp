@@ -9,8 +9,8 @@
 #include <Eigen/Core>
 
 #include "ff/firmware/app/controller.hpp"
-#include "ff/sim/dynamics/plant.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
+#include "ff/sim/dynamics/plant.hpp"
 #include "ff/tools/run/setup.hpp"
 
 namespace ff::tools {

@@ -24,8 +24,8 @@
 #include <utility>
 #include <vector>
 
-#include "ff/tools/description/scenario.hpp"
 #include "ff/hal/linux/realtime.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "ff/tools/realtime/cycle_stats.hpp"
 #include "ff/tools/realtime/plant_link.hpp"
 

@@ -8,8 +8,8 @@
 #include <Eigen/Core>
 
 #include "ff/firmware/control/trajectory.hpp"
-#include "ff/tools/description/scenario.hpp"
 #include "ff/sim/dynamics/plant.hpp"
+#include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/runner.hpp"
 
 namespace ff::tools {

@@ -5,11 +5,11 @@
 #include <vector>
 #include <span>
 
-#include "ff/tools/description/scenario.hpp"
-#include "ff/sim/drives/cia402_drive.hpp"
-#include "ff/sim/dynamics/plant.hpp"
 #include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/executive/executive.hpp"
+#include "ff/sim/drives/cia402_drive.hpp"
+#include "ff/sim/dynamics/plant.hpp"
+#include "ff/tools/description/scenario.hpp"
 
 namespace ff::hal::sim {
 class LockstepPort;

@@ -9,8 +9,8 @@
 
 #include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/app/stored_config.hpp"
-#include "ff/tools/description/scenario.hpp"
 #include "ff/firmware/model/model_params.hpp"
+#include "ff/tools/description/scenario.hpp"
 
 namespace ff::tools {
 
