@@ -15,12 +15,12 @@ ff_stage run
 out=${FF_OUT:-$FF_ROOT/out/paper}
 ff="$FF_BUILD/tools/freefloat/freefloat"
 scenario="$FF_ROOT/sim/scenarios/paper.yaml"
-"$ff" run "$scenario" --bus direct --mode torque --out "$out/torque"
-"$ff" run "$scenario" --bus direct --mode velocity --drive ideal --out "$out/velocity"
-"$ff" run "$scenario" --bus direct --mode velocity --drive pi --out "$out/pi"
+"$ff" run "$scenario" --bus direct --mode torque --out "$out/torque" --force
+"$ff" run "$scenario" --bus direct --mode velocity --drive ideal --out "$out/velocity" --force
+"$ff" run "$scenario" --bus direct --mode velocity --drive pi --out "$out/pi" --force
 ff_stage can
-"$ff" run "$scenario" --bus virtual --mode torque --out "$out/can-torque"
-"$ff" run "$scenario" --bus virtual --mode velocity --drive ideal --out "$out/can-velocity"
+"$ff" run "$scenario" --bus virtual --mode torque --out "$out/can-torque" --force
+"$ff" run "$scenario" --bus virtual --mode velocity --drive ideal --out "$out/can-velocity" --force
 for m in torque velocity; do
   echo "CAN ($m input) against the run without a bus:"
   /usr/bin/python3 "$FF_ROOT/tools/plot/compare_runs.py" "$out/$m" "$out/can-$m"

@@ -146,4 +146,47 @@ TEST_F(BadInput, UnknownMode) {
   EXPECT_NE(r.output.find("--mode"), std::string::npos) << r.output;
 }
 
+TEST_F(BadInput, AnOutputDirectoryWithARunIsNotOverwritten) {
+  const std::string quick = replaced(scenario_, "duration: 15", "duration: 0.05");
+  ASSERT_EQ(run(quick).exit_code, 0);
+  const std::string before = read_file(dir_ / "out/log.csv");
+  const Outcome again = run(replaced(quick, "name: paper", "name: second"));
+  EXPECT_EQ(again.exit_code, 2) << again.output;
+  EXPECT_NE(again.output.find("holds a run already"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("--force"), std::string::npos) << again.output;
+  EXPECT_EQ(read_file(dir_ / "out/log.csv"), before) << "the first run's log was touched";
+  const Outcome forced = run_freefloat("run " + (dir_ / "scenario.yaml").string() + " --out " + (dir_ / "out").string() +
+                                       " --force");
+  EXPECT_EQ(forced.exit_code, 0) << forced.output;
+  EXPECT_NE(read_file(dir_ / "out/summary.json").find("\"second\""), std::string::npos);
+}
+
+// The 7-joint arm on the one classic 1 Mbit/s virtual bus: the bus cannot carry seven joints at
+// 1 kHz, TPDOs go missing and the fault protection ends the run disabled. With no fault injected
+// that is not a success: the run says how it ended and exits 3.
+TEST_F(BadInput, ARunThatEndsDisabledWithoutInjectedFaultsSaysSoAndFails) {
+  const fs::path src = fs::path(FF_SOURCE_DIR);
+  std::string arm7 = read_file(src / "sim/scenarios/arm7_reach.yaml");
+  arm7 = replaced(arm7, "robot: ../robots/", "robot: " + (src / "sim/robots").string() + "/");
+  const std::size_t at = arm7.find("\nduration:");
+  ASSERT_NE(at, std::string::npos);
+  arm7 = arm7.substr(0, at) + "\nduration: 1.2" + arm7.substr(arm7.find('\n', at + 1));
+  const Outcome r = run(arm7);
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("ended disabled"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("first fault tpdo_missing"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("without an injected fault"), std::string::npos) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(read_file(dir_ / "out/summary.json"), nullptr, false);
+  ASSERT_TRUE(j.is_object());
+  const nlohmann::json& o = j["outcome"];
+  EXPECT_EQ(o.value("final_mode", ""), "disabled");
+  EXPECT_EQ(o.value("ended_in_protection", false), true);
+  EXPECT_EQ(o.value("faults_injected", true), false);
+  EXPECT_EQ(o.value("exit_code", 0), 3);
+  ASSERT_TRUE(o["first_fault"].is_object()) << o.dump();
+  EXPECT_EQ(o["first_fault"].value("fault", ""), "tpdo_missing");
+  EXPECT_EQ(o["first_fault"].value("bus", ""), "virtual");
+  EXPECT_EQ(o["first_fault"]["source_name"].get<std::string>().rfind("joint ", 0), 0u) << o.dump();
+}
+
 }  // namespace

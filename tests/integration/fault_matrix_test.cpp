@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ff/tools/run/runner.hpp"
+#include "ff/tools/run/exit_code.hpp"
 #include "ff/tools/run/summary_json.hpp"
 #include "robots.hpp"
 
@@ -180,6 +181,23 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
     EXPECT_EQ(d.value("frame", -2LL), s.detections[i].frame);
     EXPECT_EQ(d.value("t_s", -1.0), s.detections[i].time);
     EXPECT_EQ(d.value("latency_ms", -2.0), s.detections[i].latency_ms);
+  }
+  // How the run ended (summary.json's and fault_summary.json's "outcome"): a run with an injected
+  // fault reports it and succeeds (exit 0); one whose protection stopped an edited scenario with
+  // nothing injected does not (exit 3).
+  EXPECT_EQ(s.faults_injected, !c.edit);
+  const nlohmann::json& oj = fj["outcome"];
+  ASSERT_TRUE(oj.is_object());
+  EXPECT_EQ(oj.value("final_mode", ""), s.final_mode);
+  const bool stopped = s.final_mode == "safe_hold" || s.final_mode == "disabled";
+  EXPECT_EQ(oj.value("exit_code", -1), stopped && c.edit ? tools::kExitEndedInProtection : tools::kExitOk);
+  if (!s.detections.empty()) {
+    ASSERT_TRUE(oj["first_fault"].is_object());
+    EXPECT_EQ(oj["first_fault"].value("fault", ""), s.detections.front().fault);
+    EXPECT_EQ(oj["first_fault"].value("frame", -2LL), s.detections.front().frame);
+    EXPECT_EQ(oj["first_fault"].value("bus", ""), "virtual");
+  } else {
+    EXPECT_TRUE(oj["first_fault"].is_null());
   }
   std::string seen;
   for (const auto& d : s.detections) seen += d.fault + "@" + std::to_string(d.latency_ms) + "ms ";

@@ -77,6 +77,18 @@ void run_case(const VcanCase& c) {
   const double latency = detected->value("latency_ms", -1.0);
   EXPECT_GE(latency, 0.0);
   EXPECT_LE(latency, c.bound_ms);
+  // summary.json (the simulator's) carries the firmware's fault protection and outcome, merged in by
+  // the launcher: the run ended disabled, with the fault injected, so it exited 0.
+  const nlohmann::json summary = nlohmann::json::parse(slurp(out / "run/summary.json"), nullptr, false);
+  ASSERT_TRUE(summary.is_object());
+  EXPECT_EQ(summary["fault_protection"].value("final_mode", ""), "disabled");
+  const nlohmann::json& outcome = summary["outcome"];
+  ASSERT_TRUE(outcome.is_object()) << summary.dump();
+  EXPECT_EQ(outcome.value("final_mode", ""), "disabled");
+  EXPECT_EQ(outcome.value("faults_injected", false), true);
+  EXPECT_EQ(outcome.value("exit_code", -1), 0);
+  EXPECT_EQ(outcome["first_fault"].value("bus", ""), "vcan0");
+  EXPECT_NE(text.find("ended disabled"), std::string::npos) << text;
   // The telemetry: one row per frame, sequence numbers 0, 1, 2, ... without a gap.
   std::istringstream rows(slurp(out / "run/telemetry.csv"));
   std::string row;

@@ -40,6 +40,14 @@ void compare_buses(const std::string& mode) {
   EXPECT_TRUE(a == b) << "log.csv of the vcan run differs from the virtual-bus run";
   EXPECT_TRUE(fs::exists(out / "vcan/candump.log"));
   EXPECT_GT(fs::file_size(out / "vcan/candump.log"), 1000000u);
+  // Both runs say they ended nominal, in the same words apart from the bus.
+  for (const char* run_dir : {"vcan", "virtual"}) {
+    const std::string text = slurp(out / run_dir / "summary.json");
+    const std::size_t at = text.find("\"outcome\"");
+    ASSERT_NE(at, std::string::npos) << run_dir << ": no outcome in summary.json";
+    EXPECT_NE(text.find("\"final_mode\": \"nominal\"", at), std::string::npos) << text.substr(at);
+    EXPECT_NE(text.find("\"exit_code\": 0", at), std::string::npos) << text.substr(at);
+  }
 }
 
 TEST(PaperOverVcan, TorqueInputEqualsVirtualBusRun) { compare_buses("torque"); }

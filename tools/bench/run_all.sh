@@ -84,7 +84,7 @@ sed -e "s#^robot: .*#robot: $FF_ROOT/sim/robots/paper_planar.urdf#" -e 's#^durat
   "$paper" >"$out/callgrind/paper_1s.yaml"
 for bus in direct virtual; do
   "${cg[@]}" --callgrind-out-file="$out/callgrind/run-$bus.out" \
-    "$ff" run "$out/callgrind/paper_1s.yaml" --bus "$bus" --out "$out/callgrind/run-$bus" >/dev/null 2>&1
+    "$ff" run "$out/callgrind/paper_1s.yaml" --bus "$bus" --out "$out/callgrind/run-$bus" --force >/dev/null 2>&1
   python3 "$here/callgrind_summary.py" run "$out/callgrind/run-$bus.out" "$out/callgrind/run-$bus.json" \
     "run_direct<" "run_virtual_bus<"
   rm -f "$out/callgrind/run-$bus.out"
@@ -94,14 +94,14 @@ stage simspeed
 for bus in direct virtual; do
   for mode in torque velocity; do
     for i in 1 2 3; do
-      echo "$bus $mode #$i: $("$ff" run "$paper" --bus "$bus" --mode "$mode" --out "$out/sim/$bus-$mode-$i" \
+      echo "$bus $mode #$i: $("$ff" run "$paper" --bus "$bus" --mode "$mode" --out "$out/sim/$bus-$mode-$i" --force \
         | grep -o 'wall [^(]*([^)]*)')"
     done
   done
 done
 if ip link show vcan0 >/dev/null 2>&1; then
   for i in 1 2 3; do
-    echo "vcan0 torque #$i: $("$ff" run "$paper" --bus vcan0 --mode torque --out "$out/sim/vcan0-torque-$i" \
+    echo "vcan0 torque #$i: $("$ff" run "$paper" --bus vcan0 --mode torque --out "$out/sim/vcan0-torque-$i" --force \
       | grep -o 'wall [^(]*([^)]*)')"
   done
 else

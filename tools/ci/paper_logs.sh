@@ -12,10 +12,10 @@ ff=$build/tools/freefloat/freefloat
 scenario=$root/sim/scenarios/paper.yaml
 [ -x "$ff" ] || { echo "paper_logs: error: $ff is not built" >&2; exit 2; }
 mkdir -p "$out"
-"$ff" run "$scenario" --bus direct --mode torque --out "$out/torque" >/dev/null
-"$ff" run "$scenario" --bus direct --mode velocity --drive ideal --out "$out/velocity" >/dev/null
-"$ff" run "$scenario" --bus direct --mode velocity --drive pi --out "$out/pi" >/dev/null
-"$ff" run "$scenario" --bus virtual --mode torque --out "$out/can-torque" >/dev/null
-"$ff" run "$scenario" --bus virtual --mode velocity --drive ideal --out "$out/can-velocity" >/dev/null
+"$ff" run "$scenario" --bus direct --mode torque --out "$out/torque" --force >/dev/null
+"$ff" run "$scenario" --bus direct --mode velocity --drive ideal --out "$out/velocity" --force >/dev/null
+"$ff" run "$scenario" --bus direct --mode velocity --drive pi --out "$out/pi" --force >/dev/null
+"$ff" run "$scenario" --bus virtual --mode torque --out "$out/can-torque" --force >/dev/null
+"$ff" run "$scenario" --bus virtual --mode velocity --drive ideal --out "$out/can-velocity" --force >/dev/null
 cd "$out"
 sha256sum -c "$root/tests/data/paper-logs.sha256"

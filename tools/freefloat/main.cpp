@@ -1,7 +1,8 @@
 // The freefloat command line.
-//   freefloat run <scenario.yaml> [--mode torque|velocity] [--drive ideal|pi] --out DIR
+//   freefloat run <scenario.yaml> [--mode torque|velocity] [--drive ideal|pi] [--bus B] --out DIR [--force]
 //   freefloat config <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --out FILE
-// Exit codes: 0 success, 1 the run failed, 2 bad input (usage, scenario, robot).
+// Exit codes: 0 success, 1 the run failed, 2 bad input (usage, scenario, robot, an --out directory
+// that holds a run already), 3 the run ended in safe hold or disabled without an injected fault.
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
@@ -18,6 +19,7 @@
 #include "ff/tools/run/bus_schedule.hpp"
 #include "ff/tools/run/can_process.hpp"
 #include "ff/tools/run/exit_code.hpp"
+#include "ff/tools/run/run_outcome.hpp"
 #include "ff/tools/run/runner.hpp"
 #include "ff/tools/run/stored_config_writer.hpp"
 
@@ -27,8 +29,41 @@ using ff::tools::kExitBadInput;
 using ff::tools::kExitOk;
 using ff::tools::kExitRunFailed;
 
+// The run's last line: how it ended; and its exit code (a run that ended in safe hold or disabled
+// although the scenario injects no fault is not a success).
+int report_outcome(const ff::tools::RunSummary& s) {
+  std::printf("  %s\n", ff::tools::describe_outcome(s).c_str());
+  const int code = ff::tools::outcome_exit_code(s);
+  if (code != kExitOk)
+    std::fprintf(stderr, "freefloat: error: %s: the run ended %s without an injected fault (exit %d)\n",
+                 s.scenario.c_str(), s.final_mode.c_str(), code);
+  return code;
+}
+
+// Two processes on a SocketCAN interface; freefloat-sim writes the run's files.
+int run_can_processes(const ff::description::Scenario& scenario, const std::string& scenario_path,
+                      const ff::tools::RunOptions& options, const std::string& bus, const std::string& out_dir) {
+  ff::tools::CanProcessOptions o;
+  o.mode = options.mode.value_or(scenario.mode);
+  o.drive = options.velocity_drive.value_or(scenario.drives.velocity_drive);
+  o.interface_name = bus;
+  o.out_dir = out_dir;
+  o.candump = out_dir + "/candump.log";
+  o.force = options.force;
+  char self[PATH_MAX] = {};
+  const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+  std::string dir = len > 0 ? std::string(self, static_cast<std::size_t>(len)) : std::string(".");
+  dir = dir.substr(0, dir.find_last_of('/'));
+  const int code = ff::tools::launch_can_run(dir, scenario_path, o);
+  if (code == kExitOk || code == ff::tools::kExitEndedInProtection) std::printf("  candump: %s\n", o.candump.c_str());
+  if (code == ff::tools::kExitEndedInProtection)
+    std::fprintf(stderr, "freefloat: error: %s: the run ended in safe hold or disabled without an injected fault "
+                         "(exit %d; %s/summary.json: outcome)\n", scenario_path.c_str(), code, out_dir.c_str());
+  return code;
+}
+
 int run_command(const std::string& scenario_path, const std::string& mode, const std::string& drive,
-                const std::string& bus, const std::string& out_dir) {
+                const std::string& bus, const std::string& out_dir, bool force) {
   ff::description::Scenario scenario;
   std::string error;
   if (!ff::description::load_scenario(scenario_path, scenario, error)) {
@@ -37,6 +72,7 @@ int run_command(const std::string& scenario_path, const std::string& mode, const
   }
   ff::tools::RunOptions options;
   options.out_dir = out_dir;
+  options.force = force;
   options.progress = true;
   options.bus = bus == "direct" ? ff::tools::Bus::kDirect : ff::tools::Bus::kVirtual;
   if (mode == "torque") options.mode = ff::description::Mode::kTorque;
@@ -49,22 +85,7 @@ int run_command(const std::string& scenario_path, const std::string& mode, const
                  scenario_path.c_str());
     return kExitBadInput;
   }
-  if (bus != "direct" && bus != "virtual") {
-    // Two processes on a SocketCAN interface; freefloat-sim writes the run's files.
-    ff::tools::CanProcessOptions o;
-    o.mode = options.mode.value_or(scenario.mode);
-    o.drive = options.velocity_drive.value_or(scenario.drives.velocity_drive);
-    o.interface_name = bus;
-    o.out_dir = out_dir;
-    o.candump = out_dir + "/candump.log";
-    char self[PATH_MAX] = {};
-    const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
-    std::string dir = len > 0 ? std::string(self, static_cast<std::size_t>(len)) : std::string(".");
-    dir = dir.substr(0, dir.find_last_of('/'));
-    const int code = ff::tools::launch_can_run(dir, scenario_path, o);
-    if (code == 0) std::printf("  candump: %s\n", o.candump.c_str());
-    return code;
-  }
+  if (bus != "direct" && bus != "virtual") return run_can_processes(scenario, scenario_path, options, bus, out_dir);
   const ff::tools::RunResult r = ff::tools::run_scenario(scenario, options);
   if (!r.ok) {
     std::fprintf(stderr, "freefloat: error: %s\n", r.error.c_str());
@@ -84,7 +105,7 @@ int run_command(const std::string& scenario_path, const std::string& mode, const
                 s.compute_budget_us, s.can_frames);
   if (!out_dir.empty())
     std::printf("  wrote %s/log.csv, skeleton.csv, summary.json%s\n", out_dir.c_str(), s.candump.empty() ? "" : ", candump.log");
-  return kExitOk;
+  return report_outcome(s);
 }
 
 // freefloat config: the scenario's stored configuration, the binary block a target's firmware reads.
@@ -124,6 +145,7 @@ int config_command(const std::string& scenario_path, const std::string& mode_tex
 
 struct RunArgs {
   std::string scenario, mode, drive, bus_name = "virtual", out_dir;
+  bool force = false;
 };
 
 CLI::App* add_run(CLI::App& app, RunArgs& a) {
@@ -137,6 +159,7 @@ CLI::App* add_run(CLI::App& app, RunArgs& a) {
                   "(vcan0, can0), with the firmware and the simulator as two processes in lockstep")
       ->check([](const std::string& v) { return v.empty() ? std::string("--bus: empty name") : std::string(); });
   run->add_option("--out", a.out_dir, "output directory for log.csv, skeleton.csv and summary.json")->required();
+  run->add_flag("--force", a.force, "overwrite a run already in the --out directory (else the run is refused)");
   return run;
 }
 
@@ -217,7 +240,9 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitBadInput;
   }
-  if (*run) return run_command(run_args.scenario, run_args.mode, run_args.drive, run_args.bus_name, run_args.out_dir);
+  if (*run)
+    return run_command(run_args.scenario, run_args.mode, run_args.drive, run_args.bus_name, run_args.out_dir,
+                       run_args.force);
   if (*config) return config_command(config_args.scenario, config_args.mode, config_args.drive, config_args.out);
   if (*busload) return busload_command(busload_args);
   return kExitBadInput;

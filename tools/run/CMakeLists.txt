@@ -11,7 +11,7 @@ set(_ff_run_bin ${PROJECT_BINARY_DIR}/tools/freefloat)
 # nothing of tools/description or sim/ (fault_telemetry.hpp and summary_json.hpp need only
 # run_summary.hpp).
 if(NOT FF_BUILD_TOOLS)
-  add_executable(freefloat-fw fw_main.cpp fw_process.cpp fault_telemetry.cpp summary_json.cpp)
+  add_executable(freefloat-fw fw_main.cpp fw_process.cpp fault_telemetry.cpp summary_json.cpp run_outcome.cpp)
   set_target_properties(freefloat-fw PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_ff_run_bin})
   target_compile_definitions(freefloat-fw PRIVATE FF_FW_SCENARIOS=0)
   target_include_directories(freefloat-fw PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -30,7 +30,7 @@ find_package(CLI11 REQUIRED)
 # The lockstep runs: the in-process direct loop, the virtual bus, and the two-process CAN run
 # (firmware side, simulator side, the launcher), with their shared setup and outputs.
 add_library(ff_runner STATIC runner.cpp run_log.cpp setup.cpp fault_telemetry.cpp summary_json.cpp bus_schedule.cpp
-            bus_run.cpp can_process.cpp sim_process.cpp fw_process.cpp stored_config_writer.cpp)
+            bus_run.cpp can_process.cpp sim_process.cpp fw_process.cpp stored_config_writer.cpp run_outcome.cpp)
 target_include_directories(ff_runner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Its headers name the controller application's and the emulators' types (setup.hpp, fw_process.hpp,
 # direct_transport.hpp), so the firmware, the plant and the emulators are part of its interface.

@@ -14,6 +14,7 @@
 #include "ff/tools/description/converters.hpp"
 #include "ff/tools/run/fw_process.hpp"
 #include "ff/tools/run/joint_dispatch.hpp"
+#include "ff/tools/run/summary_json.hpp"
 #include "ff/tools/run/setup.hpp"
 
 namespace ff::tools {
@@ -45,6 +46,31 @@ int run_firmware_process(const description::Scenario& scenario, description::Mod
   return code;
 }
 
+namespace {
+
+// Waits for both processes of a run: a firmware that failed (other than by ending in protection)
+// stops the simulator; when both finished, the firmware's fault summary goes into summary.json.
+int wait_for_run(pid_t fw, pid_t sim, const std::string& out_dir) {
+  int fw_status = 0, sim_status = 0;
+  waitpid(fw, &fw_status, 0);
+  const int fw_code = WIFEXITED(fw_status) ? WEXITSTATUS(fw_status) : kExitRunFailed;
+  // A run that ended in protection went to its end: the firmware's NMT stop ends the simulator too.
+  const bool fw_finished = fw_code == kExitOk || fw_code == kExitEndedInProtection;
+  if (!fw_finished) kill(sim, SIGTERM);
+  waitpid(sim, &sim_status, 0);
+  const int sim_code = WIFEXITED(sim_status) ? WEXITSTATUS(sim_status) : kExitRunFailed;
+  if (!fw_finished) return fw_code;
+  if (sim_code != kExitOk) return sim_code;
+  // summary.json is the simulator's; how the controller ended is the firmware's fault_summary.json.
+  if (std::string error; !merge_fault_summary(out_dir, error)) {
+    std::fprintf(stderr, "freefloat: error: %s\n", error.c_str());
+    return kExitRunFailed;
+  }
+  return fw_code;
+}
+
+}  // namespace
+
 int launch_can_run(const std::string& exe_dir, const std::string& scenario_path, const CanProcessOptions& o) {
   const char* mode = o.mode == description::Mode::kVelocity ? "velocity" : "torque";
   const char* drive = o.drive == description::VelocityDrive::kPi ? "pi" : "ideal";
@@ -56,9 +82,12 @@ int launch_can_run(const std::string& exe_dir, const std::string& scenario_path,
   if (sim == 0) {
     close(ready[0]);
     const std::string fd = std::to_string(ready[1]);
-    execl(sim_exe.c_str(), "freefloat-sim", scenario_path.c_str(), "--mode", mode, "--drive", drive, "--bus",
-          o.interface_name.c_str(), "--out", o.out_dir.c_str(), "--timeout", timeout.c_str(), "--ready-fd", fd.c_str(),
-          static_cast<char*>(nullptr));
+    std::vector<const char*> args{"freefloat-sim", scenario_path.c_str(), "--mode", mode, "--drive", drive, "--bus",
+                                  o.interface_name.c_str(), "--out", o.out_dir.c_str(), "--timeout", timeout.c_str(),
+                                  "--ready-fd", fd.c_str()};
+    if (o.force) args.push_back("--force");
+    args.push_back(nullptr);
+    execv(sim_exe.c_str(), const_cast<char* const*>(args.data()));
     std::fprintf(stderr, "freefloat: error: cannot start %s\n", sim_exe.c_str());
     _exit(127);
   }
@@ -88,13 +117,7 @@ int launch_can_run(const std::string& exe_dir, const std::string& scenario_path,
     std::fprintf(stderr, "freefloat: error: cannot start %s\n", fw_exe.c_str());
     _exit(127);
   }
-  int fw_status = 0, sim_status = 0;
-  waitpid(fw, &fw_status, 0);
-  if (!(WIFEXITED(fw_status) && WEXITSTATUS(fw_status) == 0)) kill(sim, SIGTERM);
-  waitpid(sim, &sim_status, 0);
-  const int fw_code = WIFEXITED(fw_status) ? WEXITSTATUS(fw_status) : 1;
-  const int sim_code = WIFEXITED(sim_status) ? WEXITSTATUS(sim_status) : 1;
-  return fw_code != 0 ? fw_code : sim_code;
+  return wait_for_run(fw, sim, o.out_dir);
 }
 
 }  // namespace ff::tools

@@ -17,6 +17,7 @@
 #include "ff/hal/log/candump.hpp"
 #include "ff/tools/realtime/cycle_stats.hpp"
 #include "ff/tools/run/fault_telemetry.hpp"
+#include "ff/tools/run/run_outcome.hpp"
 #include "ff/tools/run/summary_json.hpp"
 
 namespace ff::tools {
@@ -280,10 +281,11 @@ int FirmwareCanRun<N>::run_realtime() {
 template <int N>
 int FirmwareCanRun<N>::finish() {
   controller_->stop();
-  if (!o_.telemetry_dir.empty()) {
-    telemetry_->finish(controller_->executive().counters(), controller_->executive().mode(), fault_summary_);
-    if (!write_fault_summary(o_.telemetry_dir, fault_summary_)) return kExitRunFailed;
-  }
+  fault_summary_.joints = N;
+  fault_summary_.bus = o_.interface_name;
+  fault_summary_.faults_injected = o_.faults_injected;
+  telemetry_->finish(controller_->executive().counters(), controller_->executive().mode(), fault_summary_);
+  if (!o_.telemetry_dir.empty() && !write_fault_summary(o_.telemetry_dir, fault_summary_)) return kExitRunFailed;
   candump_.close();
   std::printf("freefloat-fw: %ld cycles on %s (%s), start-up %llu ms, %llu SDO transfers, %llu cycles incomplete%s%s\n",
               one_cycle_->k, o_.interface_name.c_str(), o_.realtime ? "real time" : "lockstep",
@@ -291,7 +293,13 @@ int FirmwareCanRun<N>::finish() {
               static_cast<unsigned long long>(controller_->master().counters().sdo_transfers),
               static_cast<unsigned long long>(one_cycle_->late_cycles), o_.candump.empty() ? "" : ", candump ",
               o_.candump.c_str());
-  return stats_ ? report_timing() : kExitOk;
+  std::printf("freefloat-fw: %s\n", describe_outcome(fault_summary_).c_str());
+  if (const int code = stats_ ? report_timing() : kExitOk; code != kExitOk) return code;
+  const int outcome = outcome_exit_code(fault_summary_);
+  if (outcome != kExitOk)
+    std::fprintf(stderr, "freefloat-fw: error: the run ended %s without an injected fault\n",
+                 fault_summary_.final_mode.c_str());
+  return outcome;
 }
 
 template <int N>

@@ -53,6 +53,7 @@ RunLog::RunLog(const description::Scenario& scenario, const RunOptions& options,
   s.drive = mode == description::Mode::kTorque ? "torque"
                                                : (drive == description::VelocityDrive::kPi ? "velocity-pi" : "velocity-ideal");
   s.bus = bus;
+  s.faults_injected = !scenario.faults.empty();
   s.joints = n;
   s.duration = scenario.duration;
   s.path_duration = scenario.path.duration;
@@ -63,6 +64,19 @@ RunLog::RunLog(const description::Scenario& scenario, const RunOptions& options,
 
 RunLog::~RunLog() = default;
 
+bool check_out_dir(const std::string& dir, std::string& error) {
+  static constexpr const char* kRunFiles[] = {"log.csv",       "skeleton.csv", "summary.json",      "candump.log",
+                                              "telemetry.csv", "events.csv",   "fault_summary.json"};
+  for (const char* name : kRunFiles) {
+    std::error_code ec;
+    if (std::filesystem::exists(std::filesystem::path(dir) / name, ec)) {
+      error = dir + ": holds a run already (" + name + "); give another --out, or --force to overwrite it";
+      return false;
+    }
+  }
+  return true;
+}
+
 bool RunLog::open(const sim::Plant& plant, std::string& error) {
   const sim::FloatingBaseDynamics& dyn = plant.dynamics();
   const sim::FramePose ee = dyn.end_effector_pose(plant.state());
@@ -70,6 +84,7 @@ bool RunLog::open(const sim::Plant& plant, std::string& error) {
   base_start_ = plant.state().base_attitude.toRotationMatrix();
   momentum0_ = dyn.momentum(plant.state());
   if (options_.out_dir.empty()) return true;
+  if (!options_.force && !check_out_dir(options_.out_dir, error)) return false;
   std::error_code ec;
   std::filesystem::create_directories(options_.out_dir, ec);
   log_.reset(std::fopen((options_.out_dir + "/log.csv").c_str(), "w"));

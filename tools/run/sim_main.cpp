@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   app.add_option("--drive", drive, "velocity drive model")->check(CLI::IsMember({"ideal", "pi"}));
   app.add_option("--out", o.out_dir, "output directory for log.csv, skeleton.csv, summary.json")->required();
   app.add_option("--ready-fd", o.ready_fd, "file descriptor to write 'ready' to once listening");
+  app.add_flag("--force", o.force, "overwrite a run already in the --out directory");
   app.add_option("--candump", o.candump, "write every frame received and sent to FILE (candump -L format, lockstep time)");
   try {
     app.parse(argc, argv);

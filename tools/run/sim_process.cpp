@@ -198,10 +198,16 @@ void SimulatorProcess::build_plant() {
 }
 
 int SimulatorProcess::open() {
+  // Before anything is opened: the candump log goes into the output directory too.
+  if (std::string error; !o_.force && !check_out_dir(o_.out_dir, error)) {
+    std::fprintf(stderr, "freefloat-sim: error: %s\n", error.c_str());
+    return kExitBadInput;
+  }
   if (const int rc = open_link(); rc != kExitOk) return rc;
   build_plant();
   RunOptions ro;
   ro.out_dir = o_.out_dir;
+  ro.force = true;  // checked above, before the candump log was opened
   log_.emplace(scenario_, ro, o_.mode, o_.drive, o_.interface_name);
   std::string error;
   if (!log_->open(plant_->plant(), error)) {
@@ -275,6 +281,7 @@ int SimulatorProcess::finish() {
   RunResult result;
   RunSummary& s = log_->result().summary;
   s.frames = static_cast<unsigned long long>(k_ < 0 ? 0 : k_);
+  s.final_mode.clear();  // the firmware's to say (its fault_summary.json; the launcher merges it in)
   if (!log_->finish(plant_->plant(), static_cast<double>(monotonic_ns() - wall0_) * 1e-9, result)) {
     std::fprintf(stderr, "freefloat-sim: error: %s\n", result.error.c_str());
     return kExitRunFailed;

@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ff/tools/run/run_outcome.hpp"
+
 namespace ff::tools {
 namespace {
 
@@ -17,7 +19,7 @@ Json fault_protection(const RunSummary& s) {
     detections.push_back(Json{{"fault", d.fault}, {"source", d.source}, {"frame", d.frame}, {"t_s", d.time},
                               {"latency_ms", d.latency_ms}});
   Json j;
-  j["final_mode"] = s.final_mode;
+  j["final_mode"] = s.final_mode.empty() ? Json(nullptr) : Json(s.final_mode);
   j["telemetry_records"] = s.telemetry_records;
   j["telemetry_gaps"] = s.telemetry_gaps;
   j["fault_events"] = s.fault_events;
@@ -28,6 +30,25 @@ Json fault_protection(const RunSummary& s) {
   j["commands_clamped"] = s.commands_clamped;
   j["drive_requests"] = s.drive_requests;
   j["detections"] = std::move(detections);
+  return j;
+}
+
+// How the run ended (run_outcome.hpp); final_mode null where the writer does not know it (the
+// simulator process of a two-process run, before the firmware's part is merged in).
+Json outcome(const RunSummary& s) {
+  Json j;
+  j["final_mode"] = s.final_mode.empty() ? Json(nullptr) : Json(s.final_mode);
+  j["ended_in_protection"] = ended_in_protection(s);
+  j["faults_injected"] = s.faults_injected;
+  Json first(nullptr);
+  if (!s.detections.empty()) {
+    const RunSummary::Detection& d = s.detections.front();
+    first = Json{{"fault", d.fault}, {"frame", d.frame}, {"t_s", d.time}, {"source", d.source},
+                 {"source_name", source_name(d.source, s.joints)}, {"bus", s.bus}};
+  }
+  j["first_fault"] = std::move(first);
+  j["exit_code"] = outcome_exit_code(s);
+  j["text"] = s.final_mode.empty() ? Json(nullptr) : Json(describe_outcome(s));
   return j;
 }
 
@@ -59,6 +80,7 @@ Json run_summary(const RunSummary& s) {
   j["measurement_missing"] = s.measurement_missing;
   j["write_failures"] = s.write_failures;
   j["fault_protection"] = fault_protection(s);
+  j["outcome"] = outcome(s);
   return j;
 }
 
@@ -80,10 +102,33 @@ bool write(const std::string& content, const std::string& path, std::string& err
   return true;
 }
 
+Json read_json(const std::string& path, std::string& error) {
+  std::ifstream f(path);
+  Json j = f ? Json::parse(f, nullptr, false) : Json(Json::value_t::discarded);
+  if (j.is_discarded() || !j.is_object()) error = path + ": " + (f ? "not a JSON object" : "cannot be read");
+  return j;
+}
+
 }  // namespace
 
+bool merge_fault_summary(const std::string& dir, std::string& error) {
+  Json fault = read_json(dir + "/fault_summary.json", error);
+  if (!error.empty()) return false;
+  Json summary = read_json(dir + "/summary.json", error);
+  if (!error.empty()) return false;
+  Json outcome = fault.contains("outcome") ? fault["outcome"] : Json(nullptr);
+  fault.erase("outcome");
+  summary["fault_protection"] = std::move(fault);
+  summary["outcome"] = std::move(outcome);
+  return write(text(summary), dir + "/summary.json", error);
+}
+
 std::string summary_json(const RunSummary& s) { return text(run_summary(s)); }
-std::string fault_summary_json(const RunSummary& s) { return text(fault_protection(s)); }
+std::string fault_summary_json(const RunSummary& s) {
+  Json j = fault_protection(s);
+  j["outcome"] = outcome(s);
+  return text(j);
+}
 
 bool write_summary_json(const RunSummary& s, const std::string& path, std::string& error) {
   return write(summary_json(s), path, error);

@@ -143,7 +143,7 @@ if [ -n "$probe" ]; then
   say "probe: ${guest_cmd[*]}"
 else
   read -r -a emu <<<"$(emulator_for "$fw")"
-  sim_cmd=("$sim" "$scenario" --mode "$mode" --bus vcan0 --out "$out" --timeout "$stall" --ready-fd 3)
+  sim_cmd=("$sim" "$scenario" --mode "$mode" --bus vcan0 --out "$out" --force --timeout "$stall" --ready-fd 3)
   [ -z "$drive" ] || sim_cmd+=(--drive "$drive")
   if [ "$fw_takes_scenario" = 1 ]; then
     fw_cmd=("${emu[@]}" "$fw" "$scenario" --mode "$mode")

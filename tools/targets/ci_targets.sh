@@ -98,7 +98,7 @@ for target in $targets; do
     freefloat=$(find "$tool_build" -path '*tools/freefloat/freefloat' -type f | head -1)
     make_input=$(find "$tool_build" -name ff-replay-input -type f | head -1)
     for mode in torque velocity; do
-      "$freefloat" run "$scenario" --mode "$mode" --bus virtual --out "$out/run-$mode" >"$out/run-$mode.txt" 2>&1 ||
+      "$freefloat" run "$scenario" --mode "$mode" --bus virtual --out "$out/run-$mode" --force >"$out/run-$mode.txt" 2>&1 ||
         { cat "$out/run-$mode.txt"; fail "host run ($mode)"; continue; }
       "$make_input" --scenario "$scenario" --mode "$mode" --candump "$out/run-$mode/candump.log" \
         --out "$out/replay-$mode.bin" || fail "replay input ($mode)"

@@ -74,7 +74,7 @@ duration=${duration:-$scenario_duration}
 
 # ---- 3. the host reference on the virtual bus ----
 t0=$(date +%s.%N)
-"$freefloat" run "$scenario" --mode "$mode" --bus virtual --out "$out/host-virtual" >"$out/host-virtual.txt" 2>&1 ||
+"$freefloat" run "$scenario" --mode "$mode" --bus virtual --out "$out/host-virtual" --force >"$out/host-virtual.txt" 2>&1 ||
   { cat "$out/host-virtual.txt"; echo "pil.sh: the host virtual-bus run failed" >&2; exit 1; }
 t1=$(date +%s.%N)
 
@@ -104,7 +104,7 @@ for _ in $(seq 1 200); do
   sleep 0.05
 done
 [[ -S $sock ]] || { cat "$out/fw.txt"; echo "pil.sh: qemu did not create $sock" >&2; exit 1; }
-timeout "$wall_limit" "$sim" "$scenario" --mode "$mode" --bus "slcan:$sock" --out "$out" \
+timeout "$wall_limit" "$sim" "$scenario" --mode "$mode" --bus "slcan:$sock" --out "$out" --force \
   --candump "$out/candump.log" >"$out/sim.txt" 2>&1 &
 sim_pid=$!
 fw_status=0 sim_status=0

@@ -22,12 +22,13 @@ struct CanProcessOptions {
   std::string interface_name = "vcan0";
   std::string out_dir;        // simulator: log.csv, skeleton.csv, summary.json (the launcher: also telemetry)
   std::string candump;        // every frame sent and received, candump -L format
+  bool force = false;         // overwrite a run already in out_dir
   bool realtime = false;      // the launcher: freefloat-fw --realtime
   int timeout_s = 20;         // no frame for this long (wall time): stop with an error
   int ready_fd = -1;          // simulator: write "ready\n" here once its socket is open
 };
 
-// Both return the process exit code (0 ok, 1 run failed, 2 bad input) and print errors to stderr.
+// Both return the process exit code (exit_code.hpp) and print errors to stderr.
 // freefloat-fw from a scenario: the controller configured from it (`options.duration_s` 0: the
 // scenario's duration), on SocketCAN (fw_process.hpp).
 int run_firmware_process(const description::Scenario& scenario, description::Mode mode, description::VelocityDrive drive,

@@ -14,6 +14,10 @@
 
 namespace ff::tools {
 
+// False with `error` if `dir` holds any file a run writes (log.csv, summary.json, candump.log, the
+// telemetry): a run never replaces another one unless told to (--force).
+bool check_out_dir(const std::string& dir, std::string& error);
+
 class RunLog {
  public:
   RunLog(const description::Scenario& scenario, const RunOptions& options, description::Mode mode,

@@ -10,6 +10,7 @@ namespace ff::tools {
 
 struct RunSummary {
   std::string scenario, mode, drive, bus;
+  bool faults_injected = false;  // the scenario injects faults (its `faults:` list is not empty)
   int joints = 0;
   double duration = 0.0, path_duration = 0.0;
   double max_position_error = 0.0;         // max eP_norm over the motion (t <= t_f), m

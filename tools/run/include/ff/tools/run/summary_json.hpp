@@ -20,4 +20,8 @@ namespace ff::tools {
 bool write_summary_json(const RunSummary& s, const std::string& path, std::string& error);
 bool write_fault_summary_json(const RunSummary& s, const std::string& path, std::string& error);
 
+// A two-process run: DIR/fault_summary.json (the firmware's) into DIR/summary.json (the
+// simulator's) as its fault_protection and outcome. False with `error` if either cannot be read.
+bool merge_fault_summary(const std::string& dir, std::string& error);
+
 }  // namespace ff::tools
