@@ -9,7 +9,7 @@ namespace ff::tools {
 bool ended_in_protection(const RunSummary& s) { return s.final_mode == "safe_hold" || s.final_mode == "disabled"; }
 
 std::string source_name(int source, int joints) {
-  if (source < 0) return "-";
+  if (source < 0) return "";
   if (source < joints) return "joint " + std::to_string(source + 1);
   return "navigation";
 }
@@ -29,8 +29,9 @@ std::string describe_outcome(const RunSummary& s) {
     const RunSummary::Detection& d = s.detections.front();
     char when[64];
     std::snprintf(when, sizeof when, "%.3f s", d.time);
-    text += "; first fault " + d.fault + " at frame " + std::to_string(d.frame) + " (" + when + "), " +
-            source_name(d.source, s.joints) + ", bus " + s.bus;
+    const std::string source = source_name(d.source, s.joints);
+    text += "; first fault " + d.fault + " at frame " + std::to_string(d.frame) + " (" + when + ")" +
+            (source.empty() ? "" : ", " + source) + ", bus " + s.bus;
   }
   if (s.faults_injected) text += "; the scenario injects faults";
   return text;

@@ -44,7 +44,7 @@ Json outcome(const RunSummary& s) {
   if (!s.detections.empty()) {
     const RunSummary::Detection& d = s.detections.front();
     first = Json{{"fault", d.fault}, {"frame", d.frame}, {"t_s", d.time}, {"source", d.source},
-                 {"source_name", source_name(d.source, s.joints)}, {"bus", s.bus}};
+                 {"source_name", d.source < 0 ? Json(nullptr) : Json(source_name(d.source, s.joints))}, {"bus", s.bus}};
   }
   j["first_fault"] = std::move(first);
   j["exit_code"] = outcome_exit_code(s);

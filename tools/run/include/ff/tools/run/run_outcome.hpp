@@ -11,7 +11,8 @@ namespace ff::tools {
 // The run ended in safe hold or disabled: the fault protection stopped tracking.
 [[nodiscard]] bool ended_in_protection(const RunSummary& s);
 
-// "joint 3" (source 2 of a 3-joint robot), "navigation" (source N), "-" (none).
+// "joint 3" (source 2 of a 3-joint robot), "navigation" (source N), "" (none: the controller's own
+// fault, such as a run of slips).
 [[nodiscard]] std::string source_name(int source, int joints);
 
 // One line: "ended nominal", or e.g. "ended disabled (safe hold at frame 12, disabled at frame
