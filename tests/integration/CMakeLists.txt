@@ -40,21 +40,21 @@ add_test(NAME paper_logs_unchanged
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/ci/paper_logs.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paper-logs)
 set_tests_properties(paper_logs_unchanged PROPERTIES LABELS integration)
 
-# Who may include and link whom (tools/ci/house_check.py): the tree passes, and a fixture tree with
-# one violation of each kind is caught (three violations, exit 1).
-add_test(NAME house_boundaries COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/house_check.py ${PROJECT_SOURCE_DIR})
-add_test(NAME house_boundaries_catch_violations
-  COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/house_check.py ${PROJECT_SOURCE_DIR}/tests/data/house_bad)
-set_tests_properties(house_boundaries_catch_violations PROPERTIES
-  PASS_REGULAR_EXPRESSION "house_check: 2 sources, 3 violations")
-set_tests_properties(house_boundaries house_boundaries_catch_violations PROPERTIES LABELS unit)
+# A check of the source tree (a tools/ci script taking a tree's root): NAME runs it on this tree,
+# NAME_catches_violations on a fixture tree of violations, whose summary line must read EXPECT.
+function(ff_add_tree_check NAME SCRIPT FIXTURE EXPECT)
+  add_test(NAME ${NAME} COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/${SCRIPT} ${PROJECT_SOURCE_DIR})
+  add_test(NAME ${NAME}_catches_violations
+    COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/${SCRIPT} ${PROJECT_SOURCE_DIR}/tests/data/${FIXTURE})
+  set_tests_properties(${NAME}_catches_violations PROPERTIES PASS_REGULAR_EXPRESSION "${EXPECT}")
+  set_tests_properties(${NAME} ${NAME}_catches_violations PROPERTIES LABELS unit)
+endfunction()
 
-# Functions over 60 lines in firmware/, hal/, sim/ and tools/ (tools/ci/function_length.py): each
-# needs its reason in tools/ci/long_functions.txt. The fixture tree has one long function without a
-# reason and one stale reason: both are caught.
-add_test(NAME function_length COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/function_length.py ${PROJECT_SOURCE_DIR})
-add_test(NAME function_length_catches_violations
-  COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/ci/function_length.py ${PROJECT_SOURCE_DIR}/tests/data/function_length_bad)
-set_tests_properties(function_length_catches_violations PROPERTIES
-  PASS_REGULAR_EXPRESSION "1 functions over 60 lines, 1 with a reason, 2 errors")
-set_tests_properties(function_length function_length_catches_violations PROPERTIES LABELS unit)
+# Who may include and link whom (house_check.py): the fixture has one violation of each kind.
+ff_add_tree_check(house_boundaries house_check.py house_bad "house_check: 2 sources, 3 violations")
+
+# Functions over 60 lines in firmware/, hal/, sim/ and tools/ (function_length.py): each needs its
+# reason in tools/ci/long_functions.txt. The fixture has one long function without a reason and one
+# stale reason.
+ff_add_tree_check(function_length function_length.py function_length_bad
+                  "1 functions over 60 lines, 1 with a reason, 2 errors")
