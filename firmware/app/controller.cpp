@@ -36,6 +36,14 @@ Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerC
 
 template <int N>
 Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config,
+                          std::span<hal::CanPort* const> buses, executive::PhaseObserver* observer)
+    : config_(config),
+      model_(params),
+      master_(std::in_place, buses, master_config(config)),
+      executive_(model_, config_.executive, bus_ports(observer), config_.faults) {}
+
+template <int N>
+Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config,
                           const executive::Ports& ports)
     : config_(config),
       model_(params),

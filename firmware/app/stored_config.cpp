@@ -77,6 +77,19 @@ bool fail(const char*& error, const char* what) {
   return false;
 }
 
+template <int N>
+void read_buses(Reader& in, canopen::BusAssignment& b) {
+  b.bus_count = in.u8();
+  for (std::size_t j = 0; j < static_cast<std::size_t>(N); ++j) {
+    b.joint_node[j] = in.u8();
+    b.joint_bus[j] = in.u8();
+  }
+  b.nav_node = in.u8();
+  b.nav_bus = in.u8();
+  b.fd_buses = in.u8();
+}
+
+template <int N>
 void read_master(Reader& in, canopen::MasterConfig& m, std::uint8_t& navigation_node) {
   m.rated_torque_mnm = in.u32();
   navigation_node = in.u8();
@@ -86,6 +99,8 @@ void read_master(Reader& in, canopen::MasterConfig& m, std::uint8_t& navigation_
   m.enable_timeout_ms = in.u32();
   m.heartbeat_consumer_ms = in.u32();
   m.cycle_period_s = in.f64();
+  m.heartbeat_period_ms = in.u16();
+  read_buses<N>(in, m.buses);
 }
 
 void read_executive(Reader& in, executive::ExecutiveConfig& e) {
@@ -139,6 +154,25 @@ void read_model(Reader& in, model::ModelParams<N>& p) {
   read_vector3(in, p.end_effector.translation);
 }
 
+// Node-ids 1..127 and unique (the navigation node also takes id + 1), every node on a bus there is.
+template <int N>
+bool check_buses(const canopen::BusAssignment& b, const char*& error) {
+  if (b.bus_count < 1 || b.bus_count > hal::canopen::kMaxBuses) return fail(error, "master.buses.bus_count: must be in [1, 4]");
+  if (b.fd_buses >> b.bus_count != 0) return fail(error, "master.buses.fd_buses: names a bus beyond bus_count");
+  if (b.nav_node < 1 || b.nav_node >= hal::canopen::kMaxNodeId) return fail(error, "master.buses.nav_node: must be in [1, 126]");
+  if (b.nav_bus >= b.bus_count) return fail(error, "master.buses.nav_bus: must be below bus_count");
+  std::array<bool, hal::canopen::kMaxNodeId + 2> taken{};
+  taken[b.nav_node] = taken[b.nav_node + 1] = true;
+  for (std::size_t j = 0; j < static_cast<std::size_t>(N); ++j) {
+    const std::uint8_t id = b.joint_node[j];
+    if (id < 1 || id > hal::canopen::kMaxNodeId) return fail(error, "master.buses.joint_node: must be in [1, 127]");
+    if (taken[id]) return fail(error, "master.buses.joint_node: a node-id is used twice");
+    taken[id] = true;
+    if (b.joint_bus[j] >= b.bus_count) return fail(error, "master.buses.joint_bus: must be below bus_count");
+  }
+  return true;
+}
+
 bool check_master(const canopen::MasterConfig& m, std::uint8_t navigation_node, const char*& error) {
   if (m.rated_torque_mnm == 0) return fail(error, "master.rated_torque_mnm: must be > 0");
   if (navigation_node > 1) return fail(error, "master.navigation_node: must be 0 or 1");
@@ -146,6 +180,8 @@ bool check_master(const canopen::MasterConfig& m, std::uint8_t navigation_node, 
   if (m.sdo_timeout_ms == 0) return fail(error, "master.sdo_timeout_ms: must be > 0");
   if (m.enable_timeout_ms == 0) return fail(error, "master.enable_timeout_ms: must be > 0");
   if (m.heartbeat_consumer_ms == 0) return fail(error, "master.heartbeat_consumer_ms: must be > 0");
+  if (m.heartbeat_period_ms == 0 || m.heartbeat_period_ms >= m.heartbeat_consumer_ms)
+    return fail(error, "master.heartbeat_period_ms: must be > 0 and below heartbeat_consumer_ms");
   if (!positive(m.cycle_period_s) || m.cycle_period_s > kLargestPeriod)
     return fail(error, "master.cycle_period_s: must be finite, in (0, 1] s");
   return true;
@@ -247,7 +283,7 @@ bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& c
   config.master.mode = velocity ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
   config.executive.mode = velocity ? executive::InputMode::kVelocity : executive::InputMode::kTorque;
   std::uint8_t navigation_node = 0;
-  read_master(in, config.master, navigation_node);
+  read_master<N>(in, config.master, navigation_node);
   read_executive(in, config.executive);
   config.warmup_cycle_limit = in.u32();
   read_faults<N>(in, config.faults);
@@ -257,7 +293,7 @@ bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& c
   if (!in.ok()) return fail(error, "stored configuration: truncated (the input ended inside it)");
   if (std::memcmp(end, kConfigEndMagic, sizeof end) != 0)
     return fail(error, "stored configuration: no end marker where the layout puts it (written for another layout?)");
-  if (!check_master(config.master, navigation_node, error)) return false;
+  if (!check_master(config.master, navigation_node, error) || !check_buses<N>(config.master.buses, error)) return false;
   if (!check_executive(config.executive, config.master, error)) return false;
   if (config.warmup_cycle_limit == 0) return fail(error, "warmup_cycle_limit: must be > 0");
   if (!check_faults<N>(config.faults, error)) return false;

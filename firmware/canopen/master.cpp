@@ -21,6 +21,7 @@ const char* error_text(MasterError e) {
     case MasterError::kWrongDevice: return "has the wrong device type in";
     case MasterError::kEnableTimeout: return "did not reach Operation Enabled; last statusword";
     case MasterError::kSendFailed: return "could not be addressed (send failed) at";
+    case MasterError::kBadLayout: return "is on a bus the master has no port for";
   }
   return "unknown fault";
 }
@@ -32,6 +33,7 @@ void describe(const MasterFault& f, char* out, std::size_t size) {
     case MasterError::kNone:
       (void)std::snprintf(out, size, "no fault");
       return;
+    case MasterError::kBadLayout:
     case MasterError::kBootTimeout:
       (void)std::snprintf(out, size, "node %u (%s) %s", f.node, who, error_text(f.error));
       return;
@@ -51,8 +53,45 @@ void describe(const MasterFault& f, char* out, std::size_t size) {
 
 template <int N>
 CanopenMaster<N>::CanopenMaster(hal::CanPort& port, const MasterConfig& config)
-    : port_(port), config_(config), node_count_(config.navigation_node ? kNodes : N) {
-  build_configuration();
+    : config_(config), node_count_(config.navigation_node ? kNodes : N) {
+  ports_[0] = &port;
+  bus_count_ = 1;
+  if (check_layout(1)) build_configuration();
+}
+
+template <int N>
+CanopenMaster<N>::CanopenMaster(std::span<hal::CanPort* const> ports, const MasterConfig& config)
+    : config_(config), node_count_(config.navigation_node ? kNodes : N) {
+  const std::size_t count = ports.size() < ports_.size() ? ports.size() : ports_.size();
+  for (std::size_t b = 0; b < count; ++b) ports_[b] = ports[b];
+  bus_count_ = static_cast<int>(count);
+  if (check_layout(ports.size())) build_configuration();
+}
+
+// Every node on a bus that has a port, and node-ids that fit the node-id → joint table. A layout
+// that does not fit leaves the master failed with no bus to talk to.
+template <int N>
+bool CanopenMaster<N>::check_layout(std::size_t ports) {
+  const BusAssignment& a = config_.buses;
+  joint_of_node_.fill(-1);
+  std::uint8_t bad = 0;
+  bool ok = ports <= static_cast<std::size_t>(hal::canopen::kMaxBuses) && bus_count_ > 0 && a.bus_count == bus_count_;
+  for (int b = 0; b < bus_count_; ++b) ok = ok && ports_[static_cast<std::size_t>(b)] != nullptr;
+  for (int j = 0; j < N && ok; ++j) {
+    const std::uint8_t id = a.joint_node[static_cast<std::size_t>(j)];
+    ok = a.joint_bus[static_cast<std::size_t>(j)] < bus_count_ && id != 0 && id <= co::kMaxNodeId &&
+         joint_of_node_[id] < 0;
+    if (ok) joint_of_node_[id] = static_cast<std::int8_t>(j);
+    else bad = id;
+  }
+  if (ok && config_.navigation_node && (a.nav_bus >= bus_count_ || a.nav_node == 0 || a.nav_node >= co::kMaxNodeId)) {
+    ok = false;
+    bad = a.nav_node;
+  }
+  if (ok) return true;
+  bus_count_ = 0;
+  fail(MasterError::kBadLayout, bad);
+  return false;
 }
 
 template <int N>
@@ -80,12 +119,13 @@ void CanopenMaster<N>::build_configuration() {
   const bool velocity = config_.mode == hal::CommandMode::kVelocity;
   for (int j = 0; j < N; ++j) {
     NodeState& n = nodes_[static_cast<std::size_t>(j)];
-    n.id = joint_node(j);
+    n.id = config_.buses.joint_node[static_cast<std::size_t>(j)];
+    n.bus = config_.buses.joint_bus[static_cast<std::size_t>(j)];
     add_step(n, co::object::kDeviceType, 0, 0, 0x0192, 0xFFFF);  // a CiA 402 device
     add_step(n, co::object::kModesOfOperation, 0, 1,
              static_cast<std::uint32_t>(velocity ? co::OperationMode::kCsv : co::OperationMode::kCst));
     add_step(n, co::object::kRatedTorque, 0, 4, config_.rated_torque_mnm);
-    add_step(n, co::object::kHeartbeatProducer, 0, 2, co::kHeartbeatPeriodMs);
+    add_step(n, co::object::kHeartbeatProducer, 0, 2, config_.heartbeat_period_ms);
     add_pdo_steps(n, co::object::kTpdoCommunication, co::object::kTpdoMapping, co::tpdo_id(1, n.id), 1, 0, co::kTpdo1Map);
     add_pdo_steps(n, static_cast<std::uint16_t>(co::object::kTpdoCommunication + 1),
                   static_cast<std::uint16_t>(co::object::kTpdoMapping + 1), co::tpdo_id(2, n.id), co::kSyncCounterOverflow,
@@ -100,17 +140,33 @@ void CanopenMaster<N>::build_configuration() {
   }
   if (config_.navigation_node) {
     NodeState& n = nodes_[static_cast<std::size_t>(N)];
-    n.id = co::kNavNode;
+    n.id = config_.buses.nav_node;
+    n.bus = config_.buses.nav_bus;
     add_step(n, co::object::kDeviceType, 0, 0, 0, 0);
-    add_step(n, co::object::kHeartbeatProducer, 0, 2, co::kHeartbeatPeriodMs);
+    add_step(n, co::object::kHeartbeatProducer, 0, 2, config_.heartbeat_period_ms);
   }
 }
 
 template <int N>
-bool CanopenMaster<N>::send(const hal::CanFrame& f) {
-  if (port_.send(f) == hal::Status::kOk) return true;
+bool CanopenMaster<N>::send(const hal::CanFrame& f, int bus) {
+  if (ports_[static_cast<std::size_t>(bus)]->send(f) == hal::Status::kOk) return true;
   ++counters_.send_failures;
+  ++bus_send_failures_[static_cast<std::size_t>(bus)];
   return false;
+}
+
+template <int N>
+bool CanopenMaster<N>::send_all(const hal::CanFrame& f) {
+  bool ok = true;
+  for (int b = 0; b < bus_count_; ++b) ok = send(f, b) && ok;
+  return ok;
+}
+
+template <int N>
+bool CanopenMaster<N>::send_pdo(hal::CanFrame f, int bus) {
+  if ((config_.buses.fd_buses & (1u << static_cast<unsigned>(bus))) != 0)
+    f.flags = hal::CanFrame::kFdFlag | hal::CanFrame::kBrsFlag;
+  return send(f, bus);
 }
 
 template <int N>
@@ -121,10 +177,12 @@ void CanopenMaster<N>::fail(MasterError e, std::uint8_t node, std::uint16_t inde
 }
 
 template <int N>
-void CanopenMaster<N>::issue_sdo(const SdoStep& step, std::uint8_t node, std::uint64_t now_ns) {
+void CanopenMaster<N>::issue_sdo(const SdoStep& step, int node_index, std::uint64_t now_ns) {
+  const NodeState& n = nodes_[static_cast<std::size_t>(node_index)];
+  const std::uint8_t node = n.id;
   const hal::CanFrame f = step.size == 0 ? co::encode_sdo_upload_request(node, step.index, step.sub)
                                          : co::encode_sdo_download(node, step.index, step.sub, step.value, step.size);
-  if (!send(f)) {
+  if (!send(f, n.bus)) {
     fail(MasterError::kSendFailed, node, step.index, step.sub);
     return;
   }
@@ -138,7 +196,8 @@ template <int N>
 void CanopenMaster<N>::poll(std::uint64_t now_ns) {
   hal::CanFrame f;
   // Bounded: a babbling node cannot keep the master in this loop for more than a cycle's worth.
-  for (int i = 0; i < 256 && port_.receive(f); ++i) handle(f, now_ns);
+  for (int b = 0; b < bus_count_; ++b)
+    for (int i = 0; i < 256 && ports_[static_cast<std::size_t>(b)]->receive(f); ++i) handle(f, now_ns);
   if (phase_ != MasterPhase::kOperational && phase_ != MasterPhase::kFailed) run_startup(now_ns);
 }
 
@@ -149,7 +208,7 @@ void CanopenMaster<N>::run_startup(std::uint64_t now_ns) {
     phase_start_ns_ = now_ns;
     // Nodes that booted before the master would not say so again: make every node reboot its
     // communication and send a fresh boot-up message.
-    if (!send(co::encode_nmt(co::NmtCommand::kResetCommunication, 0))) fail(MasterError::kSendFailed, 0);
+    if (!send_all(co::encode_nmt(co::NmtCommand::kResetCommunication, 0))) fail(MasterError::kSendFailed, 0);
     return;
   }
   if (sdo_pending_) {
@@ -198,7 +257,7 @@ bool CanopenMaster<N>::configuration_complete(std::uint64_t now_ns) {
   while (sdo_node_ < node_count_) {
     NodeState& n = nodes_[static_cast<std::size_t>(sdo_node_)];
     if (n.next_step < n.step_count) {
-      issue_sdo(n.steps[static_cast<std::size_t>(n.next_step)], n.id, now_ns);
+      issue_sdo(n.steps[static_cast<std::size_t>(n.next_step)], sdo_node_, now_ns);
       return false;
     }
     ++sdo_node_;
@@ -209,7 +268,7 @@ bool CanopenMaster<N>::configuration_complete(std::uint64_t now_ns) {
 
 template <int N>
 void CanopenMaster<N>::start_nodes(std::uint64_t now_ns) {
-  if (!send(co::encode_nmt(co::NmtCommand::kStart, 0))) {
+  if (!send_all(co::encode_nmt(co::NmtCommand::kStart, 0))) {
     fail(MasterError::kSendFailed, 0);
     return;
   }
@@ -223,7 +282,7 @@ void CanopenMaster<N>::start_nodes(std::uint64_t now_ns) {
   enable_joint_ = 0;
   phase_start_ns_ = now_ns;
   sdo_node_ = 0;
-  issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(0), now_ns);
+  issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, 0, now_ns);
 }
 
 template <int N>
@@ -234,7 +293,7 @@ void CanopenMaster<N>::poll_enable(std::uint64_t now_ns) {
     return;
   }
   // Re-read the statusword until the drive has taken the last transition.
-  issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(enable_joint_), now_ns);
+  issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, enable_joint_, now_ns);
 }
 
 // The CiA 402 walk of joint enable_joint_, one SDO at a time: after each statusword read write the
@@ -250,13 +309,13 @@ void CanopenMaster<N>::enable_next(std::uint64_t now_ns, std::uint32_t statuswor
       phase_ = MasterPhase::kOperational;
       return;
     }
-    issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(enable_joint_), now_ns);
+    issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, enable_joint_, now_ns);
     return;
   }
   const std::uint16_t command = co::next_controlword(j.statusword, j.controlword);
   if (command == co::kNoControlword) return;  // a state the drive leaves by itself: read again next cycle
   j.controlword = command;
-  issue_sdo(SdoStep{co::object::kControlword, 0, 2, command, 0}, joint_node(enable_joint_), now_ns);
+  issue_sdo(SdoStep{co::object::kControlword, 0, 2, command, 0}, enable_joint_, now_ns);
 }
 
 template <int N>
@@ -275,7 +334,7 @@ void CanopenMaster<N>::sdo_done(std::uint32_t value, std::uint64_t now_ns) {
     if (sdo_current_.index == co::object::kStatusword) {
       enable_next(now_ns, value);
     } else {
-      issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, joint_node(enable_joint_), now_ns);
+      issue_sdo(SdoStep{co::object::kStatusword, 0, 0, 0, 0}, enable_joint_, now_ns);
     }
   }
 }
@@ -328,20 +387,20 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
       if (error) last_emcy_code_ = e.error_code;
       for (int i = 0; i < node_count_; ++i)
         if (nodes_[static_cast<std::size_t>(i)].id == node) nodes_[static_cast<std::size_t>(i)].emcy_active = error;
-      const int joint = node - co::kFirstJointNode;
-      if (joint >= 0 && joint < N) joints_[static_cast<std::size_t>(joint)].emcy_fault = error;
+      const int joint = joint_of_node_[node & co::kMaxNodeId];
+      if (joint >= 0) joints_[static_cast<std::size_t>(joint)].emcy_fault = error;
       return;
     }
     case co::Service::kTpdo: {
       if (phase_ != MasterPhase::kOperational) return;
       for (int frame = 0; frame < co::kNavFrames; ++frame) {
-        if (config_.navigation_node && f.can_id() == co::nav_frame_id(frame)) {
+        if (config_.navigation_node && f.can_id() == co::nav_frame_id(frame, config_.buses.nav_node)) {
           handle_nav(frame, f);
           return;
         }
       }
-      const int joint = c.node - co::kFirstJointNode;
-      if (joint >= 0 && joint < N) handle_tpdo(joint, c.pdo, f);
+      const int joint = joint_of_node_[c.node];
+      if (joint >= 0) handle_tpdo(joint, c.pdo, f);
       return;
     }
     default: return;
@@ -451,7 +510,7 @@ void CanopenMaster<N>::begin_cycle(std::uint64_t now_ns) {
     if (sync_counter_ == co::tpdo2_counter(j)) due_ |= 1u << (N + j);
   if (config_.navigation_node && sync_counter_ >= co::kNavFirstCounter && sync_counter_ < co::kNavFirstCounter + co::kNavFrames)
     due_ |= 1u << (2 * N);
-  send(co::encode_sync(sync_counter_));
+  send_all(co::encode_sync(sync_counter_));
   if (reenable_) reenable_step();
 }
 
@@ -480,7 +539,7 @@ bool CanopenMaster<N>::send_controlword(int joint, std::uint16_t cw) {
   f.id = co::rpdo_id(2, joint_node(joint));
   f.len = co::kRpdoControlwordLength;
   co::put_u16(f.data.data(), cw);
-  if (!send(f)) return false;
+  if (!send_pdo(f, nodes_[static_cast<std::size_t>(joint)].bus)) return false;
   joints_[static_cast<std::size_t>(joint)].controlword = cw;
   return true;
 }
@@ -522,18 +581,31 @@ hal::Status CanopenMaster<N>::request(hal::DriveRequest r) {
 
 template <int N>
 void CanopenMaster<N>::link_health(hal::LinkHealth& out) const {
-  const hal::CanCounters& c = port_.counters();
-  out.bus_state = port_.state();
-  out.tx_timeouts = c.tx_timeouts;
+  out.bus_count = static_cast<std::uint8_t>(bus_count_);
+  out.bus_state = hal::BusState::kErrorActive;
+  out.tx_timeouts = 0;
+  out.rx_overflows = 0;
+  out.error_frames = 0;
+  for (int b = 0; b < bus_count_; ++b) {
+    const hal::CanPort& port = *ports_[static_cast<std::size_t>(b)];
+    const hal::CanCounters& c = port.counters();
+    hal::BusLinkHealth& h = out.buses[static_cast<std::size_t>(b)];
+    h = hal::BusLinkHealth{port.state(), c.tx_timeouts, bus_send_failures_[static_cast<std::size_t>(b)], c.rx_overflows, c.error_frames};
+    if (h.state > out.bus_state) out.bus_state = h.state;
+    out.tx_timeouts += h.tx_timeouts;
+    out.rx_overflows += h.rx_overflows;
+    out.error_frames += h.error_frames;
+    out.bus_nodes[static_cast<std::size_t>(b)] = 0;
+  }
   out.send_failures = counters_.send_failures;
-  out.rx_overflows = c.rx_overflows;
-  out.error_frames = c.error_frames;
   out.heartbeat_lost = 0;
   out.emcy_active = 0;
   for (int i = 0; i < node_count_ && i < 32; ++i) {
     const NodeState& n = nodes_[static_cast<std::size_t>(i)];
-    if (n.lost) out.heartbeat_lost |= 1u << static_cast<unsigned>(i);
-    if (n.emcy_active) out.emcy_active |= 1u << static_cast<unsigned>(i);
+    const std::uint32_t bit = 1u << static_cast<unsigned>(i);
+    if (n.lost) out.heartbeat_lost |= bit;
+    if (n.emcy_active) out.emcy_active |= bit;
+    out.bus_nodes[n.bus] |= bit;
   }
   out.last_emcy_code = last_emcy_code_;
   out.emcy_received = counters_.emcy_received;
@@ -542,7 +614,7 @@ void CanopenMaster<N>::link_health(hal::LinkHealth& out) const {
 
 template <int N>
 bool CanopenMaster<N>::stop_nodes() {
-  return send(co::encode_nmt(co::NmtCommand::kStop, 0));
+  return send_all(co::encode_nmt(co::NmtCommand::kStop, 0));
 }
 
 template <int N>
@@ -590,7 +662,7 @@ hal::Status CanopenMaster<N>::write(hal::CommandMode mode, std::span<const doubl
                                                           co::per_mille_unit(config_.rated_torque_mnm), saturated));
     }
     if (saturated) ++counters_.command_saturated;
-    ok = send(f) && ok;
+    ok = send_pdo(f, nodes_[static_cast<std::size_t>(i)].bus) && ok;
   }
   return ok ? hal::Status::kOk : hal::Status::kBusError;
 }

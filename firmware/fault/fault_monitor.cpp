@@ -200,25 +200,38 @@ void FaultMonitor<N>::check_nodes(const hal::LinkHealth& l) {
   }
 }
 
-// bus_error_warning, bus_error_passive, bus_off: the CAN controller's state.
+// bus_error_warning, bus_error_passive, bus_off: each bus's CAN controller state (source: the bus).
 template <int N>
 void FaultMonitor<N>::check_bus_state(const hal::LinkHealth& l) {
-  switch (l.bus_state) {
-    case hal::BusState::kErrorActive: break;
-    case hal::BusState::kErrorWarning: faults_.raise(Fault::kBusErrorWarning, -1, 0.0); break;
-    case hal::BusState::kErrorPassive: faults_.raise(Fault::kBusErrorPassive, -1, 0.0); break;
-    case hal::BusState::kBusOff: faults_.raise(Fault::kBusOff, -1, 0.0); break;
+  for (int b = 0; b < l.bus_count && b < hal::kMaxCanBuses; ++b) {
+    const int source = fault::bus_source(b);
+    switch (l.buses[static_cast<std::size_t>(b)].state) {
+      case hal::BusState::kErrorActive: break;
+      case hal::BusState::kErrorWarning: faults_.raise(Fault::kBusErrorWarning, source, 0.0); break;
+      case hal::BusState::kErrorPassive: faults_.raise(Fault::kBusErrorPassive, source, 0.0); break;
+      case hal::BusState::kBusOff: faults_.raise(Fault::kBusOff, source, 0.0); break;
+    }
   }
 }
 
-// tx_timeout: the controller's TX timeouts or the refused sends grew since the last frame (value:
-// by how many).
+// tx_timeout: a bus's TX timeouts or refused sends grew since the last frame (source: the first
+// such bus; value: by how many, over every bus).
 template <int N>
 void FaultMonitor<N>::check_tx_timeouts(const hal::LinkHealth& l) {
-  if (link_seen_ && (l.tx_timeouts > tx_timeouts_ || l.send_failures > send_failures_))
-    faults_.raise(Fault::kTxTimeout, -1, static_cast<double>((l.tx_timeouts - tx_timeouts_) + (l.send_failures - send_failures_)));
-  tx_timeouts_ = l.tx_timeouts;
-  send_failures_ = l.send_failures;
+  std::uint64_t grown = 0;
+  int first = -1;
+  for (int b = 0; b < l.bus_count && b < hal::kMaxCanBuses; ++b) {
+    const auto u = static_cast<std::size_t>(b);
+    const hal::BusLinkHealth& h = l.buses[u];
+    const std::uint64_t d = (h.tx_timeouts - tx_timeouts_[u]) + (h.send_failures - send_failures_[u]);
+    if (link_seen_ && d > 0) {
+      grown += d;
+      if (first < 0) first = b;
+    }
+    tx_timeouts_[u] = h.tx_timeouts;
+    send_failures_[u] = h.send_failures;
+  }
+  if (first >= 0) faults_.raise(Fault::kTxTimeout, fault::bus_source(first), static_cast<double>(grown));
   link_seen_ = true;
 }
 

@@ -216,6 +216,11 @@ std::uint32_t CanopenSlave::od_write(std::uint16_t /*index*/, std::uint8_t /*sub
   return co::sdo::kAbortNoObject;
 }
 
+void CanopenSlave::send_pdo(hal::CanFrame frame) {
+  if (fd_pdos_) frame.flags = hal::CanFrame::kFdFlag | hal::CanFrame::kBrsFlag;
+  send(frame);
+}
+
 void CanopenSlave::send(const hal::CanFrame& frame) {
   if (port_.send(frame) != hal::Status::kOk) ++counters_.tx_refused;
 }

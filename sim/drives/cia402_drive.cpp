@@ -89,6 +89,7 @@ Cia402Drive::Cia402Drive(hal::CanPort& port, const Cia402DriveConfig& config)
     : CanopenSlave(port, config.node_id, co::kDeviceTypeDrive, config.identity),
       config_(config),
       rated_torque_mnm_(config.rated_torque_mnm) {
+  set_fd_pdos(config.fd_pdos);
   on_reset_communication();
 }
 
@@ -511,7 +512,7 @@ void Cia402Drive::send_tpdo(Tpdo& t) {
   std::memcpy(t.last.data(), f.data.data(), f.len);
   t.sent_once = true;
   f.stamp_ns = now_ns();
-  send(f);
+  send_pdo(f);
   ++mutable_counters().tpdos;
 }
 

@@ -65,7 +65,9 @@ NavFrames encode_nav_frames(const hal::BaseNavState& s, std::uint8_t sample_coun
 }
 
 NavigationSensor::NavigationSensor(hal::CanPort& port, const NavigationSensorConfig& config)
-    : CanopenSlave(port, config.node_id, kDeviceTypeNavigation, config.identity) {}
+    : CanopenSlave(port, config.node_id, kDeviceTypeNavigation, config.identity) {
+  set_fd_pdos(config.fd_pdos);
+}
 
 void NavigationSensor::on_sync(std::uint8_t counter) {
   if (counter == 0) {
@@ -92,7 +94,7 @@ void NavigationSensor::publish(const hal::BaseNavState& state, std::uint64_t now
     next_frame_ = 0;
   }
   if (next_frame_ >= 0 && k == next_frame_) {
-    send(frames_.frame[static_cast<std::size_t>(k)]);
+    send_pdo(frames_.frame[static_cast<std::size_t>(k)]);
     ++frames_sent_;
     next_frame_ = k + 1 < co::kNavFrames ? k + 1 : -1;
   }

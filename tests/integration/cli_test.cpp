@@ -185,7 +185,7 @@ TEST_F(BadInput, ARunThatEndsDisabledWithoutInjectedFaultsSaysSoAndFails) {
   EXPECT_EQ(o.value("exit_code", 0), 3);
   ASSERT_TRUE(o["first_fault"].is_object()) << o.dump();
   EXPECT_EQ(o["first_fault"].value("fault", ""), "tpdo_missing");
-  EXPECT_EQ(o["first_fault"].value("bus", ""), "virtual");
+  EXPECT_EQ(o["first_fault"].value("bus", ""), "can0 (virtual)");
   EXPECT_EQ(o["first_fault"]["source_name"].get<std::string>().rfind("joint ", 0), 0u) << o.dump();
 }
 

@@ -195,7 +195,7 @@ TEST_P(FaultMatrix, DetectedWithinBoundAndSafe) {
     ASSERT_TRUE(oj["first_fault"].is_object());
     EXPECT_EQ(oj["first_fault"].value("fault", ""), s.detections.front().fault);
     EXPECT_EQ(oj["first_fault"].value("frame", -2LL), s.detections.front().frame);
-    EXPECT_EQ(oj["first_fault"].value("bus", ""), "virtual");
+    EXPECT_EQ(oj["first_fault"].value("bus", ""), "can0 (virtual)");
   } else {
     EXPECT_TRUE(oj["first_fault"].is_null());
   }

@@ -249,7 +249,7 @@ void boot_configure_enable_run_disable(hal::CommandMode mode) {
   const auto mode_value = static_cast<std::uint32_t>(csv ? 9 : 10);
   for (int i = 0; i < kJoints; ++i) {
     SCOPED_TRACE("joint " + std::to_string(i));
-    const std::uint8_t n = canopen::CanopenMaster<kJoints>::joint_node(i);
+    const std::uint8_t n = static_cast<std::uint8_t>(co::kFirstJointNode + i);
     const sim::Cia402Drive& d = rig.plant_->drive(i);
     EXPECT_EQ(d.drive_state(), co::DriveState::kOperationEnabled);
     EXPECT_EQ(d.statusword(), 0x0237);
@@ -359,7 +359,7 @@ void boot_configure_enable_run_disable(hal::CommandMode mode) {
   for (std::size_t k = 0; k < sync_bytes.size(); ++k) EXPECT_EQ(sync_bytes[k], static_cast<int>(k % 10 + 1));
   // The RPDO1 bytes of the last cycle: INT32 profile velocity units or INT16 ‰, little endian.
   for (int i = 0; i < kJoints; ++i) {
-    const auto id = co::rpdo_id(1, canopen::CanopenMaster<kJoints>::joint_node(i));
+    const auto id = co::rpdo_id(1, static_cast<std::uint8_t>(co::kFirstJointNode + i));
     const Seen* last = nullptr;
     for (const Seen& s : rig.rec_.frames)
       if (s.frame.can_id() == id) last = &s;
@@ -783,7 +783,7 @@ TEST(CanMaster, ReenableAfterQuickStopGoesThroughSwitchOnDisabled) {
   for (int i = 0; i < kJoints; ++i) {
     EXPECT_EQ(rig.plant_->drive(i).drive_state(), co::DriveState::kOperationEnabled) << "joint " << i;
     EXPECT_EQ(m[static_cast<std::size_t>(i)].health, JointHealth::kOk) << "joint " << i;
-    EXPECT_EQ(steps(rpdo2_controlwords(rig.rec_.frames, canopen::CanopenMaster<kJoints>::joint_node(i))),
+    EXPECT_EQ(steps(rpdo2_controlwords(rig.rec_.frames, static_cast<std::uint8_t>(co::kFirstJointNode + i))),
               (std::vector<std::uint16_t>{co::controlword::kDisableVoltage, co::controlword::kShutdown,
                                           co::controlword::kSwitchOn, co::controlword::kEnableOperation}))
         << "joint " << i;
@@ -807,7 +807,7 @@ TEST(CanMaster, StartUpWalksDrivesInQuickStopActiveToOperationEnabled) {
   for (int i = 0; i < kJoints; ++i) {
     EXPECT_EQ(rig.plant_->drive(i).drive_state(), co::DriveState::kOperationEnabled) << "joint " << i;
     // One SDO write per transition: disable voltage (12), shutdown, switch on, enable operation.
-    EXPECT_EQ(sdo_controlwords(rig.rec_.frames, canopen::CanopenMaster<kJoints>::joint_node(i)),
+    EXPECT_EQ(sdo_controlwords(rig.rec_.frames, static_cast<std::uint8_t>(co::kFirstJointNode + i)),
               (std::vector<std::uint16_t>{co::controlword::kDisableVoltage, co::controlword::kShutdown,
                                           co::controlword::kSwitchOn, co::controlword::kEnableOperation}))
         << "joint " << i;

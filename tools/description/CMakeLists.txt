@@ -9,6 +9,7 @@ add_library(ff_description STATIC
   urdf_loader.cpp
   scenario_loader.cpp
   converters.cpp
+  bus_layout.cpp
 )
 target_include_directories(ff_description PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -16,6 +17,6 @@ target_include_directories(ff_description PUBLIC
 )
 # urdfdom's exported targets carry its include dirs, tinyxml and console_bridge.
 target_link_libraries(ff_description
-  PUBLIC Eigen3::Eigen ff_firmware_params ff_sim_faults
+  PUBLIC Eigen3::Eigen ff_firmware_params ff_sim_faults ff_canopen_protocol
   PRIVATE urdfdom::urdfdom_model yaml-cpp ff_warnings
 )

@@ -14,177 +14,18 @@
 #include <vector>
 
 #include "ff/tools/description/scenario.hpp"
+#include "yaml_reader.hpp"
 
 namespace ff::description {
 namespace {
 
+using detail::fmt;
+using detail::LoadError;
+using detail::Reader;
+
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 constexpr double kNoTorqueLimit = 1e9;
-
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
-// Thrown inside the loader only; load_scenario() turns it into the error message.
-struct ScenarioError {
-  std::string message;
-};
-
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void fail(const std::string& what) const {
-    throw ScenarioError{file_ + ": " + what};
-  }
-
-  static std::string join(const std::string& prefix, const std::string& key) {
-    return prefix.empty() ? key : prefix + "." + key;
-  }
-
-  static std::string line_of(const YAML::Node& n) {
-    const YAML::Mark m = n.Mark();
-    return m.line >= 0 ? " (line " + std::to_string(m.line + 1) + ")" : std::string();
-  }
-
-  // A mapping with only the allowed keys.
-  void expect_map(const YAML::Node& n, const std::string& field,
-                  std::initializer_list<const char*> allowed) const {
-    if (!n.IsMap()) fail("field '" + field + "' must be a mapping" + line_of(n));
-    const std::set<std::string> ok(allowed.begin(), allowed.end());
-    for (const auto& kv : n) {
-      const std::string key = kv.first.as<std::string>();
-      if (ok.count(key) == 0) {
-        std::string list;
-        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail("unknown field '" + join(field, key) + "'" + line_of(kv.first) +
-             " (expected one of: " + list + ")");
-      }
-    }
-  }
-
-  static bool present(const YAML::Node& n) { return n.IsDefined() && !n.IsNull(); }
-
-  // A missing key gives an undefined node (never yaml-cpp's throwing "invalid" node).
-  static YAML::Node child(const YAML::Node& n, const std::string& key) {
-    if (!present(n) || !n.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-    return n[key];
-  }
-
-  YAML::Node need(const YAML::Node& parent, const std::string& prefix,
-                  const std::string& key) const {
-    YAML::Node n = child(parent, key);
-    if (!present(n)) fail("missing field '" + join(prefix, key) + "'");
-    return n;
-  }
-
-  double number(const YAML::Node& n, const std::string& field) const {
-    if (!n.IsScalar()) fail("field '" + field + "' must be a number" + line_of(n));
-    double v = 0.0;
-    try {
-      v = n.as<double>();
-    } catch (const YAML::Exception&) {
-      fail("field '" + field + "' must be a number, got '" + n.Scalar() + "'" + line_of(n));
-    }
-    if (!std::isfinite(v)) fail("field '" + field + "' must be finite" + line_of(n));
-    return v;
-  }
-
-  std::string text(const YAML::Node& n, const std::string& field) const {
-    if (!n.IsScalar()) fail("field '" + field + "' must be a string" + line_of(n));
-    return n.Scalar();
-  }
-
-  std::vector<double> list(const YAML::Node& n, const std::string& field) const {
-    if (!n.IsSequence()) fail("field '" + field + "' must be a list of numbers" + line_of(n));
-    std::vector<double> v;
-    for (std::size_t i = 0; i < n.size(); ++i) {
-      v.push_back(number(n[i], field + "[" + std::to_string(i) + "]"));
-    }
-    return v;
-  }
-
-  template <std::size_t K>
-  std::array<double, K> fixed(const YAML::Node& n, const std::string& field) const {
-    const std::vector<double> v = list(n, field);
-    if (v.size() != K) {
-      fail("field '" + field + "' has " + std::to_string(v.size()) + " values, expected " +
-           std::to_string(K) + line_of(n));
-    }
-    std::array<double, K> a{};
-    for (std::size_t i = 0; i < K; ++i) a[i] = v[i];
-    return a;
-  }
-
-  // A list of K numbers, or one number meaning all K.
-  template <std::size_t K>
-  std::array<double, K> fixed_or_scalar(const YAML::Node& n, const std::string& field) const {
-    if (n.IsScalar()) {
-      std::array<double, K> a{};
-      a.fill(number(n, field));
-      return a;
-    }
-    return fixed<K>(n, field);
-  }
-
-  // One value per joint (a single number is used for every joint).
-  std::vector<double> per_joint(const YAML::Node& n, const std::string& field,
-                                const RobotDescription& robot) const {
-    const std::size_t nj = robot.joints.size();
-    if (n.IsScalar()) return std::vector<double>(nj, number(n, field));
-    std::vector<double> v = list(n, field);
-    if (v.size() != nj) {
-      fail(field + " has " + std::to_string(v.size()) + " values but robot '" + robot.name +
-           "' has " + std::to_string(nj) + " joints" + line_of(n));
-    }
-    return v;
-  }
-
-  // The one of two alternative keys of `n` that is given ("" for neither); both is an error.
-  std::string either(const YAML::Node& n, const std::string& prefix, const std::string& a,
-                     const std::string& b) const {
-    const bool has_a = present(child(n, a));
-    const bool has_b = present(child(n, b));
-    if (has_a && has_b) {
-      fail(prefix + ": give either '" + join(prefix, a) + "' or '" + join(prefix, b) + "', not both");
-    }
-    return has_a ? a : has_b ? b : std::string();
-  }
-
-  // The same, one of the two required.
-  std::string need_either(const YAML::Node& n, const std::string& prefix, const std::string& a,
-                          const std::string& b) const {
-    const std::string key = either(n, prefix, a, b);
-    if (key.empty()) fail("missing field '" + join(prefix, a) + "' (or '" + join(prefix, b) + "')");
-    return key;
-  }
-
-  // `v` scaled to unit length; `zero` is the problem reported for a zero vector.
-  template <std::size_t K>
-  void normalize(std::array<double, K>& v, const std::string& zero) const {
-    double squares = 0.0;
-    for (const double c : v) squares += c * c;
-    const double norm = std::sqrt(squares);
-    if (!(norm > 1e-12)) fail(zero);
-    for (double& c : v) c /= norm;
-  }
-
-  void positive(double v, const std::string& field) const {
-    if (!(v > 0.0)) fail("field '" + field + "' is " + fmt(v) + ", must be > 0");
-  }
-  void non_negative(double v, const std::string& field) const {
-    if (!(v >= 0.0)) fail("field '" + field + "' is " + fmt(v) + ", must be >= 0");
-  }
-
-  const std::string& file() const { return file_; }
-
- private:
-  std::string file_;
-};
 
 // Is a / b a whole number (to a relative 1e-9)? Gives the ratio.
 bool whole_multiple(double a, double b, long& ratio) {
@@ -570,12 +411,31 @@ void parse_drives(const Reader& rd, const YAML::Node& doc, Scenario& s) {
   parse_drive_pi_gains(rd, n, s.robot, d);
 }
 
+// `bus:`, or the default layout; its SYNC period and outer ratio must be the scenario's rates.
+void parse_bus(const Reader& rd, const YAML::Node& doc, const std::filesystem::path& yaml_path, Scenario& s) {
+  const int joints = static_cast<int>(s.robot.joints.size());
+  long ratio = 0;
+  whole_multiple(s.rates.outer_period, s.rates.inner_period, ratio);
+  const YAML::Node n = Reader::child(doc, "bus");
+  if (!Reader::present(n)) {
+    s.bus = default_bus_layout(joints, s.rates.inner_period, static_cast<int>(ratio));
+    return;
+  }
+  detail::load_bus_layout_node(rd, n, joints, yaml_path.parent_path(), s.bus);
+  if (std::abs(s.bus.sync_period_s - s.rates.inner_period) > 1e-12)
+    rd.fail("bus: the layout's sync_period " + fmt(s.bus.sync_period_s) + " s differs from rates.inner_period " +
+            fmt(s.rates.inner_period) + " s");
+  if (s.bus.outer_ratio != ratio)
+    rd.fail("bus: the layout's outer_ratio " + std::to_string(s.bus.outer_ratio) +
+            " differs from rates.outer_period / rates.inner_period = " + std::to_string(ratio));
+}
+
 void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path& yaml_path,
            Scenario& s) {
   if (!doc.IsMap()) rd.fail("is not a scenario: the top level must be a YAML mapping");
   rd.expect_map(doc, "",
                 {"name", "robot", "end_effector", "initial", "path", "gains", "rates", "mode",
-                 "drives", "duration", "faults"});
+                 "drives", "duration", "faults", "bus"});
   s.name = rd.text(rd.need(doc, "", "name"), "name");
   parse_robot(rd, doc, yaml_path, s);
   parse_initial(rd, doc, s);
@@ -591,6 +451,7 @@ void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path&
   s.duration = rd.number(rd.need(doc, "", "duration"), "duration");
   rd.positive(s.duration, "duration");
   parse_faults(rd, doc["faults"], s);
+  parse_bus(rd, doc, yaml_path, s);
 }
 
 }  // namespace
@@ -646,7 +507,7 @@ bool load_scenario(const std::string& path, Scenario& out, std::string& error) {
     parse(rd, doc, std::filesystem::path(path), s);
     out = std::move(s);
     return true;
-  } catch (const ScenarioError& e) {
+  } catch (const LoadError& e) {
     error = e.message;
   } catch (const YAML::Exception& e) {
     error = path + ": " + e.what();

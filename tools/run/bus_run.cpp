@@ -100,21 +100,43 @@ void apply_controller_faults(const std::vector<sim::FaultSpec>& faults, std::uin
   port.set_tx_timeout(tx_timeout);
 }
 
-// One run on the virtual bus, in its phases: build (the bus and its endpoints, the controller
-// application, the plant with its emulators, the outputs), start-up, the cycles (warm-up, then the
-// scenario's frames) and the summary. Each phase that fails leaves its error in the result.
+// One bus of the layout: the virtual bus with its timing, the firmware's endpoint on it, its
+// candump log and its observer.
+struct BusSlot {
+  explicit BusSlot(const hal::sim::VirtualCanBusConfig& config) : bus(config), fw_port(bus.add_endpoint("firmware")) {}
+  hal::sim::VirtualCanBus bus;
+  hal::sim::VirtualCanBus::Endpoint& fw_port;
+  hal::log::CandumpWriter candump;
+  std::optional<BusObserver> observer;
+  std::uint64_t busy_start = 0;
+};
+
+// Classic CAN at the bus's bit rate, or FD with its data-phase rate; worst-case stuffing, as the
+// schedule check assumes.
+hal::sim::VirtualCanBusConfig virtual_bus_config(const description::BusSpec& spec) {
+  hal::sim::VirtualCanBusConfig c;
+  c.timing.nominal_bit_rate = spec.bit_rate;
+  c.timing.data_bit_rate = spec.fd ? spec.data_bit_rate : 0;
+  return c;
+}
+
+// One run on the virtual buses, in its phases: build (the buses and their endpoints, the
+// controller application, the plant with its emulators, the outputs), start-up, the cycles
+// (warm-up, then the scenario's frames) and the summary. Each phase that fails leaves its error in
+// the result.
 template <int N>
 class VirtualBusRun {
  public:
   VirtualBusRun(const description::Scenario& scenario, const RunOptions& options, description::Mode mode,
                 description::VelocityDrive drive, RunResult& result)
-      : scenario_(scenario), options_(options), mode_(mode), drive_(drive), result_(result), bus_(bus_config_),
-        fw_port_(bus_.add_endpoint("firmware")), joint_ports_(joint_endpoints(bus_)),
-        nav_port_(bus_.add_endpoint("navigation")), log_(scenario, options, mode, drive, to_string(Bus::kVirtual)),
+      : scenario_(scenario), options_(options), mode_(mode), drive_(drive), result_(result),
+        log_(scenario, options, mode, drive, to_string(Bus::kVirtual)),
         telemetry_(scenario.rates.inner_period, first_fault_start_s(scenario.faults)),
         t1_ns_(static_cast<std::uint64_t>(std::llround(scenario.rates.inner_period * 1e9))),
         frames_(std::lround(scenario.duration / scenario.rates.inner_period)),
-        compute_ns_(static_cast<std::uint64_t>(options.compute_budget_us * 1e3)) {}
+        compute_ns_(static_cast<std::uint64_t>(options.compute_budget_us * 1e3)) {
+    make_buses();
+  }
 
   bool build(const model::ModelParams<N>& params);
   bool start_up();
@@ -124,15 +146,31 @@ class VirtualBusRun {
  private:
   enum class Next { kContinue, kDone, kFailed };
 
-  static std::vector<hal::CanPort*> joint_endpoints(hal::sim::VirtualCanBus& bus) {
-    std::vector<hal::CanPort*> ports;
-    for (int i = 0; i < N; ++i) ports.push_back(&bus.add_endpoint("joint" + std::to_string(i + 1)));
-    return ports;
-  }
+  // Per bus: the firmware's endpoint, then the joints on it in joint order, then the navigation
+  // node (one bus: firmware, joint1..jointN, navigation).
+  void make_buses();
   bool build_plant();
   bool open_outputs();
   Next cycle(std::uint64_t t);
   Next after_compute(app::CycleOutcome outcome, std::uint64_t t);
+  void advance_all(std::uint64_t t) {
+    for (auto& b : buses_) b->bus.advance_to(t);
+  }
+  void deliver_all() {
+    for (auto& b : buses_) b->bus.deliver_all();
+  }
+  // Runs every bus up to `deadline` (run_bus); returns the latest bus time reached.
+  std::uint64_t run_all(std::uint64_t deadline) {
+    std::uint64_t latest = 0;
+    for (auto& b : buses_) {
+      run_bus(b->bus, deadline);
+      latest = std::max(latest, b->bus.now_ns());
+    }
+    return latest;
+  }
+  void apply_faults(std::uint64_t since_ns) {
+    for (auto& b : buses_) apply_controller_faults(scenario_.faults, since_ns, b->fw_port);
+  }
   bool fail(std::string error) {
     result_.error = std::move(error);
     return false;
@@ -145,16 +183,13 @@ class VirtualBusRun {
   description::Mode mode_;
   description::VelocityDrive drive_;
   RunResult& result_;
-  hal::sim::VirtualCanBusConfig bus_config_;  // classic CAN, 1 Mbit/s, worst-case stuffing
-  hal::sim::VirtualCanBus bus_;
-  hal::sim::VirtualCanBus::Endpoint& fw_port_;
-  std::vector<hal::CanPort*> joint_ports_;
-  hal::CanPort& nav_port_;
+  std::vector<std::unique_ptr<BusSlot>> buses_;
+  std::vector<hal::CanPort*> fw_ports_;     // bus b's firmware endpoint
+  std::vector<hal::CanPort*> joint_ports_;  // joint i's endpoint, on its bus
+  hal::CanPort* nav_port_ = nullptr;
   RunLog log_;
-  hal::log::CandumpWriter candump_;  // opened after RunLog::open has made the directory
   std::unique_ptr<app::Controller<N>> controller_;
   std::optional<sim::BusPlant> plant_;
-  std::optional<BusObserver> observer_;
   std::optional<Progress> progress_;
   FaultTelemetry telemetry_;
   const std::uint64_t t1_ns_;
@@ -163,14 +198,31 @@ class VirtualBusRun {
   std::uint64_t t_ = 0;           // the current cycle's time
   std::uint64_t t_start_ = 0;     // the first cycle after start-up
   std::uint64_t t_frame0_ = 0;    // frame 0 of the run (the faults' time origin)
-  std::uint64_t busy_start_ = 0;  // the bus's busy time when the run's frames began
   long k_ = 0;                    // the run's frame
 };
+
+template <int N>
+void VirtualBusRun<N>::make_buses() {
+  const description::BusLayout& layout = scenario_.bus;
+  joint_ports_.assign(N, nullptr);
+  for (std::size_t b = 0; b < layout.buses.size(); ++b) {
+    buses_.push_back(std::make_unique<BusSlot>(virtual_bus_config(layout.buses[b])));
+    BusSlot& slot = *buses_.back();
+    fw_ports_.push_back(&slot.fw_port);
+    for (int j = 0; j < N; ++j)
+      if (layout.bus_of_joint(j) == static_cast<int>(b))
+        joint_ports_[static_cast<std::size_t>(j)] = &slot.bus.add_endpoint("joint" + std::to_string(j + 1));
+    // Without a navigation node its (silent) emulator still needs a port: bus 0's.
+    const int nav_bus = std::max(0, layout.bus_of_navigation());
+    if (nav_bus == static_cast<int>(b)) nav_port_ = &slot.bus.add_endpoint("navigation");
+  }
+}
 
 // The firmware side, built once before the loop, then the simulator side and the outputs.
 template <int N>
 bool VirtualBusRun<N>::build(const model::ModelParams<N>& params) {
-  controller_ = std::make_unique<app::Controller<N>>(params, controller_config<N>(scenario_, mode_, drive_), fw_port_);
+  const std::span<hal::CanPort* const> ports(fw_ports_.data(), fw_ports_.size());
+  controller_ = std::make_unique<app::Controller<N>>(params, controller_config<N>(scenario_, mode_, drive_), ports);
   if (const executive::ExecutiveStatus st = controller_->init(); st != executive::ExecutiveStatus::kOk)
     return fail(scenario_.source_file + ": the executive refused the configuration: " + executive::to_string(st));
   return build_plant() && open_outputs();
@@ -182,28 +234,39 @@ bool VirtualBusRun<N>::build_plant() {
   config.cycle_s = scenario_.rates.inner_period;
   config.faults = scenario_.faults;
   config.drives = drive_configs(scenario_);  // the emulators' part; the controller faults are applied per cycle
+  config.nav = nav_config(scenario_);
+  config.silent_nav = scenario_.bus.navigation_node() == nullptr;
   config.velocity_drive =
       drive_ == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
   std::unique_ptr<sim::Plant> initial = make_plant(scenario_, mode_, drive_);
   try {
-    plant_.emplace(std::move(*initial), joint_ports_, nav_port_, config);
+    plant_.emplace(std::move(*initial), joint_ports_, *nav_port_, config);
   } catch (const std::invalid_argument& e) {
     return fail(scenario_.source_file + ": " + e.what());
   }
   return true;
 }
 
-// The run log, the candump log, the bus observer, progress and the fault telemetry.
+// The run log, a candump log and an observer per bus (one bus: candump.log on vbus0; several:
+// candump-<bus name>.log on vbus<b>), progress and the fault telemetry.
 template <int N>
 bool VirtualBusRun<N>::open_outputs() {
   if (!log_.open(plant().plant(), result_.error)) return false;
-  if (!options_.out_dir.empty()) {
-    const std::string path = options_.out_dir + "/candump.log";
-    if (!candump_.open(path, "vbus0")) return fail(path + ": " + candump_.error());
-    summary().candump = path;
+  const description::BusLayout& layout = scenario_.bus;
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    BusSlot& slot = *buses_[b];
+    const std::string name = layout.buses[b].name;
+    summary().bus_names.push_back(name);
+    if (!options_.out_dir.empty()) {
+      const std::string path = options_.out_dir + (buses_.size() == 1 ? "/candump.log" : "/candump-" + name + ".log");
+      if (!slot.candump.open(path, "vbus" + std::to_string(b))) return fail(path + ": " + slot.candump.error());
+      if (b == 0) summary().candump = path;
+    }
+    slot.observer.emplace(slot.candump.is_open() ? &slot.candump : nullptr);
+    slot.bus.set_monitor(&*slot.observer);
   }
-  observer_.emplace(candump_.is_open() ? &candump_ : nullptr);
-  bus_.set_monitor(&*observer_);
+  for (int j = 0; j < N; ++j) summary().node_bus.push_back(layout.buses[static_cast<std::size_t>(std::max(0, layout.bus_of_joint(j)))].name);
+  summary().node_bus.push_back(layout.bus_of_navigation() < 0 ? "" : layout.buses[static_cast<std::size_t>(layout.bus_of_navigation())].name);
   progress_.emplace(options_.progress, summary(), scenario_.duration);
   return telemetry_.open(options_.out_dir, result_.error);
 }
@@ -214,12 +277,12 @@ bool VirtualBusRun<N>::start_up() {
   plant().boot(t_);
   int ms = 0;
   for (; ms < kStartupLimitMs; ++ms, t_ += kMs) {
-    bus_.advance_to(t_);
+    advance_all(t_);
     controller_->startup_tick(t_);
-    bus_.deliver_all();
+    deliver_all();
     while (plant().poll(t_)) {
     }
-    bus_.deliver_all();
+    deliver_all();
     if (controller_->operational() || controller_->failed()) break;
   }
   if (!controller_->operational()) {
@@ -237,12 +300,12 @@ bool VirtualBusRun<N>::start_up() {
 // every measurement has arrived once (positions come every 10th SYNC, the navigation sample over
 // five) and the next SYNC counter is 1: frame 0 of the run is an outer-law frame, as in the direct
 // run, and the schedule analysed by `freefloat busload` is the one that runs. Then the cycles: SYNC
-// k → the plant advances over the previous cycle with the targets sent after SYNC k-1, the drives
-// and the nav node answer → the master decodes → the executive computes → RPDOs.
+// k on every bus → the plant advances over the previous cycle with the targets sent after SYNC
+// k-1, the drives and the nav node answer → the master decodes → the executive computes → RPDOs.
 template <int N>
 bool VirtualBusRun<N>::run_cycles() {
   t_start_ = t_;
-  busy_start_ = bus_.busy_ns();
+  for (auto& b : buses_) b->busy_start = b->bus.busy_ns();
   for (long c = 0;; ++c) {
     t_ = t_start_ + static_cast<std::uint64_t>(c) * t1_ns_;
     const Next n = cycle(t_);
@@ -253,11 +316,11 @@ bool VirtualBusRun<N>::run_cycles() {
 
 template <int N>
 typename VirtualBusRun<N>::Next VirtualBusRun<N>::cycle(std::uint64_t t) {
-  bus_.advance_to(t);
+  advance_all(t);
   const bool running = controller_->running();
-  if (running) apply_controller_faults(scenario_.faults, t - t_frame0_, fw_port_);
+  if (running) apply_faults(t - t_frame0_);
   controller_->begin_cycle(t);
-  run_bus(bus_, t + t1_ns_);
+  run_all(t + t1_ns_);
   const std::uint64_t syncs_before = plant().stats().syncs;
   while (plant().poll(t)) {
   }
@@ -267,12 +330,12 @@ typename VirtualBusRun<N>::Next VirtualBusRun<N>::cycle(std::uint64_t t) {
     log_.record(k_, plant().plant(), plant().last_command());
     if (k_ == frames_) return Next::kDone;
   }
-  // The firmware's compute slot starts when the frames due have arrived, at the latest at
-  // kReceiveWindow of the cycle; a frame later than that is late (the master sees it missing).
-  run_bus(bus_, t + t1_ns_ * kReceiveWindowPercent / 100);
-  const std::uint64_t tpdos_in = bus_.now_ns();
+  // The firmware's compute slot starts when the frames due have arrived on every bus, at the
+  // latest at kReceiveWindow of the cycle; a frame later than that is late (the master sees it
+  // missing).
+  const std::uint64_t tpdos_in = run_all(t + t1_ns_ * kReceiveWindowPercent / 100);
   controller_->receive();
-  if (running) bus_.advance_to(std::max(tpdos_in, t) + compute_ns_);  // the firmware's modelled compute time
+  if (running) advance_all(std::max(tpdos_in, t) + compute_ns_);  // the firmware's modelled compute time
   return after_compute(controller_->compute(), t);
 }
 
@@ -282,14 +345,16 @@ typename VirtualBusRun<N>::Next VirtualBusRun<N>::after_compute(app::CycleOutcom
   const executive::Executive<N>& exec = controller_->executive();
   if (outcome == app::CycleOutcome::kStepped) {
     telemetry_.record<N>(exec.last_record(), exec.fault_log(), summary());
-    run_bus(bus_, t + t1_ns_);
+    run_all(t + t1_ns_);
     ++k_;
     progress_->update(static_cast<double>(k_) * scenario_.rates.inner_period);
   } else if (controller_->running()) {
     t_frame0_ = t + t1_ns_;
     plant().start_faults(t_frame0_);
-    observer_->start_cycles();
-    busy_start_ = bus_.busy_ns();
+    for (auto& b : buses_) {
+      b->observer->start_cycles();
+      b->busy_start = b->bus.busy_ns();
+    }
     summary().warmup_cycles = controller_->warmup_cycles();
   } else if (outcome == app::CycleOutcome::kWarmupFailed) {
     char text[200];
@@ -300,22 +365,37 @@ typename VirtualBusRun<N>::Next VirtualBusRun<N>::after_compute(app::CycleOutcom
   return Next::kContinue;
 }
 
-// The counters of the executive, the bus and the master into the summary; the outputs closed.
+// The counters of the executive, the buses and the master into the summary; the outputs closed.
 template <int N>
 void VirtualBusRun<N>::finish() {
   const executive::Executive<N>& exec = controller_->executive();
   RunSummary& s = summary();
   record_executive_counters(exec.counters(), s);
-  s.bus_load = static_cast<double>(bus_.busy_ns() - busy_start_) /
-               static_cast<double>(t_ - t_start_ - s.warmup_cycles * t1_ns_);
-  s.max_last_tpdo_us = observer_->max_tpdo_us;
-  s.max_last_rpdo_us = observer_->max_rpdo_us;
+  const double cycles_ns = static_cast<double>(t_ - t_start_ - s.warmup_cycles * t1_ns_);
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    BusSlot& slot = *buses_[b];
+    const description::BusSpec& spec = scenario_.bus.buses[b];
+    RunSummary::BusStats st;
+    st.name = spec.name;
+    st.fd = spec.fd;
+    st.bit_rate = spec.bit_rate;
+    st.data_bit_rate = spec.data_bit_rate;
+    st.load = static_cast<double>(slot.bus.busy_ns() - slot.busy_start) / cycles_ns;
+    st.max_last_tpdo_us = slot.observer->max_tpdo_us;
+    st.max_last_rpdo_us = slot.observer->max_rpdo_us;
+    st.frames = slot.bus.frames();
+    if (slot.candump.is_open()) st.candump = options_.out_dir + (buses_.size() == 1 ? "/candump.log" : "/candump-" + spec.name + ".log");
+    s.bus_load = std::max(s.bus_load, st.load);
+    s.max_last_tpdo_us = std::max(s.max_last_tpdo_us, st.max_last_tpdo_us);
+    s.max_last_rpdo_us = std::max(s.max_last_rpdo_us, st.max_last_rpdo_us);
+    s.can_frames += st.frames;
+    slot.candump.close();
+    s.buses.push_back(std::move(st));
+  }
   s.compute_budget_us = options_.compute_budget_us;
-  s.can_frames = bus_.frames();
   s.sdo_transfers = controller_->master().counters().sdo_transfers;
   s.tpdo_missing = controller_->master().counters().tpdo_missing;
   s.command_saturated = controller_->master().counters().command_saturated;
-  candump_.close();
   telemetry_.finish(exec.counters(), exec.mode(), s);
   log_.finish(plant().plant(), progress_->elapsed(), result_);
 }

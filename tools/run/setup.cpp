@@ -66,6 +66,14 @@ app::ControllerConfig<N> controller_config(const Scenario& s, Mode mode, Velocit
   c.faults = fault_config<N>(s, mode, drive);
   c.master.mode = mode == Mode::kVelocity ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
   c.master.cycle_period_s = s.rates.inner_period;
+  const description::BusTimeouts& t = s.bus.timeouts;
+  c.master.boot_timeout_ms = t.boot_ms;
+  c.master.sdo_timeout_ms = t.sdo_ms;
+  c.master.enable_timeout_ms = t.enable_ms;
+  c.master.heartbeat_consumer_ms = t.heartbeat_consumer_ms;
+  c.master.heartbeat_period_ms = static_cast<std::uint16_t>(t.heartbeat_ms);
+  c.master.navigation_node = s.bus.navigation_node() != nullptr;
+  c.master.buses = bus_assignment(s.bus, N);
   return c;
 }
 
@@ -78,10 +86,41 @@ FF_FOR_EACH_JOINT_COUNT(FF_INSTANTIATE)
 std::vector<sim::Cia402DriveConfig> drive_configs(const Scenario& s) {
   std::vector<sim::Cia402DriveConfig> out(s.robot.joints.size());
   for (std::size_t i = 0; i < out.size(); ++i) {
-    out[i].node_id = static_cast<std::uint8_t>(hal::canopen::kFirstJointNode + static_cast<int>(i));
+    const int joint = static_cast<int>(i);
+    const description::BusNode* node = s.bus.joint_node(joint);
+    out[i].node_id = node != nullptr ? node->id : static_cast<std::uint8_t>(hal::canopen::kFirstJointNode + joint);
+    const int bus = s.bus.bus_of_joint(joint);
+    out[i].fd_pdos = bus >= 0 && s.bus.buses[static_cast<std::size_t>(bus)].fd;
     out[i].brake_when_disabled = true;
   }
   return out;
+}
+
+sim::NavigationSensorConfig nav_config(const Scenario& s) {
+  sim::NavigationSensorConfig c;
+  const description::BusNode* node = s.bus.navigation_node();
+  if (node == nullptr) return c;
+  c.node_id = node->id;
+  c.fd_pdos = s.bus.buses[static_cast<std::size_t>(s.bus.bus_of_navigation())].fd;
+  return c;
+}
+
+canopen::BusAssignment bus_assignment(const description::BusLayout& layout, int joints) {
+  canopen::BusAssignment a;
+  a.bus_count = static_cast<std::uint8_t>(layout.buses.size());
+  for (int j = 0; j < joints && j < canopen::kMaxJoints; ++j) {
+    const description::BusNode* node = layout.joint_node(j);
+    if (node == nullptr) continue;
+    a.joint_node[static_cast<std::size_t>(j)] = node->id;
+    a.joint_bus[static_cast<std::size_t>(j)] = static_cast<std::uint8_t>(layout.bus_of_joint(j));
+  }
+  if (const description::BusNode* nav = layout.navigation_node(); nav != nullptr) {
+    a.nav_node = nav->id;
+    a.nav_bus = static_cast<std::uint8_t>(layout.bus_of_navigation());
+  }
+  for (std::size_t b = 0; b < layout.buses.size(); ++b)
+    if (layout.buses[b].fd) a.fd_buses = static_cast<std::uint8_t>(a.fd_buses | (1u << b));
+  return a;
 }
 
 sim::PlantConfig plant_config(const Scenario& s, Mode mode, VelocityDrive drive) {

@@ -18,6 +18,10 @@ class ByteWriter {
  public:
   explicit ByteWriter(std::vector<std::uint8_t>& out) : out_(out) {}
   void u8(std::uint8_t v) { out_.push_back(v); }
+  void u16(std::uint16_t v) {
+    u8(static_cast<std::uint8_t>(v & 0xFFu));
+    u8(static_cast<std::uint8_t>(v >> 8));
+  }
   void u32(std::uint32_t v) {
     for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFu));
   }
@@ -76,6 +80,32 @@ app::ControllerConfig<N> controller_config(const description::Scenario& s, descr
   return c;
 }
 
+// The bus assignment: u8 bus_count, per joint {u8 node-id, u8 bus}, u8 nav node-id, nav bus, fd_buses.
+template <int N>
+void encode_buses(const canopen::BusAssignment& b, ByteWriter& w) {
+  w.u8(b.bus_count);
+  for (std::size_t j = 0; j < static_cast<std::size_t>(N); ++j) {
+    w.u8(b.joint_node[j]);
+    w.u8(b.joint_bus[j]);
+  }
+  w.u8(b.nav_node);
+  w.u8(b.nav_bus);
+  w.u8(b.fd_buses);
+}
+
+template <int N>
+void encode_master(const canopen::MasterConfig& m, ByteWriter& w) {
+  w.u32(m.rated_torque_mnm);
+  w.u8(m.navigation_node ? 1 : 0);
+  w.u32(m.boot_timeout_ms);
+  w.u32(m.sdo_timeout_ms);
+  w.u32(m.enable_timeout_ms);
+  w.u32(m.heartbeat_consumer_ms);
+  w.f64(m.cycle_period_s);
+  w.u16(m.heartbeat_period_ms);
+  encode_buses<N>(m.buses, w);
+}
+
 template <int N>
 void encode_stored_config(const app::ControllerConfig<N>& config, const model::ModelParams<N>& p,
                           std::vector<std::uint8_t>& out) {
@@ -84,14 +114,7 @@ void encode_stored_config(const app::ControllerConfig<N>& config, const model::M
   w.u32(app::kConfigVersion);
   w.u32(static_cast<std::uint32_t>(N));
   w.u8(config.executive.mode == executive::InputMode::kVelocity ? 1 : 0);
-  const canopen::MasterConfig& m = config.master;
-  w.u32(m.rated_torque_mnm);
-  w.u8(m.navigation_node ? 1 : 0);
-  w.u32(m.boot_timeout_ms);
-  w.u32(m.sdo_timeout_ms);
-  w.u32(m.enable_timeout_ms);
-  w.u32(m.heartbeat_consumer_ms);
-  w.f64(m.cycle_period_s);
+  encode_master<N>(config.master, w);
   const executive::ExecutiveConfig& e = config.executive;
   w.f64(e.inner_period);
   w.i32(e.minor_frames_per_outer);

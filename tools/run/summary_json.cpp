@@ -44,11 +44,33 @@ Json outcome(const RunSummary& s) {
   if (!s.detections.empty()) {
     const RunSummary::Detection& d = s.detections.front();
     first = Json{{"fault", d.fault}, {"frame", d.frame}, {"t_s", d.time}, {"source", d.source},
-                 {"source_name", d.source < 0 ? Json(nullptr) : Json(source_name(d.source, s.joints))}, {"bus", s.bus}};
+                 {"source_name", d.source < 0 ? Json(nullptr) : Json(source_name(d.source, s.joints))}, {"bus", bus_of_source(s, d.source)}};
   }
   j["first_fault"] = std::move(first);
   j["exit_code"] = outcome_exit_code(s);
   j["text"] = s.final_mode.empty() ? Json(nullptr) : Json(describe_outcome(s));
+  return j;
+}
+
+// CAN runs on the virtual buses: start-up, and per bus its rates, load and cycle timeline.
+Json can_summary(const RunSummary& s) {
+  Json buses = Json::array();
+  for (const RunSummary::BusStats& b : s.buses)
+    buses.push_back(Json{{"name", b.name}, {"fd", b.fd}, {"bit_rate", b.bit_rate}, {"data_bit_rate", b.data_bit_rate},
+                         {"load", b.load}, {"max_last_tpdo_us", b.max_last_tpdo_us}, {"max_last_rpdo_us", b.max_last_rpdo_us},
+                         {"frames", b.frames}, {"candump", b.candump.empty() ? Json(nullptr) : Json(b.candump)}});
+  Json j;
+  j["startup_ms"] = s.startup_ms;
+  j["warmup_cycles"] = s.warmup_cycles;
+  j["max_load"] = s.bus_load;
+  j["max_last_tpdo_us"] = s.max_last_tpdo_us;
+  j["max_last_rpdo_us"] = s.max_last_rpdo_us;
+  j["compute_budget_us"] = s.compute_budget_us;
+  j["frames"] = s.can_frames;
+  j["sdo_transfers"] = s.sdo_transfers;
+  j["tpdo_missing"] = s.tpdo_missing;
+  j["command_saturated"] = s.command_saturated;
+  j["buses"] = std::move(buses);
   return j;
 }
 
@@ -79,6 +101,7 @@ Json run_summary(const RunSummary& s) {
   j["outer_steps"] = s.outer_steps;
   j["measurement_missing"] = s.measurement_missing;
   j["write_failures"] = s.write_failures;
+  if (!s.buses.empty()) j["can"] = can_summary(s);
   j["fault_protection"] = fault_protection(s);
   j["outcome"] = outcome(s);
   return j;

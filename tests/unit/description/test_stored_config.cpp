@@ -102,16 +102,16 @@ void expect_same(const ff::model::ModelParams<N>& a, const ff::model::ModelParam
 // A tripwire: a field added to one of the stored structs must be added to the stored
 // configuration (writer, reader, layout comment, version) and to the comparisons above; then update
 // these sizes (x86-64).
-static_assert(sizeof(ff::canopen::MasterConfig) == 40, "MasterConfig changed: store the new field");
+static_assert(sizeof(ff::canopen::MasterConfig) == 80, "MasterConfig changed: store the new field");
 static_assert(sizeof(ff::executive::ExecutiveConfig) == 280, "ExecutiveConfig changed: store the new field");
 static_assert(sizeof(ff::fault::FaultConfig<3>) == 216, "FaultConfig changed: store the new field");
 static_assert(sizeof(ff::fault::FaultConfig<7>) == 376, "FaultConfig changed: store the new field");
-static_assert(sizeof(ff::app::ControllerConfig<3>) == 544, "ControllerConfig changed: store the new field");
+static_assert(sizeof(ff::app::ControllerConfig<3>) == 584, "ControllerConfig changed: store the new field");
 
 // The layout's size (stored_config.hpp): header, master, executive, warm-up, faults, model, end.
 constexpr std::size_t layout_size(int n) {
   const auto N = static_cast<std::size_t>(n);
-  return 17 + 29 + 268 + 4 + (40 * N + 88) + (200 + 224 * N) + 4;
+  return 17 + (29 + 6 + 2 * N) + 268 + 4 + (40 * N + 88) + (200 + 224 * N) + 4;
 }
 
 // A source over exactly `size` bytes that records every call: a read that would pass the end is
@@ -189,6 +189,16 @@ void round_trip(const std::string& scenario_name, Mode mode, VelocityDrive drive
   EXPECT_EQ(c.master.sdo_timeout_ms, defaults.sdo_timeout_ms);
   EXPECT_EQ(c.master.enable_timeout_ms, defaults.enable_timeout_ms);
   EXPECT_EQ(c.master.heartbeat_consumer_ms, defaults.heartbeat_consumer_ms);
+  EXPECT_EQ(c.master.heartbeat_period_ms, defaults.heartbeat_period_ms);
+  const ff::canopen::BusAssignment expected_buses = ff::tools::bus_assignment(s.bus, N);
+  EXPECT_EQ(c.master.buses.bus_count, expected_buses.bus_count);
+  for (std::size_t j = 0; j < static_cast<std::size_t>(N); ++j) {
+    EXPECT_EQ(c.master.buses.joint_node[j], expected_buses.joint_node[j]) << "joint " << j;
+    EXPECT_EQ(c.master.buses.joint_bus[j], expected_buses.joint_bus[j]) << "joint " << j;
+  }
+  EXPECT_EQ(c.master.buses.nav_node, expected_buses.nav_node);
+  EXPECT_EQ(c.master.buses.nav_bus, expected_buses.nav_bus);
+  EXPECT_EQ(c.master.buses.fd_buses, expected_buses.fd_buses);
   EXPECT_EQ(c.warmup_cycle_limit, ff::app::ControllerConfig<N>{}.warmup_cycle_limit);
 
   // The same through the file helpers' decoder.
@@ -278,12 +288,12 @@ TEST(StoredConfig, WrongMagicOrVersionRefusedByTheHeader) {
   }
   {
     std::vector<std::uint8_t> b = bytes;
-    b[8] = 2;  // version 2
+    b[8] = 1;  // version 1: the layout before the bus assignment was stored
     StrictSource src(b);
     ff::app::Reader in(src);
     ff::app::StoredConfigHeader h;
     EXPECT_FALSE(ff::app::read_config_header(in, h));
-    EXPECT_EQ(h.version, 2u);
+    EXPECT_EQ(h.version, 1u);
   }
   // A replay input is not a stored configuration.
   std::vector<std::uint8_t> replay = {'F', 'F', 'R', 'E', 'P', 'L', 'A', 'Y', 2, 0, 0, 0};

@@ -248,8 +248,8 @@ TEST(FaultMonitor, LinkHealthAndSlips) {
   l.heartbeat_lost = 1u << 3;  // the navigation node
   l.emcy_active = 1u << 1;
   l.last_emcy_code = 0x2310;
-  l.bus_state = hal::BusState::kErrorPassive;
-  l.tx_timeouts = 2;
+  l.buses[0].state = hal::BusState::kErrorPassive;
+  l.buses[0].tx_timeouts = 2;
   MonitorInput in = input_at(kMs, &l);
   in.slip_run = 3;
   m.evaluate(in, healthy(kMs), nav_at(kMs));
@@ -258,14 +258,38 @@ TEST(FaultMonitor, LinkHealthAndSlips) {
   EXPECT_TRUE(m.faults().has(Fault::kEmcy));
   EXPECT_DOUBLE_EQ(m.faults().value[static_cast<std::size_t>(Fault::kEmcy)], 0x2310);
   EXPECT_TRUE(m.faults().has(Fault::kBusErrorPassive));
+  EXPECT_EQ(m.faults().source[static_cast<std::size_t>(Fault::kBusErrorPassive)], fault::bus_source(0));
   EXPECT_TRUE(m.faults().has(Fault::kTxTimeout));
   EXPECT_TRUE(m.faults().has(Fault::kSlipRun));
   // The counters did not grow since: no new TX timeout.
   m.evaluate(input_at(kMs, &l), healthy(kMs), nav_at(kMs));
   EXPECT_FALSE(m.faults().has(Fault::kTxTimeout));
-  l.bus_state = hal::BusState::kBusOff;
+  l.buses[0].state = hal::BusState::kBusOff;
   m.evaluate(input_at(kMs, &l), healthy(kMs), nav_at(kMs));
   EXPECT_TRUE(m.faults().has(Fault::kBusOff));
+}
+
+// With several buses each fault names the bus that raised it.
+TEST(FaultMonitor, BusFaultsNameTheirBus) {
+  FaultMonitor<3> m(FaultConfig<3>{});
+  hal::LinkHealth l;
+  l.bus_count = 3;
+  m.evaluate(input_at(kMs, &l), healthy(kMs), nav_at(kMs));
+  EXPECT_TRUE(m.faults().empty());
+  l.buses[2].state = hal::BusState::kBusOff;
+  l.buses[1].send_failures = 4;
+  l.buses[2].tx_timeouts = 1;
+  m.evaluate(input_at(kMs, &l), healthy(kMs), nav_at(kMs));
+  ASSERT_TRUE(m.faults().has(Fault::kBusOff));
+  EXPECT_EQ(m.faults().source[static_cast<std::size_t>(Fault::kBusOff)], fault::bus_source(2));
+  ASSERT_TRUE(m.faults().has(Fault::kTxTimeout));
+  EXPECT_EQ(m.faults().source[static_cast<std::size_t>(Fault::kTxTimeout)], fault::bus_source(1));
+  EXPECT_DOUBLE_EQ(m.faults().value[static_cast<std::size_t>(Fault::kTxTimeout)], 5.0);
+  // A bus beyond bus_count is not looked at.
+  l.buses[2].state = hal::BusState::kErrorActive;
+  l.buses[3].state = hal::BusState::kBusOff;
+  m.evaluate(input_at(kMs, &l), healthy(kMs), nav_at(kMs));
+  EXPECT_FALSE(m.faults().has(Fault::kBusOff));
 }
 
 TEST(FaultMonitor, CommandsAreClampedNeverWrapped) {

@@ -3,12 +3,26 @@
 // controller's fault-confinement state and error counters, and the node guarding (heartbeat
 // consumer) and EMCY consumer of the CANopen master. The firmware's fault monitor reads it once per
 // frame. A port without a bus (the in-process lockstep port) simply has nothing to report.
+#include <array>
 #include <cstdint>
 
 #include "ff/hal/can_port.hpp"
 
 namespace ff::hal {
 
+// The most CAN buses one link reports on.
+inline constexpr int kMaxCanBuses = 4;
+
+// One bus's controller: its fault-confinement state and counters since start.
+struct BusLinkHealth {
+  BusState state = BusState::kErrorActive;
+  std::uint64_t tx_timeouts = 0;
+  std::uint64_t send_failures = 0;
+  std::uint64_t rx_overflows = 0;
+  std::uint64_t error_frames = 0;
+};
+
+// The fields above `buses` are over every bus: the worst state and the sums of the counters.
 struct LinkHealth {
   BusState bus_state = BusState::kErrorActive;
   std::uint64_t tx_timeouts = 0;     // the controller's count, since start
@@ -20,6 +34,9 @@ struct LinkHealth {
   std::uint16_t last_emcy_code = 0;  // the error code of the last EMCY with an error
   std::uint64_t emcy_received = 0;
   std::uint64_t command_saturated = 0;  // targets that did not fit their integer object
+  std::uint8_t bus_count = 1;
+  std::array<BusLinkHealth, kMaxCanBuses> buses{};  // 0..bus_count-1
+  std::array<std::uint32_t, kMaxCanBuses> bus_nodes{};  // bit i: node i (as in heartbeat_lost) is on bus b
 };
 
 class LinkMonitor {

@@ -23,6 +23,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 
 #include "ff/firmware/canopen/master.hpp"
 #include "ff/firmware/executive/executive.hpp"
@@ -71,6 +72,9 @@ class Controller {
   // sample, drive control and link health; the clock is the cycle clock.
   Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config, hal::CanPort& bus,
              executive::PhaseObserver* observer = nullptr);
+  // On several CAN buses: buses[b] is bus b of config.master.buses.
+  Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config,
+             std::span<hal::CanPort* const> buses, executive::PhaseObserver* observer = nullptr);
   // Without a bus: the ports are given (the in-process lockstep port). The clock is the cycle
   // clock unless `ports.clock` is set.
   Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config, const executive::Ports& ports);

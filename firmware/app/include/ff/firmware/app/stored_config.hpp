@@ -8,10 +8,12 @@
 //
 // All integers little-endian, doubles as their IEEE-754 bits in a little-endian u64
 // (byte_reader.hpp), matrices row by row, N = the number of joints:
-//   header:     magic "FFCONFIG", u32 version (1), u32 joints N, u8 mode (0 torque, 1 velocity)
+//   header:     magic "FFCONFIG", u32 version (2), u32 joints N, u8 mode (0 torque, 1 velocity)
 //   master:     u32 rated_torque_mnm, u8 navigation_node (0 or 1), u32 boot_timeout_ms,
 //               u32 sdo_timeout_ms, u32 enable_timeout_ms, u32 heartbeat_consumer_ms,
-//               f64 cycle_period_s
+//               f64 cycle_period_s, u16 heartbeat_period_ms,
+//               buses: u8 bus_count, per joint {u8 node-id, u8 bus}, u8 nav node-id, u8 nav bus,
+//               u8 fd_buses (bit b: bus b's PDOs on CAN FD)
 //   executive:  f64 inner_period, i32 minor_frames_per_outer,
 //               f64 kp, ko, k_lv[9], k_av[9], alpha_l, alpha_a, beta_l, beta_a,
 //               f64 displacement[3], duration, rotation_axis[3], rotation_angle
@@ -43,7 +45,7 @@ namespace ff::app {
 
 inline constexpr char kConfigMagic[8] = {'F', 'F', 'C', 'O', 'N', 'F', 'I', 'G'};
 inline constexpr char kConfigEndMagic[4] = {'C', 'E', 'N', 'D'};
-inline constexpr std::uint32_t kConfigVersion = 1;
+inline constexpr std::uint32_t kConfigVersion = 2;
 
 struct StoredConfigHeader {
   std::uint32_t version = 0;

@@ -42,6 +42,7 @@ enum class MasterError : std::uint8_t {
   kWrongDevice,      // 0x1000 is not what the node-id should be
   kEnableTimeout,    // a drive did not reach Operation Enabled
   kSendFailed,       // the port refused a frame during start-up
+  kBadLayout,        // the bus assignment does not fit the ports given (a node on a missing bus)
 };
 
 // Enough to say what went wrong, which node and which object.
@@ -55,6 +56,28 @@ struct MasterFault {
 // Writes a one-line description ("node 2 (joint 2) aborted SDO write 0x6060:00 with 0x06090030 ...").
 void describe(const MasterFault& f, char* out, std::size_t size);
 
+// The most joints a master serves: its per-cycle bookkeeping is one 32-bit mask of 2N + 1 frames.
+inline constexpr int kMaxJoints = 15;
+
+// Node i + kFirstJointNode for joint i: the layout of a single bus.
+constexpr std::array<std::uint8_t, kMaxJoints> default_joint_nodes() {
+  std::array<std::uint8_t, kMaxJoints> ids{};
+  for (int j = 0; j < kMaxJoints; ++j) ids[static_cast<std::size_t>(j)] = static_cast<std::uint8_t>(hal::canopen::kFirstJointNode + j);
+  return ids;
+}
+
+// Which bus (an index into the master's ports) carries which node, and which buses carry their
+// PDOs on CAN FD frames. The default is one classic bus with joint i at node i + 1 and the
+// navigation node at kNavNode.
+struct BusAssignment {
+  std::uint8_t bus_count = 1;                         // 1..kMaxBuses ports
+  std::array<std::uint8_t, kMaxJoints> joint_node = default_joint_nodes();
+  std::array<std::uint8_t, kMaxJoints> joint_bus{};   // 0..bus_count-1
+  std::uint8_t nav_node = hal::canopen::kNavNode;     // its frames: TPDO1..4 of nav_node, TPDO1 of nav_node + 1
+  std::uint8_t nav_bus = 0;
+  std::uint8_t fd_buses = 0;                          // bit b: bus b's PDOs are CAN FD frames with BRS
+};
+
 struct MasterConfig {
   hal::CommandMode mode = hal::CommandMode::kVelocity;  // CSV or CST
   std::uint32_t rated_torque_mnm = hal::canopen::kDefaultRatedTorqueMnm;  // 0x6076 of every drive
@@ -63,7 +86,9 @@ struct MasterConfig {
   std::uint32_t sdo_timeout_ms = 50;
   std::uint32_t enable_timeout_ms = 200;
   std::uint32_t heartbeat_consumer_ms = 3 * hal::canopen::kHeartbeatPeriodMs;  // loss after 3 periods
+  std::uint16_t heartbeat_period_ms = hal::canopen::kHeartbeatPeriodMs;          // every node's 0x1017
   double cycle_period_s = 0.001;
+  BusAssignment buses;
 };
 
 struct MasterCounters {
@@ -85,13 +110,17 @@ class CanopenMaster final : public hal::JointIo,
                             public hal::LinkMonitor {
  public:
   static constexpr int kNodes = N + 1;  // the joints, then the navigation node
-  static_assert(2 * N + 1 <= 32, "cycle bookkeeping uses one 32-bit mask");
+  static_assert(N <= kMaxJoints, "cycle bookkeeping uses one 32-bit mask");
 
+  // One bus: every node on `port`.
   CanopenMaster(hal::CanPort& port, const MasterConfig& config);
+  // Several buses: ports[b] is bus b of config.buses. With more than kMaxBuses ports, or a node on
+  // a bus that is not given, the master starts in kFailed with kBadLayout.
+  CanopenMaster(std::span<hal::CanPort* const> ports, const MasterConfig& config);
 
   // Start-up state machine and receive processing; call once per cycle. Never blocks.
   void poll(std::uint64_t now_ns);
-  // Sends this cycle's SYNC (operational only).
+  // Sends this cycle's SYNC on every bus, in bus order, at the same tick (operational only).
   void begin_cycle(std::uint64_t now_ns);
   // Takes every drive out of Operation Enabled (RPDO2 controlword: shutdown, so the drives go to
   // Ready to Switch On with the torque off). SYNC and TPDOs go on; read() then reports the joints as
@@ -111,9 +140,8 @@ class CanopenMaster final : public hal::JointIo,
   [[nodiscard]] const MasterFault& fault() const { return fault_; }
   [[nodiscard]] const MasterCounters& counters() const { return counters_; }
   [[nodiscard]] std::uint8_t sync_counter() const { return sync_counter_; }
-  [[nodiscard]] static constexpr std::uint8_t joint_node(int joint) {
-    return static_cast<std::uint8_t>(hal::canopen::kFirstJointNode + joint);
-  }
+  [[nodiscard]] std::uint8_t joint_node(int joint) const { return nodes_[static_cast<std::size_t>(joint)].id; }
+  [[nodiscard]] int bus_count() const { return bus_count_; }
 
   // hal::JointIo
   [[nodiscard]] std::size_t joint_count() const override { return static_cast<std::size_t>(N); }
@@ -126,7 +154,8 @@ class CanopenMaster final : public hal::JointIo,
   // each drive from its statusword (TPDO1) one transition per cycle, at begin_cycle(), as the
   // start-up walk does (co::next_controlword), until all are in Operation enabled.
   hal::Status request(hal::DriveRequest r) override;
-  // hal::LinkMonitor: the port's controller state and counters, heartbeat losses, active EMCYs.
+  // hal::LinkMonitor: each port's controller state and counters (and the worst state and the sums
+  // over the buses), heartbeat losses, active EMCYs, and which node is on which bus.
   void link_health(hal::LinkHealth& out) const override;
 
  private:
@@ -140,6 +169,7 @@ class CanopenMaster final : public hal::JointIo,
   static constexpr int kMaxSteps = 40;
   struct NodeState {
     std::uint8_t id = 0;
+    std::uint8_t bus = 0;
     bool booted = false;
     std::array<SdoStep, kMaxSteps> steps{};
     int step_count = 0;
@@ -183,8 +213,11 @@ class CanopenMaster final : public hal::JointIo,
   bool configuration_complete(std::uint64_t now_ns);
   void start_nodes(std::uint64_t now_ns);  // NMT start, then the enable walk's first statusword read
   void poll_enable(std::uint64_t now_ns);  // the enable timeout, else the next statusword read
-  bool send(const hal::CanFrame& f);
-  void issue_sdo(const SdoStep& step, std::uint8_t node, std::uint64_t now_ns);
+  bool send(const hal::CanFrame& f, int bus);
+  bool send_all(const hal::CanFrame& f);  // on every bus (NMT broadcasts, SYNC)
+  bool send_pdo(hal::CanFrame f, int bus);  // as CAN FD with BRS on an FD bus
+  bool check_layout(std::size_t ports);
+  void issue_sdo(const SdoStep& step, int node_index, std::uint64_t now_ns);
   void sdo_done(std::uint32_t value, std::uint64_t now_ns);
   void enable_next(std::uint64_t now_ns, std::uint32_t statusword);
   void fail(MasterError e, std::uint8_t node, std::uint16_t index = 0, std::uint8_t sub = 0, std::uint32_t code = 0);
@@ -192,12 +225,15 @@ class CanopenMaster final : public hal::JointIo,
   bool send_controlword(int joint, std::uint16_t cw);
   void reenable_step();
 
-  hal::CanPort& port_;
+  std::array<hal::CanPort*, hal::canopen::kMaxBuses> ports_{};
+  std::array<std::uint64_t, hal::canopen::kMaxBuses> bus_send_failures_{};
+  int bus_count_ = 1;
   MasterConfig config_;
   MasterPhase phase_ = MasterPhase::kBoot;
   MasterFault fault_{};
   MasterCounters counters_{};
   std::array<NodeState, kNodes> nodes_{};
+  std::array<std::int8_t, hal::canopen::kMaxNodeId + 1> joint_of_node_{};  // node-id → joint, -1: none
   std::array<JointState, N> joints_{};
   int node_count_ = 0;
   std::uint64_t phase_start_ns_ = 0;

@@ -96,8 +96,14 @@ inline constexpr std::uint32_t kResettableFaults = [] {
 [[nodiscard]] const char* to_string(Fault f);  // "mode" for Fault::kCount
 [[nodiscard]] const char* to_string(SafetyMode m);
 
-// The faults present in one frame, with the first source (joint 0..N-1, node, or -1) and a value
-// of each, for the log.
+// The source of a fault that a CAN bus raises (its controller state, its TX timeouts): bus b is
+// source kBusSourceBase + b, apart from the nodes (joints 0..N-1, the navigation node N) and -1
+// (no source).
+inline constexpr int kBusSourceBase = 64;
+constexpr int bus_source(int bus) { return kBusSourceBase + bus; }
+
+// The faults present in one frame, with the first source (joint 0..N-1, node, bus, or -1) and a
+// value of each, for the log.
 struct FaultSet {
   std::uint32_t mask = 0;
   std::array<std::int8_t, kFaultCount> source{};

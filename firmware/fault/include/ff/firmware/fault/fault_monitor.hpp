@@ -20,8 +20,8 @@
 //                       within a quarter of the tolerance; so a stuck encoder is caught once the
 //                       joint has moved 3/4 of the tolerance within 100 ms (joint rates > 7.5 mrad/s)
 //   position/velocity/torque_limit   a usable sample beyond its limit: this frame
-//   bus_error_warning/passive, bus_off   LinkHealth::bus_state: this frame
-//   tx_timeout          LinkHealth::tx_timeouts or send_failures grew since the last frame
+//   bus_error_warning/passive, bus_off   LinkHealth::buses[b].state: this frame, source bus b
+//   tx_timeout          a bus's tx_timeouts or send_failures grew since the last frame
 //   slip_run            the runtime reported >= slip_run_limit consecutive slips
 // command_saturated is raised by the executive when it clamps a command (check_command()).
 #include <array>
@@ -122,7 +122,7 @@ class FaultMonitor {
   static constexpr int kReanchorFrames = 100;  // the integral restarts where it agrees, at most this often
   std::uint64_t prev_stamp_ns_ = 0;
   // Link counters at the last frame.
-  std::uint64_t tx_timeouts_ = 0, send_failures_ = 0;
+  std::array<std::uint64_t, hal::kMaxCanBuses> tx_timeouts_{}, send_failures_{};  // per bus
   bool link_seen_ = false;
 };
 

@@ -21,8 +21,15 @@
 #include <limits>
 
 #include "ff/hal/canopen/protocol.hpp"
+#include "ff/hal/link_health.hpp"
 
 namespace ff::hal::canopen {
+
+// ---- Buses ----
+// The master serves at most kMaxBuses CAN buses (one port each, each with its own SYNC).
+inline constexpr int kMaxBuses = kMaxCanBuses;
+// The highest CANopen node-id (CiA 301).
+inline constexpr std::uint8_t kMaxNodeId = 127;
 
 // ---- Node-ids ----
 // Joint i (0-based) is node kFirstJointNode + i. The navigation node uses two node-ids' TPDO
@@ -30,8 +37,8 @@ namespace ff::hal::canopen {
 inline constexpr std::uint8_t kFirstJointNode = 1;
 inline constexpr std::uint8_t kNavNode = 32;
 inline constexpr int kNavFrames = 5;
-constexpr std::uint32_t nav_frame_id(int frame) {
-  return frame < 4 ? tpdo_id(frame + 1, kNavNode) : tpdo_id(1, static_cast<std::uint8_t>(kNavNode + 1));
+constexpr std::uint32_t nav_frame_id(int frame, std::uint8_t nav_node = kNavNode) {
+  return frame < 4 ? tpdo_id(frame + 1, nav_node) : tpdo_id(1, static_cast<std::uint8_t>(nav_node + 1));
 }
 
 // ---- Scaling ----

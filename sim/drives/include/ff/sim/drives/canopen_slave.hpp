@@ -86,6 +86,10 @@ class CanopenSlave {
 
   // Sends, counting refusals; never blocks.
   void send(const hal::CanFrame& frame);
+  // A PDO: sent as a CAN FD frame with bit-rate switch when the node's PDOs are on FD
+  // (set_fd_pdos), else as given. NMT, SDO, heartbeat and EMCY stay classic frames.
+  void send_pdo(hal::CanFrame frame);
+  void set_fd_pdos(bool on) { fd_pdos_ = on; }
   // EMCY 0x80+n [code, error register, manufacturer bytes], in pre-operational and operational.
   void send_emcy(std::uint16_t code, std::uint8_t error_register);
   void set_error_register(std::uint8_t reg) { error_register_ = reg; }
@@ -106,6 +110,7 @@ class CanopenSlave {
   const std::uint32_t device_type_;
   const NodeIdentity identity_;
   bool booted_ = false;
+  bool fd_pdos_ = false;
   hal::canopen::NmtState nmt_ = hal::canopen::NmtState::kBootUp;
   std::uint8_t error_register_ = 0;
   std::uint16_t heartbeat_ms_ = 0;

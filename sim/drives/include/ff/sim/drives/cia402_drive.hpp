@@ -127,6 +127,7 @@ struct Cia402DriveConfig {
   // drive without a holding brake): torque off, the joint free-wheels. Either way nothing moves a
   // joint at rest. The runs of `freefloat run` model drives with brakes (tools/run/setup).
   bool brake_when_disabled = false;
+  bool fd_pdos = false;  // TPDOs on CAN FD frames with bit-rate switch (an FD bus)
 };
 
 class Cia402Drive : public CanopenSlave {

@@ -46,6 +46,7 @@ NavFrames encode_nav_frames(const hal::BaseNavState& state, std::uint8_t sample_
 struct NavigationSensorConfig {
   std::uint8_t node_id = hal::canopen::kNavNode;
   NodeIdentity identity{0x00000F1F, 0x0000A001, 0x00010000, 0};
+  bool fd_pdos = false;  // its frames on CAN FD with bit-rate switch
 };
 
 class NavigationSensor : public CanopenSlave {

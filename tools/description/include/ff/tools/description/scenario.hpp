@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ff/sim/faults/fault_spec.hpp"
+#include "ff/tools/description/bus_layout.hpp"
 #include "ff/tools/description/robot_description.hpp"
 
 namespace ff::description {
@@ -69,6 +70,8 @@ struct Scenario {
   double duration = 0.0;  // simulated time, s, > 0
   // `faults:` (optional), in the file's order; see load_scenario() for the keys.
   std::vector<sim::FaultSpec> faults;
+  // `bus:` (optional): the CAN bus layout; without it default_bus_layout() of the robot's joints.
+  BusLayout bus;
 };
 
 // "torque" / "velocity" and "ideal" / "pi", as in the YAML (e.g. for a --mode option).

@@ -33,7 +33,22 @@ struct RunSummary {
   double max_last_rpdo_us = 0.0;      // latest end of an RPDO, from SYNC start
   double compute_budget_us = 0.0;     // modelled firmware time between the last TPDO and the RPDOs
   unsigned long long can_frames = 0, sdo_transfers = 0, tpdo_missing = 0, command_saturated = 0;
-  std::string candump;                // path of the run's candump -L log, if written
+  std::string candump;                // path of the run's candump -L log, if written (bus 0's)
+  // Per bus of the layout (virtual-bus runs): its bit rates, load and in-cycle timeline. The fields
+  // above are over every bus: the highest load, the latest frame, the sum of the frames.
+  struct BusStats {
+    std::string name;
+    bool fd = false;
+    unsigned long bit_rate = 0, data_bit_rate = 0;
+    double load = 0.0, max_last_tpdo_us = 0.0, max_last_rpdo_us = 0.0;
+    unsigned long long frames = 0;
+    std::string candump;
+  };
+  std::vector<BusStats> buses;
+  // The name of the bus of each fault source (joint 0..N-1, navigation N), and of bus b at
+  // kBusSourceBase + b, as the layout names them; empty: one unnamed bus.
+  std::vector<std::string> node_bus;
+  std::vector<std::string> bus_names;
   // Fault protection, from the executive's telemetry records and fault log.
   std::string final_mode = "nominal";
   unsigned long long telemetry_records = 0;  // one per frame
@@ -44,7 +59,7 @@ struct RunSummary {
   unsigned long long commands_clamped = 0, drive_requests = 0, drive_request_failures = 0;
   struct Detection {
     std::string fault;
-    int source = -1;          // joint 0..N-1, node N (navigation), -1: none
+    int source = -1;          // joint 0..N-1, node N (navigation), 64 + b: bus b, -1: none
     long long frame = -1;     // first frame it was present in
     double time = 0.0;        // s after frame 0
     double latency_ms = -1.0; // from the first injected fault's start, if the scenario has one

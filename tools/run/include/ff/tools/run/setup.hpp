@@ -8,6 +8,7 @@
 #include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/sim/drives/cia402_drive.hpp"
+#include "ff/sim/sensors/navigation_sensor.hpp"
 #include "ff/sim/dynamics/plant.hpp"
 #include "ff/tools/description/scenario.hpp"
 
@@ -36,9 +37,14 @@ sim::PlantConfig plant_config(const description::Scenario& s, description::Mode 
 std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, description::Mode mode,
                                        description::VelocityDrive drive);
 
-// The joint drives of a CAN run: node kFirstJointNode + i, the profile's defaults, and a fail-safe
-// holding brake (engaged whenever the power stage is off), as space-arm joints have.
+// The joint drives of a CAN run: each at its node-id of the scenario's bus layout (its TPDOs on FD
+// frames on an FD bus), the profile's defaults, and a fail-safe holding brake (engaged whenever the
+// power stage is off), as space-arm joints have.
 std::vector<sim::Cia402DriveConfig> drive_configs(const description::Scenario& s);
+// The navigation node of a CAN run, at its node-id of the layout.
+sim::NavigationSensorConfig nav_config(const description::Scenario& s);
+// Which bus carries which node, from the layout (for the master).
+canopen::BusAssignment bus_assignment(const description::BusLayout& layout, int joints);
 // The start of the earliest fault the scenario injects, in seconds after frame 0 (< 0: none): the
 // time origin of the fault telemetry's detection latencies.
 double first_fault_start_s(const std::vector<sim::FaultSpec>& faults);
