@@ -328,6 +328,9 @@ void CanopenMaster<N>::sdo_done(std::uint32_t value, std::uint64_t now_ns) {
       fail(MasterError::kWrongDevice, n.id, step.index, step.sub, value);
       return;
     }
+    // The producer runs from its 0x1017 write on: the consumer time counts from there, not from the
+    // boot-up message (until the write the node sends no heartbeat at all).
+    if (step.index == co::object::kHeartbeatProducer) n.last_heartbeat_ns = now_ns;
     ++n.next_step;
     run_startup(now_ns);
   } else if (phase_ == MasterPhase::kEnable) {
@@ -510,7 +513,8 @@ void CanopenMaster<N>::begin_cycle(std::uint64_t now_ns) {
     if (sync_counter_ == co::tpdo2_counter(j)) due_ |= 1u << (N + j);
   if (config_.navigation_node && sync_counter_ >= co::kNavFirstCounter && sync_counter_ < co::kNavFirstCounter + co::kNavFrames)
     due_ |= 1u << (2 * N);
-  send_all(co::encode_sync(sync_counter_));
+  // The cyclic frames of an FD bus (SYNC and PDOs) are FD frames with BRS.
+  for (int b = 0; b < bus_count_; ++b) send_pdo(co::encode_sync(sync_counter_), b);
   if (reenable_) reenable_step();
 }
 

@@ -6,6 +6,9 @@
 name: arm7_singular
 robot: ../robots/arm7_satellite.urdf
 end_effector: tool
+# Seven joints at 1 kHz need more than one classic 1 Mbit/s bus: three, as sim/buses/arm7_fd.yaml
+# is the one-bus CAN FD alternative (`freefloat run ... --bus-file sim/buses/arm7_fd.yaml`).
+bus: ../buses/arm7_three_classic.yaml
 
 initial:
   base_position: [0, 0, 0]

@@ -1,10 +1,12 @@
 // The freefloat command line.
-//   freefloat run <scenario.yaml> [--mode torque|velocity] [--drive ideal|pi] [--bus B] --out DIR [--force]
+//   freefloat run <scenario.yaml> [--mode torque|velocity] [--drive ideal|pi] [--bus B] [--bus-file F] --out DIR [--force]
+//   freefloat busload [--joints N ...] | --bus-file F --joints N [--mode ...]
 //   freefloat config <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --out FILE
 // Exit codes: 0 success, 1 the run failed, 2 bad input (usage, scenario, robot, an --out directory
 // that holds a run already), 3 the run ended in safe hold or disabled without an injected fault.
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <map>
@@ -21,6 +23,7 @@
 #include "ff/tools/run/exit_code.hpp"
 #include "ff/tools/run/run_outcome.hpp"
 #include "ff/tools/run/runner.hpp"
+#include "ff/tools/run/schedule_check.hpp"
 #include "ff/tools/run/stored_config_writer.hpp"
 
 namespace {
@@ -62,11 +65,47 @@ int run_can_processes(const ff::description::Scenario& scenario, const std::stri
   return code;
 }
 
+// --bus-file: the layout replaces the scenario's; its SYNC period and outer ratio must be the
+// scenario's rates.
+bool replace_layout(ff::description::Scenario& scenario, const std::string& bus_file, std::string& error) {
+  ff::description::BusLayout layout;
+  if (!ff::description::load_bus_layout(bus_file, static_cast<int>(scenario.robot.joints.size()), layout, error)) return false;
+  const double ratio = scenario.rates.outer_period / scenario.rates.inner_period;
+  if (std::abs(layout.sync_period_s - scenario.rates.inner_period) > 1e-12 || std::abs(layout.outer_ratio - ratio) > 1e-9) {
+    error = bus_file + ": sync_period / outer_ratio differ from " + scenario.source_file +
+            "'s rates.inner_period / (outer_period / inner_period)";
+    return false;
+  }
+  scenario.bus = std::move(layout);
+  return true;
+}
+
+// The layout for a bus run: replaced by --bus-file if given, then its schedule checked up front.
+// SocketCAN runs carry the scenario's own layout on one classic bus.
+bool prepare_layout(ff::description::Scenario& scenario, const std::string& bus, const std::string& bus_file,
+                    ff::description::Mode mode, std::string& error) {
+  const bool socketcan = bus != "direct" && bus != "virtual";
+  if (!bus_file.empty() && socketcan) {
+    error = "--bus-file: a SocketCAN run uses the scenario's own bus layout (give it with bus: in the scenario)";
+    return false;
+  }
+  if (!bus_file.empty() && !replace_layout(scenario, bus_file, error)) return false;
+  if (socketcan && (scenario.bus.buses.size() != 1 || scenario.bus.buses.front().fd)) {
+    error = scenario.bus.source + ": a SocketCAN run carries one classic bus; this layout has " +
+            std::to_string(scenario.bus.buses.size()) + (scenario.bus.buses.front().fd ? " CAN FD" : "") +
+            " bus(es): run it with --bus virtual";
+    return false;
+  }
+  return bus == "direct" || ff::tools::check_bus_schedule(scenario, mode, ff::tools::RunOptions{}.compute_budget_us, error);
+}
+
 int run_command(const std::string& scenario_path, const std::string& mode, const std::string& drive,
-                const std::string& bus, const std::string& out_dir, bool force) {
+                const std::string& bus, const std::string& bus_file, const std::string& out_dir, bool force) {
   ff::description::Scenario scenario;
   std::string error;
-  if (!ff::description::load_scenario(scenario_path, scenario, error)) {
+  ff::description::Mode run_mode{};
+  if (!ff::description::load_scenario(scenario_path, scenario, error) ||
+      !prepare_layout(scenario, bus, bus_file, ff::description::parse_mode(mode, run_mode) ? run_mode : scenario.mode, error)) {
     std::fprintf(stderr, "freefloat: error: %s\n", error.c_str());
     return kExitBadInput;
   }
@@ -144,7 +183,7 @@ int config_command(const std::string& scenario_path, const std::string& mode_tex
 }
 
 struct RunArgs {
-  std::string scenario, mode, drive, bus_name = "virtual", out_dir;
+  std::string scenario, mode, drive, bus_name = "virtual", bus_file, out_dir;
   bool force = false;
 };
 
@@ -158,6 +197,8 @@ CLI::App* add_run(CLI::App& app, RunArgs& a) {
                   "direct: the in-process port without a bus (the reference); any other name: a SocketCAN interface "
                   "(vcan0, can0), with the firmware and the simulator as two processes in lockstep")
       ->check([](const std::string& v) { return v.empty() ? std::string("--bus: empty name") : std::string(); });
+  run->add_option("--bus-file", a.bus_file, "a bus layout (sim/buses/*.yaml) replacing the scenario's (virtual bus runs)")
+      ->check(CLI::ExistingFile);
   run->add_option("--out", a.out_dir, "output directory for log.csv, skeleton.csv and summary.json")->required();
   run->add_flag("--force", a.force, "overwrite a run already in the --out directory (else the run is refused)");
   return run;
@@ -180,7 +221,7 @@ CLI::App* add_config(CLI::App& app, ConfigArgs& a) {
 
 struct BusloadArgs {
   ff::tools::ScheduleConfig bus;
-  std::string mode = "velocity", stuffing = "worst";
+  std::string mode = "velocity", stuffing = "worst", bus_file;
   bool no_nav = false;
 };
 
@@ -204,11 +245,36 @@ CLI::App* add_busload(CLI::App& app, BusloadArgs& a) {
   busload->add_option("--compute-us", bus.compute_us, "firmware time between the last TPDO and the first RPDO, us")
       ->check(CLI::NonNegativeNumber);
   busload->add_flag("--no-nav", a.no_nav, "without the navigation node");
+  busload->add_option("--bus-file", a.bus_file, "a bus layout (sim/buses/*.yaml): every bus's schedule (needs --joints)")
+      ->check(CLI::ExistingFile);
   return busload;
+}
+
+// Every bus of a layout: its schedule, and whether it fits (exit 2 if one does not).
+int busload_layout(const BusloadArgs& a) {
+  ff::description::BusLayout layout;
+  std::string error;
+  if (!ff::description::load_bus_layout(a.bus_file, a.bus.joints, layout, error)) {
+    std::fprintf(stderr, "freefloat: error: busload: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  bool all_fit = true;
+  for (std::size_t b = 0; b < layout.buses.size(); ++b) {
+    ff::tools::ScheduleConfig c = ff::tools::schedule_of_bus(layout, b, a.mode == "velocity", a.bus.compute_us);
+    c.timing.stuffing = a.bus.timing.stuffing;
+    const ff::tools::ScheduleReport r = ff::tools::analyse_schedule(c);
+    const bool fits = ff::tools::within_budget(r);
+    all_fit = all_fit && fits;
+    std::printf("%s%s", b == 0 ? "" : "\n", ff::tools::format_schedule(c, r).c_str());
+    std::printf("bus %s: %s\n", c.name.c_str(), fits ? "fits (average <= 80 %, every cycle in time)" : "DOES NOT FIT");
+  }
+  return all_fit ? kExitOk : kExitBadInput;
 }
 
 int busload_command(BusloadArgs& a) {
   ff::tools::ScheduleConfig& bus = a.bus;
+  bus.timing.stuffing = a.stuffing == "exact" ? ff::hal::canopen::StuffingModel::kExact : ff::hal::canopen::StuffingModel::kWorstCase;
+  if (!a.bus_file.empty()) return busload_layout(a);
   bus.velocity_mode = a.mode == "velocity";
   bus.navigation = !a.no_nav;
   bus.timing.stuffing = a.stuffing == "exact" ? ff::hal::canopen::StuffingModel::kExact : ff::hal::canopen::StuffingModel::kWorstCase;
@@ -241,8 +307,8 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitBadInput;
   }
   if (*run)
-    return run_command(run_args.scenario, run_args.mode, run_args.drive, run_args.bus_name, run_args.out_dir,
-                       run_args.force);
+    return run_command(run_args.scenario, run_args.mode, run_args.drive, run_args.bus_name, run_args.bus_file,
+                       run_args.out_dir, run_args.force);
   if (*config) return config_command(config_args.scenario, config_args.mode, config_args.drive, config_args.out);
   if (*busload) return busload_command(busload_args);
   return kExitBadInput;

@@ -29,7 +29,7 @@ find_package(CLI11 REQUIRED)
 
 # The lockstep runs: the in-process direct loop, the virtual bus, and the two-process CAN run
 # (firmware side, simulator side, the launcher), with their shared setup and outputs.
-add_library(ff_runner STATIC runner.cpp run_log.cpp setup.cpp fault_telemetry.cpp summary_json.cpp bus_schedule.cpp
+add_library(ff_runner STATIC runner.cpp run_log.cpp setup.cpp fault_telemetry.cpp summary_json.cpp bus_schedule.cpp schedule_check.cpp
             bus_run.cpp can_process.cpp sim_process.cpp fw_process.cpp stored_config_writer.cpp run_outcome.cpp)
 target_include_directories(ff_runner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Its headers name the controller application's and the emulators' types (setup.hpp, fw_process.hpp,

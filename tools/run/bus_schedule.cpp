@@ -11,11 +11,11 @@ namespace co = hal::canopen;
 
 namespace {
 
-double duration_us(const ScheduleConfig& c, std::uint32_t id, std::uint8_t bytes) {
+double duration_us(const ScheduleConfig& c, std::uint32_t id, std::uint8_t bytes, bool pdo) {
   hal::CanFrame f;
   f.id = id;
   f.len = bytes;
-  if (c.fd) f.flags = hal::CanFrame::kFdFlag | hal::CanFrame::kBrsFlag;
+  if (c.fd && pdo) f.flags = hal::CanFrame::kFdFlag | hal::CanFrame::kBrsFlag;
   // Representative payload for the exact model: alternating bits stuff least, all-zero most;
   // take a mid-range pattern (0x55 would never stuff): bytes of a typical small integer.
   for (std::size_t i = 0; i < bytes; ++i) f.data[i] = static_cast<std::uint8_t>(i % 2 ? 0x00 : 0x0F);
@@ -25,12 +25,16 @@ double duration_us(const ScheduleConfig& c, std::uint32_t id, std::uint8_t bytes
 std::vector<ScheduledFrame> build_frames(const ScheduleConfig& c) {
   std::vector<ScheduledFrame> out;
   auto add = [&](std::string name, std::uint32_t id, std::uint8_t bytes, int every, int cycle, bool master) {
-    out.push_back(ScheduledFrame{std::move(name), id, bytes, every, cycle, master, duration_us(c, id, bytes)});
+    const bool pdo = every != 0;  // the cyclic frames (SYNC, PDOs) are FD frames on an FD bus; heartbeats classic
+    out.push_back(ScheduledFrame{std::move(name), id, bytes, every, cycle, master, duration_us(c, id, bytes, pdo)});
   };
   const int major = c.cycles_per_major;
   for (int k = 0; k < major; ++k) add("SYNC", co::kSyncId, c.sync_bytes, 1, k, true);
-  for (int j = 0; j < c.joints; ++j) {
-    const auto node = static_cast<std::uint8_t>(co::kFirstJointNode + j);
+  const bool listed = !c.joint_indices.empty();
+  const int count = listed ? static_cast<int>(c.joint_indices.size()) : c.joints;
+  for (int i = 0; i < count; ++i) {
+    const int j = listed ? c.joint_indices[static_cast<std::size_t>(i)] : i;
+    const auto node = listed ? c.joint_nodes[static_cast<std::size_t>(i)] : static_cast<std::uint8_t>(co::kFirstJointNode + j);
     const std::string jn = "joint " + std::to_string(j + 1);
     for (int k = 0; k < major; ++k) add(jn + " TPDO1", co::tpdo_id(1, node), c.tpdo1_bytes, 1, k, false);
     // TPDO2 staggered by SYNC counter (profile: kTpdo2FirstCounter + joint), wrapping.
@@ -44,9 +48,9 @@ std::vector<ScheduledFrame> build_frames(const ScheduleConfig& c) {
   }
   if (c.navigation) {
     for (int i = 0; i < co::kNavFrames; ++i)
-      add("nav frame " + std::to_string(i), co::nav_frame_id(i), co::kNavFrameLength[i], major,
+      add("nav frame " + std::to_string(i), co::nav_frame_id(i, c.nav_node), co::kNavFrameLength[i], major,
           (co::kNavFirstCounter - 1 + i) % major, false);
-    add("nav heartbeat", co::heartbeat_id(co::kNavNode), 1, 0, -1, false);
+    add("nav heartbeat", co::heartbeat_id(c.nav_node), 1, 0, -1, false);
   }
   return out;
 }
@@ -104,11 +108,11 @@ void analyse_frames(const ScheduleConfig& c, ScheduleReport& r) {
   r.average_load = total_us / (major * c.cycle_us);
 }
 
+}  // namespace
+
 bool within_budget(const ScheduleReport& r) {
   return r.average_load <= 0.8 && std::all_of(r.cycles.begin(), r.cycles.end(), [](const CycleTimeline& t) { return t.fits; });
 }
-
-}  // namespace
 
 ScheduleReport analyse_schedule(const ScheduleConfig& c) {
   ScheduleReport r;
@@ -118,6 +122,8 @@ ScheduleReport analyse_schedule(const ScheduleConfig& c) {
   for (int n = 1; n <= 32; ++n) {
     ScheduleConfig probe = c;
     probe.joints = n;
+    probe.joint_indices.clear();
+    probe.joint_nodes.clear();
     ScheduleReport pr;
     pr.frames = build_frames(probe);
     analyse_frames(probe, pr);
@@ -127,15 +133,19 @@ ScheduleReport analyse_schedule(const ScheduleConfig& c) {
   return r;
 }
 
+namespace {
+int joints_of(const ScheduleConfig& c) { return c.joint_indices.empty() ? c.joints : static_cast<int>(c.joint_indices.size()); }
+}  // namespace
+
 std::string format_schedule(const ScheduleConfig& c, const ScheduleReport& r) {
   std::string out;
   char line[256];
   std::snprintf(line, sizeof line,
-                "bus: %s CAN at %u bit/s%s, %s stuffing; %d joint%s in %s mode%s; cycle %.0f us, major frame %d cycles\n",
-                c.fd ? "FD" : "classic", c.timing.nominal_bit_rate,
+                "bus%s%s: %s CAN at %u bit/s%s, %s stuffing; %d joint%s in %s mode%s; cycle %.0f us, major frame %d cycles\n",
+                c.name.empty() ? "" : " ", c.name.c_str(), c.fd ? "FD" : "classic", c.timing.nominal_bit_rate,
                 c.fd ? (" (data phase " + std::to_string(c.timing.data_bit_rate) + " bit/s)").c_str() : "",
-                c.timing.stuffing == hal::canopen::StuffingModel::kWorstCase ? "worst-case" : "exact", c.joints,
-                c.joints == 1 ? "" : "s", c.velocity_mode ? "velocity (CSV)" : "torque (CST)",
+                c.timing.stuffing == hal::canopen::StuffingModel::kWorstCase ? "worst-case" : "exact", joints_of(c),
+                joints_of(c) == 1 ? "" : "s", c.velocity_mode ? "velocity (CSV)" : "torque (CST)",
                 c.navigation ? " + navigation node" : "", c.cycle_us, c.cycles_per_major);
   out += line;
   out += "\nframes (period in cycles; 0 = heartbeat, averaged over its period):\n";

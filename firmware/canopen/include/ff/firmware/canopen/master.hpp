@@ -215,7 +215,7 @@ class CanopenMaster final : public hal::JointIo,
   void poll_enable(std::uint64_t now_ns);  // the enable timeout, else the next statusword read
   bool send(const hal::CanFrame& f, int bus);
   bool send_all(const hal::CanFrame& f);  // on every bus (NMT broadcasts, SYNC)
-  bool send_pdo(hal::CanFrame f, int bus);  // as CAN FD with BRS on an FD bus
+  bool send_pdo(hal::CanFrame f, int bus);  // a cyclic frame (PDO, SYNC): CAN FD with BRS on an FD bus
   bool check_layout(std::size_t ports);
   void issue_sdo(const SdoStep& step, int node_index, std::uint64_t now_ns);
   void sdo_done(std::uint32_t value, std::uint64_t now_ns);

@@ -23,8 +23,14 @@ struct ScheduleConfig {
   std::uint8_t sync_bytes = 1;     // SYNC counter
   int heartbeat_period_ms = 100;
   double compute_us = 100.0;       // the firmware's budget between the last TPDO and the first RPDO
-  bool fd = false;                 // CAN FD frames (BRS at the data bit rate)
+  bool fd = false;                 // SYNC and PDOs on CAN FD frames (BRS at the data bit rate); heartbeats classic
   hal::canopen::BusTiming timing;  // bit rates and stuffing model
+  // The bus of a layout: which joints (0-based, their TPDO2 phase follows the joint index) at which
+  // node-ids, and the navigation node's id. Empty joint_indices: joints 0..joints-1 at node i + 1.
+  std::string name;
+  std::vector<int> joint_indices;
+  std::vector<std::uint8_t> joint_nodes;
+  std::uint8_t nav_node = 32;
 };
 
 struct ScheduledFrame {
@@ -57,6 +63,8 @@ struct ScheduleReport {
 };
 
 ScheduleReport analyse_schedule(const ScheduleConfig& config);
+// Average load <= 80 % and every cycle's last RPDO within the cycle.
+bool within_budget(const ScheduleReport& report);
 std::string format_schedule(const ScheduleConfig& config, const ScheduleReport& report);
 
 }  // namespace ff::tools
