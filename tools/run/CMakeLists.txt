@@ -40,8 +40,8 @@ target_link_libraries(ff_runner PUBLIC ff_description ff_canopen_protocol ff_fir
 # The two processes of a SocketCAN run.
 add_executable(freefloat-fw fw_main.cpp)
 target_link_libraries(freefloat-fw PRIVATE ff_runner ff_firmware CLI11::CLI11 ff_warnings)
-add_executable(freefloat-sim sim_main.cpp)
-target_link_libraries(freefloat-sim PRIVATE ff_runner CLI11::CLI11 ff_warnings)
+add_executable(freefloat-sim sim_main.cpp sim_standalone.cpp)
+target_link_libraries(freefloat-sim PRIVATE ff_runner ff_hal_socketcan ff_hal_realtime CLI11::CLI11 ff_warnings)
 set_target_properties(freefloat-fw freefloat-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_ff_run_bin})
 
 # ---- Real time ----

@@ -3,15 +3,22 @@
 // (fw_main.cpp) or the Cortex-M7 image.
 //   freefloat-sim <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --bus IFNAME|slcan:PATH[@BAUD] --out DIR
 //                 [--candump FILE] [--timeout S] [--ready-fd FD]
+//   freefloat-sim --standalone <scenario.yaml> --bus IFNAME [--nodes 1,2,nav] [--duration S] ...
+//                 the emulators on wall time for any CANopen master (sim_standalone.hpp)
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <string_view>
 
 #include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/can_process.hpp"
+#include "ff/tools/run/sim_standalone.hpp"
 
 int main(int argc, char** argv) {
   const char* name = "freefloat-sim";
+  // The standalone mode has options of its own (no --out, no lockstep): its own parser.
+  for (int i = 1; i < argc; ++i)
+    if (std::string_view(argv[i]) == "--standalone") return ff::tools::run_standalone_simulator(argc, argv);
   CLI::App app{"freefloat-sim: the plant with CiA 402 drive and navigation emulators on SocketCAN or an slcan serial line"};
   std::string scenario_path, mode = "torque", drive = "ideal";
   ff::tools::CanProcessOptions o;
@@ -25,6 +32,8 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out_dir, "output directory for log.csv, skeleton.csv, summary.json")->required();
   app.add_option("--ready-fd", o.ready_fd, "file descriptor to write 'ready' to once listening");
   app.add_flag("--force", o.force, "overwrite a run already in the --out directory");
+  bool standalone = false;  // handled above; here for --help
+  app.add_flag("--standalone", standalone, "emulate the nodes on wall time for any CANopen master (freefloat-sim --standalone --help)");
   app.add_option("--candump", o.candump, "write every frame received and sent to FILE (candump -L format, lockstep time)");
   try {
     app.parse(argc, argv);
