@@ -31,3 +31,16 @@ ff_add_test(NAME fault_vcan_tests LABELS vcan WHOLE
 target_compile_definitions(fault_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FF_FREEFLOAT_EXE="$<TARGET_FILE:freefloat>" FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
 add_dependencies(fault_vcan_tests freefloat freefloat-fw freefloat-sim)
+
+# An independent CANopen master (python-can, Debian's python3-can; none of the project's code)
+# against joint 2 of freefloat-sim --standalone on vcan0: NMT, SDO and its aborts, heartbeat on wall
+# time, the CiA 402 power states, TPDO1 per SYNC, the SYNC-loss watchdog (outside_master.py).
+# Debian's interpreter, the one python3-can installs into, before any other python3 on PATH.
+find_program(FF_DEBIAN_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT FF_DEBIAN_PYTHON3)
+  find_program(FF_DEBIAN_PYTHON3 NAMES python3 REQUIRED)
+endif()
+add_test(NAME outside_master_vcan
+  COMMAND ${FF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/outside_master.py --sim $<TARGET_FILE:freefloat-sim>
+          --scenario ${PROJECT_SOURCE_DIR}/sim/scenarios/paper.yaml)
+set_tests_properties(outside_master_vcan PROPERTIES LABELS vcan TIMEOUT 120)
