@@ -58,3 +58,10 @@ ff_add_tree_check(house_boundaries house_check.py house_bad "house_check: 2 sour
 # stale reason.
 ff_add_tree_check(function_length function_length.py function_length_bad
                   "1 functions over 60 lines, 1 with a reason, 2 errors")
+
+# freefloat-sim --standalone's options: exit 2 naming the bad option (no CAN needed).
+ff_add_test(NAME sim_standalone_cli_tests LABELS integration
+  SOURCES sim_standalone_cli_test.cpp)
+target_compile_definitions(sim_standalone_cli_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FF_SIM_EXE="$<TARGET_FILE:freefloat-sim>")
+add_dependencies(sim_standalone_cli_tests freefloat-sim)
