@@ -5,9 +5,11 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <cerrno>
 #include <charconv>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <memory>
 #include <optional>
@@ -209,6 +211,11 @@ int StandaloneSimulator::run() {
     while (socket_.receive(f)) {
       ++frames_;
       for (RoutedPort* p : active_) p->route(f);
+    }
+    if (const int e = socket_.last_errno(); e == ENETDOWN || e == ENODEV || e == ENXIO) {
+      std::fprintf(stderr, "%s: error: --bus %s: %s (after %ld SYNCs)\n", kName, o_.interface_name.c_str(),
+                   std::strerror(e), syncs_);
+      return kExitRunFailed;  // the interface went down or away: nothing more will arrive
     }
     const std::uint64_t now = hal::rt::monotonic_ns();
     while (plant_->poll(now)) ++syncs_;
