@@ -19,3 +19,8 @@ target_link_libraries(ff_description
   PUBLIC Eigen3::Eigen ff_firmware_params ff_sim_faults
   PRIVATE urdfdom::urdfdom_model yaml-cpp ff_warnings
 )
+
+# CiA 306 EDS files and the offline check of a bus layout against them (eds.hpp, bus_check.hpp):
+# host code that uses only hal/canopen's constants and the firmware's start-up conventions.
+target_sources(ff_description PRIVATE eds_loader.cpp)
+target_link_libraries(ff_description PUBLIC ff_canopen_protocol)
