@@ -22,5 +22,5 @@ target_link_libraries(ff_description
 
 # CiA 306 EDS files and the offline check of a bus layout against them (eds.hpp, bus_check.hpp):
 # host code that uses only hal/canopen's constants and the firmware's start-up conventions.
-target_sources(ff_description PRIVATE eds_loader.cpp)
+target_sources(ff_description PRIVATE eds_loader.cpp bus_check.cpp startup_table.cpp)
 target_link_libraries(ff_description PUBLIC ff_canopen_protocol)

@@ -421,8 +421,11 @@ void read_composite(const Section& s, std::uint16_t index, std::uint8_t type,
   const EdsObject& sub0 = out.objects[out.objects.size() - subs.size()];
   const Section& s0 = *subs.at(0);
   if (sub0.data_type != eds_type::kUnsigned8) fail.at(s0, need_key(s0, "DataType", fail), "sub-index 0 must be UNSIGNED8");
+  // Sub-index 0 is the highest sub-index supported, except in a PDO mapping, where it is the
+  // number of entries mapped.
+  const bool mapping = (index >= 0x1600 && index < 0x1800) || (index >= 0x1A00 && index < 0x1C00);
   const unsigned highest = subs.rbegin()->first;
-  if (sub0.default_value && !sub0.default_value->plus_node_id && sub0.default_value->value < highest)
+  if (!mapping && sub0.default_value && !sub0.default_value->plus_node_id && sub0.default_value->value < highest)
     fail.at(s0, *find_key(s0, "defaultvalue"), "is " + std::to_string(sub0.default_value->value) +
                                                    " but the highest sub-index present is " + std::to_string(highest));
 }

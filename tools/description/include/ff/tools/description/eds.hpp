@@ -11,8 +11,9 @@
 //   [XXXX] (XXXX the index in hex): ParameterName, ObjectType (0x7 VAR, the default; 0x8 ARRAY;
 //     0x9 RECORD). A VAR has DataType, AccessType and optionally DefaultValue, PDOMapping (0/1),
 //     LowLimit, HighLimit. An ARRAY or RECORD has SubNumber, the number of its [XXXXsubY]
-//     sections (Y the sub-index in hex), each a VAR; sub-index 0 must exist and its default must
-//     be at least the highest sub-index present.
+//     sections (Y the sub-index in hex), each a VAR; sub-index 0 must exist, be UNSIGNED8, and
+//     (except in a PDO mapping, where it counts the mapped entries) its default must be at least
+//     the highest sub-index present.
 // Numbers are decimal, hexadecimal (0x...) or octal (a leading 0), optionally with a sign;
 // DefaultValue, LowLimit and HighLimit may add the node-id: "$NODEID+0x180" or "0x180+$NODEID".
 // Values must fit the object's data type. Keys and section names are case-insensitive. Lines
