@@ -7,3 +7,10 @@ ff_add_test(NAME can_master_tests LABELS integration
     ${PROJECT_SOURCE_DIR}/tests/unit/sim/test_robots.cpp
   LIBS ff_firmware ff_emulators ff_hal_virtual_can)
 target_include_directories(can_master_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/sim)
+
+# The start-up SDO tables generated for the default layout (sim/buses/generated/) against the
+# master's own start-up on the virtual bus with the emulators: transfer for transfer.
+ff_add_test(NAME startup_table_tests LABELS integration
+  SOURCES startup_table_test.cpp
+  LIBS ff_firmware ff_emulators ff_hal_virtual_can)
+target_include_directories(startup_table_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/buses/generated)

@@ -20,4 +20,5 @@ ff_add_test(NAME eds_tests LABELS unit
   SOURCES eds_loader_test.cpp eds_emulator_test.cpp bus_check_test.cpp
   LIBS ff_description ff_emulators)
 target_include_directories(eds_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/emulators)
-target_compile_definitions(eds_tests PRIVATE FF_EDS_DIR="${PROJECT_SOURCE_DIR}/sim/eds")
+target_compile_definitions(eds_tests PRIVATE FF_EDS_DIR="${PROJECT_SOURCE_DIR}/sim/eds"
+  FF_GENERATED_DIR="${PROJECT_SOURCE_DIR}/sim/buses/generated")

@@ -3,6 +3,7 @@
 // with one change, written to a temporary folder; fixture layouts built by hand).
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -214,6 +215,30 @@ TEST_F(BusCheck, EachJointOnceAndTheEdsFiles) {
   EXPECT_FALSE(fd::check_bus_layout(l, 3, {}, problems));
   EXPECT_PROBLEM(problems, "can0: node 32 (navigation): its EDS does not load: " + (dir_ / "missing.eds").string() +
                                ": cannot open the file");
+}
+
+}  // namespace
+
+namespace {
+
+// The start-up tables checked in under sim/buses/generated/ (the firmware's form of the plan) are
+// what the generator makes of the default layout now. FF_UPDATE_GENERATED=1 rewrites them instead.
+TEST(GeneratedStartupTables, TheCheckedInHeadersAreTheGeneratorsOutput) {
+  struct Table {
+    const char* name;
+    int joints;
+    CommandMode mode;
+  };
+  const bool update = std::getenv("FF_UPDATE_GENERATED") != nullptr;
+  for (const Table& t : {Table{"paper3_velocity", 3, CommandMode::kVelocity}, Table{"paper3_torque", 3, CommandMode::kTorque},
+                         Table{"joints7_velocity", 7, CommandMode::kVelocity}, Table{"joints7_torque", 7, CommandMode::kTorque}}) {
+    const std::string text =
+        fd::startup_table_header(ff::test::paper_bus_layout(t.joints, kEdsDir), t.joints, fd::StartupOptions{t.mode}, t.name);
+    const std::string path = std::string(FF_GENERATED_DIR) + "/startup_" + t.name + ".hpp";
+    if (update) std::ofstream(path) << text;
+    EXPECT_EQ(read(path), text) << path << " is stale: FF_UPDATE_GENERATED=1 " << ::testing::internal::GetArgvs()[0]
+                                << " --gtest_filter=GeneratedStartupTables.*";
+  }
 }
 
 }  // namespace
