@@ -76,4 +76,8 @@ struct BusLayout {
 // node is node 32, the timeouts are BusTimeouts' defaults.
 BusLayout default_bus_layout(int joints, double sync_period_s = 0.001, int outer_ratio = 10);
 
+// Reads a bus file for a robot of `joints` joints. On failure returns false and `error` names the
+// file and the field.
+bool load_bus_layout(const std::string& path, int joints, BusLayout& out, std::string& error);
+
 }  // namespace ff::description
