@@ -1,6 +1,6 @@
 # libFuzzer harnesses for every decoder and parser of hostile input: CAN frames into the
 # CANopen master and into a drive emulator's NMT slave and SDO server, the CANopen codec, the
-# slcan (serial-line CAN) codec, the candump log reader, the scenario YAML and URDF loaders. Each
+# slcan (serial-line CAN) codec, the candump log reader, the scenario YAML, URDF and EDS loaders. Each
 # harness checks properties, not only that it does not crash (see the comment at the top of each
 # file).
 #
@@ -32,6 +32,7 @@ ff_add_fuzzer(fuzz_slcan SOURCES fuzz_slcan.cpp LIBS ff_slcan)
 ff_add_fuzzer(fuzz_scenario_loader SOURCES fuzz_scenario_loader.cpp LIBS ff_description ff_hal)
 target_compile_definitions(fuzz_scenario_loader PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ff_add_fuzzer(fuzz_urdf_loader SOURCES fuzz_urdf_loader.cpp LIBS ff_description ff_hal)
+ff_add_fuzzer(fuzz_eds_loader SOURCES fuzz_eds_loader.cpp LIBS ff_description ff_hal)
 add_test(NAME fuzz_urdf_loader.deep_nesting
   COMMAND ${CMAKE_COMMAND} -DHARNESS=$<TARGET_FILE:fuzz_urdf_loader> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/deep.urdf
           -P ${CMAKE_CURRENT_SOURCE_DIR}/deep_xml.cmake)

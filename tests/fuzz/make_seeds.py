@@ -10,7 +10,8 @@ The log's frames become the binary inputs of the CAN harnesses (the formats are 
 harnesses' readers: tests/fuzz/fuzz_common.hpp read_frame(), and the op codes at the end of each
 harness); its first lines are a seed of the candump reader. The slcan seeds are lines of every kind
 written here (and, for its encoder, a few frames in fuzz_slcan.cpp's binary form). The scenario and
-URDF seeds are copies of sim/scenarios, sim/robots and the description tests' data. Inputs of fixed
+URDF seeds are copies of sim/scenarios, sim/robots and the description tests' data, the EDS seeds
+of sim/eds. Inputs of fixed
 findings (corpus/<harness>/regression-*) are not touched.
 """
 import pathlib
@@ -208,6 +209,8 @@ def main():
     (CORPUS / "fuzz_urdf_loader").mkdir(parents=True, exist_ok=True)
     copy_files("fuzz_urdf_loader", sorted((ROOT / "sim" / "robots").glob("*.urdf")) +
                sorted((ROOT / "tests" / "unit" / "description" / "data").iterdir()))
+    (CORPUS / "fuzz_eds_loader").mkdir(parents=True, exist_ok=True)
+    copy_files("fuzz_eds_loader", sorted((ROOT / "sim" / "eds").glob("*.eds")))
     for h in sorted(CORPUS.iterdir()):
         files = list(h.iterdir())
         print(f"{h.name}: {len(files)} files, {sum(f.stat().st_size for f in files)} bytes")

@@ -7,8 +7,8 @@
 # that finds a crash, a violated property, a leak, a timeout or an out-of-memory, and leaves the
 # input in build/fuzz/artifacts/ (reproduce: build/fuzz/tests/fuzz/<harness> <that file>).
 #
-# Usage: tools/ci/fuzz.sh [HARNESS...]      (default: all seven)
-# Environment: FF_FUZZ_SECONDS  time per harness (default 8: about 60 s in all)
+# Usage: tools/ci/fuzz.sh [HARNESS...]      (default: all eight)
+# Environment: FF_FUZZ_SECONDS  time per harness (default 8: about 70 s in all)
 #              FF_FUZZ_BUILD    build directory (default build/fuzz)
 #              FF_JOBS          build jobs (default: nproc)
 source "$(dirname "$0")/common.sh"
@@ -17,15 +17,17 @@ FF_PACKAGES+=(clang-14 libclang-rt-14-dev llvm-14)
 build=${FF_FUZZ_BUILD:-$FF_ROOT/build/fuzz}
 seconds=${FF_FUZZ_SECONDS:-8}
 jobs=${FF_JOBS:-$(nproc)}
-all=(fuzz_canopen_codec fuzz_canopen_master fuzz_drive_slave fuzz_candump fuzz_slcan fuzz_scenario_loader fuzz_urdf_loader)
+all=(fuzz_canopen_codec fuzz_canopen_master fuzz_drive_slave fuzz_candump fuzz_slcan fuzz_scenario_loader fuzz_urdf_loader fuzz_eds_loader)
 harnesses=("$@")
 [ ${#harnesses[@]} -gt 0 ] || harnesses=("${all[@]}")
 
-# Largest input per harness: a few hundred frames; a scenario or a robot a few times the seeds.
+# Largest input per harness: a few hundred frames; a scenario, a robot or an EDS a few times the
+# seeds.
 max_len() {
   case $1 in
     fuzz_scenario_loader) echo 8192 ;;
     fuzz_urdf_loader) echo 16384 ;;
+    fuzz_eds_loader) echo 32768 ;;
     *) echo 4096 ;;
   esac
 }

@@ -20,7 +20,7 @@
 // starting with ';' are comments. CompactSubObj and the other compact forms are not supported.
 //
 // Errors name the file, the section and the key, and the line:
-//   "cia402_drive.eds: [6060] DataType: unknown data type 0x0099 (line 57)"
+//   "cia402_drive.eds: [6060] DataType: unknown data type 0x0099 (line 679)"
 // Malformed lines, duplicate sections or keys, a sub-object that SubNumber counts but that has no
 // section, bad numbers, values out of the data type's range: each is an error; the first one found
 // is reported.
