@@ -32,7 +32,7 @@ void check(const d::Eds& eds) {
   FF_PROPERTY(eds.has_index(0x1018), "0x1018 missing");
   for (std::size_t i = 0; i < eds.objects.size(); ++i) {
     const d::EdsObject& o = eds.objects[i];
-    const std::string what = "0x" + std::to_string(o.index) + ":" + std::to_string(o.sub);
+    const std::string what = ff::fuzz::hex(o.index) + ":" + std::to_string(o.sub);
     if (i > 0) {
       const d::EdsObject& p = eds.objects[i - 1];
       FF_PROPERTY(p.index < o.index || (p.index == o.index && p.sub < o.sub), "not sorted or not unique at " + what);
