@@ -81,7 +81,9 @@ CanFrame encode_sync(std::uint8_t counter) {
   return f;
 }
 bool decode_sync(const CanFrame& f, std::uint8_t& counter) {
-  if (!standard(f) || f.can_id() != kSyncId || f.len > 1) return false;
+  // On an FD bus the SYNC is an FD frame like the PDOs it clocks: classic or FD, it is the same SYNC.
+  const bool flags_ok = (f.id & (CanFrame::kExtendedFlag | CanFrame::kRemoteFlag | CanFrame::kErrorFlag)) == 0;
+  if (!flags_ok || f.can_id() != kSyncId || f.len > 1) return false;
   counter = f.len == 1 ? f.data[0] : 0;
   return true;
 }

@@ -49,8 +49,9 @@ bool CanopenSlave::process_rx(std::uint64_t now_ns) {
   now_ns_ = now_ns;
   while (port_.receive(f)) {
     ++counters_.frames_received;
+    // FD frames only on an FD bus (a node whose PDOs are FD); a classic node ignores them.
     if ((f.id & (hal::CanFrame::kExtendedFlag | hal::CanFrame::kRemoteFlag | hal::CanFrame::kErrorFlag)) != 0 ||
-        f.is_fd()) {
+        (f.is_fd() && !fd_pdos_)) {
       ++counters_.frames_ignored;
       continue;
     }

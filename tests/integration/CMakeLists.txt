@@ -65,3 +65,10 @@ ff_add_test(NAME sim_standalone_cli_tests LABELS integration
 target_compile_definitions(sim_standalone_cli_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FF_SIM_EXE="$<TARGET_FILE:freefloat-sim>")
 add_dependencies(sim_standalone_cli_tests freefloat-sim)
+
+# The 7-joint arm over CAN at 1 kHz (tools/arm7_buses.sh): arm7_reach and arm7_wide in both inputs
+# on three classic buses and on one CAN FD bus; fails if a run does not end nominal, a bus's load
+# is above 80 % or a cycle's last RPDO is late (tools/plot/bus_runs_table.py).
+add_test(NAME arm7_buses
+  COMMAND env FF_BUILD=${PROJECT_BINARY_DIR} FF_OUT=${CMAKE_CURRENT_BINARY_DIR}/arm7 bash ${PROJECT_SOURCE_DIR}/tools/arm7_buses.sh)
+set_tests_properties(arm7_buses PROPERTIES LABELS integration)

@@ -26,6 +26,12 @@ std::string read_file(const fs::path& p) {
 
 void write_file(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
+std::string replaced_all(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  return text;
+}
+
 std::string replaced(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
   EXPECT_NE(at, std::string::npos) << "fixture text not found: " << from;
@@ -161,20 +167,32 @@ TEST_F(BadInput, AnOutputDirectoryWithARunIsNotOverwritten) {
   EXPECT_NE(read_file(dir_ / "out/summary.json").find("\"second\""), std::string::npos);
 }
 
-// The 7-joint arm on the one classic 1 Mbit/s virtual bus: the bus cannot carry seven joints at
-// 1 kHz, TPDOs go missing and the fault protection ends the run disabled. With no fault injected
-// that is not a success: the run says how it ended and exits 3.
-TEST_F(BadInput, ARunThatEndsDisabledWithoutInjectedFaultsSaysSoAndFails) {
+// The 7-joint arm on one classic 1 Mbit/s bus (the scenario without its `bus:`): the bus cannot
+// carry seven joints at 1 kHz, and the run is refused before it starts, naming the bus, its load,
+// the cycle that overruns and what would fit. Nothing is written.
+TEST_F(BadInput, ALayoutThatDoesNotFitIsRefusedBeforeTheRun) {
   const fs::path src = fs::path(FF_SOURCE_DIR);
   std::string arm7 = read_file(src / "sim/scenarios/arm7_reach.yaml");
   arm7 = replaced(arm7, "robot: ../robots/", "robot: " + (src / "sim/robots").string() + "/");
-  const std::size_t at = arm7.find("\nduration:");
-  ASSERT_NE(at, std::string::npos);
-  arm7 = arm7.substr(0, at) + "\nduration: 1.2" + arm7.substr(arm7.find('\n', at + 1));
+  arm7 = replaced(arm7, "bus: ../buses/arm7_three_classic.yaml\n", "");
   const Outcome r = run(arm7);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  for (const char* part : {"bus can0 (classic CAN, 1000000 bit/s) cannot carry its 7 joints and the navigation node",
+                           "worst-case average load", "last RPDO at", "carries at most 3 joints", "arm7_three_classic.yaml",
+                           "per-cycle timeline"})
+    EXPECT_NE(r.output.find(part), std::string::npos) << part << "\n" << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "out/log.csv"));
+}
+
+// A run that the fault protection ends without an injected fault: the paper robot with joint rate
+// limits far below what its path needs (1 mrad/s) goes to safe hold and, not coming to rest within
+// the safe-hold timeout, to disabled. That is not a success: the run says how it ended and exits 3.
+TEST_F(BadInput, ARunThatEndsDisabledWithoutInjectedFaultsSaysSoAndFails) {
+  write_file(dir_ / "robot.urdf", replaced_all(urdf_, "velocity=\"2\"", "velocity=\"0.001\""));
+  const Outcome r = run(replaced(scenario_, "duration: 15", "duration: 1.5"));
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find("ended disabled"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("first fault tpdo_missing"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("first fault velocity_limit"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("without an injected fault"), std::string::npos) << r.output;
   const nlohmann::json j = nlohmann::json::parse(read_file(dir_ / "out/summary.json"), nullptr, false);
   ASSERT_TRUE(j.is_object());
@@ -184,7 +202,7 @@ TEST_F(BadInput, ARunThatEndsDisabledWithoutInjectedFaultsSaysSoAndFails) {
   EXPECT_EQ(o.value("faults_injected", true), false);
   EXPECT_EQ(o.value("exit_code", 0), 3);
   ASSERT_TRUE(o["first_fault"].is_object()) << o.dump();
-  EXPECT_EQ(o["first_fault"].value("fault", ""), "tpdo_missing");
+  EXPECT_EQ(o["first_fault"].value("fault", ""), "velocity_limit");
   EXPECT_EQ(o["first_fault"].value("bus", ""), "can0 (virtual)");
   EXPECT_EQ(o["first_fault"]["source_name"].get<std::string>().rfind("joint ", 0), 0u) << o.dump();
 }

@@ -419,6 +419,7 @@ void parse_bus(const Reader& rd, const YAML::Node& doc, const std::filesystem::p
   const YAML::Node n = Reader::child(doc, "bus");
   if (!Reader::present(n)) {
     s.bus = default_bus_layout(joints, s.rates.inner_period, static_cast<int>(ratio));
+    s.bus.source = rd.file() + " (no bus: the default layout, one classic 1 Mbit/s bus)";
     return;
   }
   detail::load_bus_layout_node(rd, n, joints, yaml_path.parent_path(), s.bus);
