@@ -24,6 +24,7 @@
 #include "ff/tools/run/run_outcome.hpp"
 #include "ff/tools/run/runner.hpp"
 #include "ff/tools/run/schedule_check.hpp"
+#include "ff/tools/run/setup.hpp"
 #include "ff/tools/run/stored_config_writer.hpp"
 
 namespace {
@@ -90,6 +91,12 @@ bool prepare_layout(ff::description::Scenario& scenario, const std::string& bus,
     return false;
   }
   if (!bus_file.empty() && !replace_layout(scenario, bus_file, error)) return false;
+  const ff::description::BusLayout standard = ff::description::default_bus_layout(static_cast<int>(scenario.robot.joints.size()));
+  const int joints = static_cast<int>(scenario.robot.joints.size());
+  if (socketcan && ff::tools::bus_assignment(scenario.bus, joints).joint_node != ff::tools::bus_assignment(standard, joints).joint_node) {
+    error = scenario.bus.source + ": a SocketCAN run uses node-ids joint i = i + 1 and navigation 32 (run other node-ids with --bus virtual)";
+    return false;
+  }
   if (socketcan && (scenario.bus.buses.size() != 1 || scenario.bus.buses.front().fd)) {
     error = scenario.bus.source + ": a SocketCAN run carries one classic bus; this layout has " +
             std::to_string(scenario.bus.buses.size()) + (scenario.bus.buses.front().fd ? " CAN FD" : "") +

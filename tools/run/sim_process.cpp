@@ -17,6 +17,7 @@
 #include "ff/hal/linux/slcan_port.hpp"
 #include "ff/hal/linux/socketcan_port.hpp"
 #include "ff/hal/log/candump.hpp"
+#include "ff/tools/run/routed_port.hpp"
 #include "ff/sim/drives/bus_plant.hpp"
 #include "ff/tools/run/run_log.hpp"
 #include "ff/tools/run/setup.hpp"
@@ -30,48 +31,6 @@ namespace {
 constexpr std::uint64_t kMs = 1'000'000;
 
 using hal::rt::monotonic_ns;
-
-hal::CanFilter exact(std::uint32_t id) { return hal::CanFilter::standard(id); }
-
-// One emulator's endpoint: frames come from the shared link through route(); frames go out on it.
-class LocalPort final : public hal::CanPort {
- public:
-  LocalPort(hal::CanPort& bus, std::vector<hal::CanFilter> filters) : bus_(bus), filters_(std::move(filters)) {}
-  hal::Status send(const hal::CanFrame& f) override {
-    const hal::Status s = bus_.send(f);
-    if (s == hal::Status::kOk) ++counters_.tx_frames;
-    return s;
-  }
-  bool receive(hal::CanFrame& out) override {
-    if (rx_.empty()) return false;
-    out = rx_.front();
-    rx_.pop_front();
-    return true;
-  }
-  [[nodiscard]] hal::BusState state() const override { return bus_.state(); }
-  [[nodiscard]] const hal::CanCounters& counters() const override { return counters_; }
-  void route(const hal::CanFrame& f) {
-    for (const hal::CanFilter& filter : filters_) {
-      if (filter.matches(f.id)) {
-        rx_.push_back(f);
-        ++counters_.rx_frames;
-        return;
-      }
-    }
-  }
-
- private:
-  hal::CanPort& bus_;
-  std::vector<hal::CanFilter> filters_;
-  std::deque<hal::CanFrame> rx_;
-  hal::CanCounters counters_{};
-};
-
-std::vector<hal::CanFilter> node_filters(std::uint8_t node) {
-  std::vector<hal::CanFilter> f{exact(co::kNmtId), exact(co::kSyncId), exact(co::sdo_rx_id(node))};
-  for (int pdo = 1; pdo <= 4; ++pdo) f.push_back(exact(co::rpdo_id(pdo, node)));
-  return f;
-}
 
 constexpr std::string_view kSlcanPrefix = "slcan:";
 
@@ -157,7 +116,7 @@ class SimulatorProcess {
   hal::log::CandumpWriter candump_;
   std::optional<hal::log::LoggingCanPort> logged_;
   std::vector<hal::CanFrame> received_;  // this batch's frames, logged once its `now` is known
-  std::vector<std::unique_ptr<LocalPort>> locals_;  // the joints', then the navigation node's
+  std::vector<std::unique_ptr<RoutedPort>> locals_;  // the joints', then the navigation node's
   std::optional<sim::BusPlant> plant_;
   std::optional<RunLog> log_;
   std::uint64_t wall0_ = 0;
@@ -184,10 +143,10 @@ void SimulatorProcess::build_plant() {
   hal::CanPort& bus = candump_.is_open() ? static_cast<hal::CanPort&>(*logged_) : link_.port();
   std::vector<hal::CanPort*> joint_ports;
   for (int j = 0; j < joints_; ++j) {
-    locals_.push_back(std::make_unique<LocalPort>(bus, node_filters(static_cast<std::uint8_t>(co::kFirstJointNode + j))));
+    locals_.push_back(std::make_unique<RoutedPort>(bus, node_filters(static_cast<std::uint8_t>(co::kFirstJointNode + j))));
     joint_ports.push_back(locals_.back().get());
   }
-  locals_.push_back(std::make_unique<LocalPort>(bus, node_filters(co::kNavNode)));
+  locals_.push_back(std::make_unique<RoutedPort>(bus, node_filters(co::kNavNode)));
   sim::BusPlantConfig pc;
   pc.cycle_s = scenario_.rates.inner_period;
   pc.velocity_drive = o_.drive == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;

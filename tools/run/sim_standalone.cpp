@@ -1,6 +1,7 @@
 // freefloat-sim --standalone: the emulators on wall time for any CANopen master (see
 // sim_standalone.hpp). Host code.
 #include "ff/tools/run/sim_standalone.hpp"
+#include "ff/tools/run/routed_port.hpp"
 
 #include <CLI/CLI.hpp>
 #include <unistd.h>
@@ -84,48 +85,6 @@ bool select_nodes(const StandaloneOptions& o, int joint_count, NodeSelection& ou
   }
   return true;
 }
-
-std::vector<hal::CanFilter> node_filters(std::uint8_t node) {
-  std::vector<hal::CanFilter> f{hal::CanFilter::standard(co::kNmtId), hal::CanFilter::standard(co::kSyncId),
-                                hal::CanFilter::standard(co::sdo_rx_id(node))};
-  for (int pdo = 1; pdo <= 4; ++pdo) f.push_back(hal::CanFilter::standard(co::rpdo_id(pdo, node)));
-  return f;
-}
-
-// One node's endpoint on the shared socket: the frames its filters pass are queued by route() in
-// bus order; what it sends goes out on the socket.
-class RoutedPort final : public hal::CanPort {
- public:
-  RoutedPort(hal::CanPort& bus, std::vector<hal::CanFilter> filters) : bus_(bus), filters_(std::move(filters)) {}
-  hal::Status send(const hal::CanFrame& f) override {
-    const hal::Status s = bus_.send(f);
-    if (s == hal::Status::kOk) ++counters_.tx_frames;
-    return s;
-  }
-  bool receive(hal::CanFrame& out) override {
-    if (rx_.empty()) return false;
-    out = rx_.front();
-    rx_.pop_front();
-    return true;
-  }
-  [[nodiscard]] hal::BusState state() const override { return bus_.state(); }
-  [[nodiscard]] const hal::CanCounters& counters() const override { return counters_; }
-  void route(const hal::CanFrame& f) {
-    for (const hal::CanFilter& filter : filters_) {
-      if (filter.matches(f.id)) {
-        rx_.push_back(f);
-        ++counters_.rx_frames;
-        return;
-      }
-    }
-  }
-
- private:
-  hal::CanPort& bus_;
-  std::vector<hal::CanFilter> filters_;
-  std::deque<hal::CanFrame> rx_;
-  hal::CanCounters counters_{};
-};
 
 // The emulators of the selected nodes behind one socket, polled on wall time.
 class StandaloneSimulator {
