@@ -253,7 +253,10 @@ def step_watchdog(m):
     elapsed_ms = 1e3 * (time.monotonic() - t_sync)
     code = struct.unpack_from("<H", bytes(emcy.data), 0)[0]
     check(code == 0x8100, f"EMCY code 0x{code:04X}, expected 0x8100 (communication)")
-    check(elapsed_ms >= SYNC_TIMEOUT_MS, f"SYNC-loss EMCY after {elapsed_ms:.0f} ms, before the {SYNC_TIMEOUT_MS} ms timeout")
+    # The drive stamps the SYNC when its 1 ms poll takes it and this script stamps it when send()
+    # returns; in the user-mode Linux guest the two can be a few ms apart. 10 ms of slack still
+    # tells a watchdog on wall time from one that fires at once.
+    check(elapsed_ms >= SYNC_TIMEOUT_MS - 10, f"SYNC-loss EMCY after {elapsed_ms:.0f} ms, well before the {SYNC_TIMEOUT_MS} ms timeout")
     print(f"[ok] SYNC loss: EMCY 0x8100 {elapsed_ms:.0f} ms after the last SYNC (timeout {SYNC_TIMEOUT_MS} ms)")
     # Fault reaction active is passed through on the way to Fault: a master reads until Fault.
     deadline = time.monotonic() + 1.0
