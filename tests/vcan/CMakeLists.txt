@@ -13,6 +13,15 @@ target_compile_definitions(paper_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOU
   FF_FREEFLOAT_EXE="$<TARGET_FILE:freefloat>" FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
 add_dependencies(paper_vcan_tests freefloat freefloat-fw freefloat-sim)
 
+# The 7-joint arm over vcan0..vcan2 (three classic buses) and FD on vcan0, two processes, against
+# the in-process virtual buses.
+ff_add_test(NAME buses_vcan_tests LABELS vcan WHOLE
+  SOURCES buses_vcan_test.cpp
+  LIBS ff_hal)
+target_compile_definitions(buses_vcan_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FF_FREEFLOAT_EXE="$<TARGET_FILE:freefloat>" FF_VCAN_OUTPUT="${CMAKE_BINARY_DIR}/vcan-output")
+add_dependencies(buses_vcan_tests freefloat freefloat-fw freefloat-sim)
+
 # freefloat-fw --realtime (the hal::rt runtime) over vcan0 against freefloat-sim, 1 s per mode:
 # the frame count, both summary.json files, and SCHED_FIFO granted or its warning path.
 ff_add_test(NAME realtime_vcan_tests LABELS vcan WHOLE

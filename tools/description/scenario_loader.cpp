@@ -485,6 +485,21 @@ const char* to_string(VelocityDrive drive) {
   return drive == VelocityDrive::kIdeal ? "ideal" : "pi";
 }
 
+bool apply_bus_file(Scenario& s, const std::string& path, std::string& error) {
+  BusLayout layout;
+  if (!load_bus_layout(path, static_cast<int>(s.robot.joints.size()), layout, error)) return false;
+  long ratio = 0;
+  whole_multiple(s.rates.outer_period, s.rates.inner_period, ratio);
+  if (std::abs(layout.sync_period_s - s.rates.inner_period) > 1e-12 || layout.outer_ratio != ratio) {
+    error = path + ": sync_period " + fmt(layout.sync_period_s) + " s and outer_ratio " + std::to_string(layout.outer_ratio) +
+            " must be " + s.source_file + "'s rates.inner_period " + fmt(s.rates.inner_period) + " s and outer_period / inner_period " +
+            std::to_string(ratio);
+    return false;
+  }
+  s.bus = std::move(layout);
+  return true;
+}
+
 bool load_scenario(const std::string& path, Scenario& out, std::string& error) {
   const Reader rd(path);
   try {

@@ -46,11 +46,13 @@ int report_outcome(const ff::tools::RunSummary& s) {
 
 // Two processes on a SocketCAN interface; freefloat-sim writes the run's files.
 int run_can_processes(const ff::description::Scenario& scenario, const std::string& scenario_path,
-                      const ff::tools::RunOptions& options, const std::string& bus, const std::string& out_dir) {
+                      const ff::tools::RunOptions& options, const std::string& bus, const std::string& bus_file,
+                      const std::string& out_dir) {
   ff::tools::CanProcessOptions o;
   o.mode = options.mode.value_or(scenario.mode);
   o.drive = options.velocity_drive.value_or(scenario.drives.velocity_drive);
   o.interface_name = bus;
+  o.bus_file = bus_file;
   o.out_dir = out_dir;
   o.candump = out_dir + "/candump.log";
   o.force = options.force;
@@ -66,53 +68,24 @@ int run_can_processes(const ff::description::Scenario& scenario, const std::stri
   return code;
 }
 
-// --bus-file: the layout replaces the scenario's; its SYNC period and outer ratio must be the
-// scenario's rates.
-bool replace_layout(ff::description::Scenario& scenario, const std::string& bus_file, std::string& error) {
-  ff::description::BusLayout layout;
-  if (!ff::description::load_bus_layout(bus_file, static_cast<int>(scenario.robot.joints.size()), layout, error)) return false;
-  const double ratio = scenario.rates.outer_period / scenario.rates.inner_period;
-  if (std::abs(layout.sync_period_s - scenario.rates.inner_period) > 1e-12 || std::abs(layout.outer_ratio - ratio) > 1e-9) {
-    error = bus_file + ": sync_period / outer_ratio differ from " + scenario.source_file +
-            "'s rates.inner_period / (outer_period / inner_period)";
-    return false;
-  }
-  scenario.bus = std::move(layout);
-  return true;
-}
-
 // The layout for a bus run: replaced by --bus-file if given, then its schedule checked up front.
 // SocketCAN runs carry the scenario's own layout on one classic bus.
 bool prepare_layout(ff::description::Scenario& scenario, const std::string& bus, const std::string& bus_file,
-                    ff::description::Mode mode, std::string& error) {
+                    ff::description::Mode mode, std::string& interfaces, std::string& error) {
+  if (!bus_file.empty() && !ff::description::apply_bus_file(scenario, bus_file, error)) return false;
   const bool socketcan = bus != "direct" && bus != "virtual";
-  if (!bus_file.empty() && socketcan) {
-    error = "--bus-file: a SocketCAN run uses the scenario's own bus layout (give it with bus: in the scenario)";
-    return false;
-  }
-  if (!bus_file.empty() && !replace_layout(scenario, bus_file, error)) return false;
-  const ff::description::BusLayout standard = ff::description::default_bus_layout(static_cast<int>(scenario.robot.joints.size()));
-  const int joints = static_cast<int>(scenario.robot.joints.size());
-  if (socketcan && ff::tools::bus_assignment(scenario.bus, joints).joint_node != ff::tools::bus_assignment(standard, joints).joint_node) {
-    error = scenario.bus.source + ": a SocketCAN run uses node-ids joint i = i + 1 and navigation 32 (run other node-ids with --bus virtual)";
-    return false;
-  }
-  if (socketcan && (scenario.bus.buses.size() != 1 || scenario.bus.buses.front().fd)) {
-    error = scenario.bus.source + ": a SocketCAN run carries one classic bus; this layout has " +
-            std::to_string(scenario.bus.buses.size()) + (scenario.bus.buses.front().fd ? " CAN FD" : "") +
-            " bus(es): run it with --bus virtual";
-    return false;
-  }
+  if (socketcan && !ff::tools::socketcan_interfaces(scenario.bus, bus, interfaces, error)) return false;
   return bus == "direct" || ff::tools::check_bus_schedule(scenario, mode, ff::tools::RunOptions{}.compute_budget_us, error);
 }
 
 int run_command(const std::string& scenario_path, const std::string& mode, const std::string& drive,
                 const std::string& bus, const std::string& bus_file, const std::string& out_dir, bool force) {
   ff::description::Scenario scenario;
-  std::string error;
+  std::string error, interfaces;
   ff::description::Mode run_mode{};
   if (!ff::description::load_scenario(scenario_path, scenario, error) ||
-      !prepare_layout(scenario, bus, bus_file, ff::description::parse_mode(mode, run_mode) ? run_mode : scenario.mode, error)) {
+      !prepare_layout(scenario, bus, bus_file, ff::description::parse_mode(mode, run_mode) ? run_mode : scenario.mode,
+                      interfaces, error)) {
     std::fprintf(stderr, "freefloat: error: %s\n", error.c_str());
     return kExitBadInput;
   }
@@ -131,7 +104,8 @@ int run_command(const std::string& scenario_path, const std::string& mode, const
                  scenario_path.c_str());
     return kExitBadInput;
   }
-  if (bus != "direct" && bus != "virtual") return run_can_processes(scenario, scenario_path, options, bus, out_dir);
+  if (bus != "direct" && bus != "virtual")
+    return run_can_processes(scenario, scenario_path, options, interfaces, bus_file, out_dir);
   const ff::tools::RunResult r = ff::tools::run_scenario(scenario, options);
   if (!r.ok) {
     std::fprintf(stderr, "freefloat: error: %s\n", r.error.c_str());
@@ -202,9 +176,10 @@ CLI::App* add_run(CLI::App& app, RunArgs& a) {
   run->add_option("--bus", a.bus_name,
                   "virtual: the CANopen master and drive emulators on the in-process CAN bus (default); "
                   "direct: the in-process port without a bus (the reference); any other name: a SocketCAN interface "
-                  "(vcan0, can0), with the firmware and the simulator as two processes in lockstep")
+                  "(vcan0, can0), with the firmware and the simulator as two processes in lockstep; several buses: one per bus "
+                  "comma-separated (vcan0,vcan1,vcan2), or socketcan: each bus's interface from the layout")
       ->check([](const std::string& v) { return v.empty() ? std::string("--bus: empty name") : std::string(); });
-  run->add_option("--bus-file", a.bus_file, "a bus layout (sim/buses/*.yaml) replacing the scenario's (virtual bus runs)")
+  run->add_option("--bus-file", a.bus_file, "a bus layout (sim/buses/*.yaml) replacing the scenario's")
       ->check(CLI::ExistingFile);
   run->add_option("--out", a.out_dir, "output directory for log.csv, skeleton.csv and summary.json")->required();
   run->add_flag("--force", a.force, "overwrite a run already in the --out directory (else the run is refused)");

@@ -46,6 +46,29 @@ int run_firmware_process(const description::Scenario& scenario, description::Mod
   return code;
 }
 
+bool socketcan_interfaces(const description::BusLayout& layout, const std::string& bus, std::string& out,
+                          std::string& error) {
+  if (bus == "socketcan") {
+    out.clear();
+    for (const description::BusSpec& b : layout.buses) {
+      if (b.interface == "virtual") {
+        error = layout.source + ": bus " + b.name + " has interface 'virtual': --bus socketcan needs a SocketCAN name for every bus";
+        return false;
+      }
+      out += (out.empty() ? "" : ",") + b.interface;
+    }
+    return true;
+  }
+  const std::size_t given = split_interfaces(bus).size();
+  if (given != layout.buses.size()) {
+    error = "--bus " + bus + ": " + std::to_string(given) + " interface(s) for the " + std::to_string(layout.buses.size()) +
+            " bus(es) of " + layout.source + " (give one per bus, comma-separated, or --bus socketcan)";
+    return false;
+  }
+  out = bus;
+  return true;
+}
+
 namespace {
 
 // Waits for both processes of a run: a firmware that failed (other than by ending in protection)
@@ -86,6 +109,10 @@ int launch_can_run(const std::string& exe_dir, const std::string& scenario_path,
                                   o.interface_name.c_str(), "--out", o.out_dir.c_str(), "--timeout", timeout.c_str(),
                                   "--ready-fd", fd.c_str()};
     if (o.force) args.push_back("--force");
+    if (!o.bus_file.empty()) {
+      args.push_back("--bus-file");
+      args.push_back(o.bus_file.c_str());
+    }
     args.push_back(nullptr);
     execv(sim_exe.c_str(), const_cast<char* const*>(args.data()));
     std::fprintf(stderr, "freefloat: error: cannot start %s\n", sim_exe.c_str());
@@ -112,6 +139,10 @@ int launch_can_run(const std::string& exe_dir, const std::string& scenario_path,
       args.push_back(o.candump.c_str());
     }
     if (o.realtime) args.push_back("--realtime");
+    if (!o.bus_file.empty()) {
+      args.push_back("--bus-file");
+      args.push_back(o.bus_file.c_str());
+    }
     args.push_back(nullptr);
     execv(fw_exe.c_str(), const_cast<char* const*>(args.data()));
     std::fprintf(stderr, "freefloat: error: cannot start %s\n", fw_exe.c_str());

@@ -76,7 +76,7 @@ struct CommandLine {
   ff::tools::FirmwareRunOptions o;
   double duration = 0.0;
 #if FF_FW_SCENARIOS
-  std::string scenario_path, mode = "torque", drive = "ideal";
+  std::string scenario_path, mode = "torque", drive = "ideal", bus_file;
   ff::tools::DirectRtOptions d;
   std::string plant = "thread";
   int plant_cpu = -1;
@@ -89,7 +89,8 @@ struct CommandLine {
 void add_run_options(CLI::App& app, CommandLine& c) {
   ff::tools::FirmwareRunOptions& o = c.o;
   app.add_option("--config", c.config_path, "stored configuration (written by `freefloat config`)");
-  app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...)"
+  app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...), one per bus of the layout "
+                                            "comma-separated (vcan0,vcan1,vcan2)"
 #if FF_FW_SCENARIOS
                                             ", or direct: the in-process simulator"
 #endif
@@ -145,6 +146,7 @@ int run_stored(CommandLine& c) {
 // The scenario, the input mode and drive, and --bus direct's plant thread.
 void add_scenario_options(CLI::App& app, CommandLine& c) {
   app.add_option("scenario", c.scenario_path, "scenario YAML file (instead of --config)");
+  app.add_option("--bus-file", c.bus_file, "a bus layout replacing the scenario's (sim/buses/*.yaml)");
   app.add_option("--mode", c.mode, "input mode")->check(CLI::IsMember({"torque", "velocity"}));
   app.add_option("--drive", c.drive, "velocity drive model (--bus direct)")->check(CLI::IsMember({"ideal", "pi"}));
   app.add_option("--slip-limit", c.d.rt.max_consecutive_slips, "--bus direct: fault after this many slips in a row (0: no limit)");
@@ -190,7 +192,8 @@ int run_direct(const CLI::App& app, CommandLine& c, const ff::description::Scena
 int run_from_scenario(const CLI::App& app, CommandLine& c) {
   ff::description::Scenario scenario;
   std::string error;
-  if (!ff::description::load_scenario(c.scenario_path, scenario, error)) {
+  if (!ff::description::load_scenario(c.scenario_path, scenario, error) ||
+      (!c.bus_file.empty() && !ff::description::apply_bus_file(scenario, c.bus_file, error))) {
     std::fprintf(stderr, "freefloat-fw: error: %s\n", error.c_str());
     return kExitBadInput;
   }

@@ -1,5 +1,6 @@
 #include "ff/tools/run/fw_process.hpp"
 
+#include <poll.h>
 #include <sys/stat.h>
 #include <time.h>
 
@@ -33,19 +34,34 @@ constexpr std::uint64_t kFaultedLockstepWaitNs = 100'000'000;  // lockstep with 
 
 using hrt::monotonic_ns;
 
-// What the master listens to: the joints' and the nav node's TPDOs, SDO replies, heartbeats, EMCY.
-std::vector<hal::CanFilter> master_filters(int joints) {
+// What the master listens to on bus `bus`: the TPDOs, SDO replies, heartbeats and EMCYs of the
+// joints on it, and the navigation node's frames if it is on it.
+std::vector<hal::CanFilter> master_filters(const canopen::BusAssignment& a, int joints, bool navigation, int bus) {
   std::vector<hal::CanFilter> filters;
   for (int j = 0; j < joints; ++j) {
-    const auto n = static_cast<std::uint8_t>(co::kFirstJointNode + j);
+    if (a.joint_bus[static_cast<std::size_t>(j)] != bus) continue;
+    const std::uint8_t n = a.joint_node[static_cast<std::size_t>(j)];
     for (const std::uint32_t id : {co::tpdo_id(1, n), co::tpdo_id(2, n), co::sdo_tx_id(n), co::heartbeat_id(n), co::emcy_id(n)})
       filters.push_back(hal::CanFilter::standard(id));
   }
-  for (int i = 0; i < co::kNavFrames; ++i) filters.push_back(hal::CanFilter::standard(co::nav_frame_id(i)));
-  for (const std::uint32_t id : {co::sdo_tx_id(co::kNavNode), co::heartbeat_id(co::kNavNode), co::emcy_id(co::kNavNode)})
+  if (!navigation || a.nav_bus != bus) return filters;
+  for (int i = 0; i < co::kNavFrames; ++i) filters.push_back(hal::CanFilter::standard(co::nav_frame_id(i, a.nav_node)));
+  for (const std::uint32_t id : {co::sdo_tx_id(a.nav_node), co::heartbeat_id(a.nav_node), co::emcy_id(a.nav_node)})
     filters.push_back(hal::CanFilter::standard(id));
   return filters;
 }
+
+// The sockets of every bus, and the wait until one of them has a frame.
+class BusSockets {
+ public:
+  std::vector<std::unique_ptr<hal::socketcan::SocketCanPort>> ports;
+  // Waits up to timeout_ms for a frame on any bus; true if one is readable.
+  bool wait_readable(int timeout_ms) {
+    std::vector<pollfd> fds;
+    for (const auto& p : ports) fds.push_back(pollfd{p->fd(), POLLIN, 0});
+    return ::poll(fds.data(), fds.size(), timeout_ms) > 0;
+  }
+};
 
 // The clock the candump log is stamped with: the controller's cycle time.
 template <int N>
@@ -65,7 +81,7 @@ enum class Next { kGoOn, kDone, kFailed };
 template <int N>
 class SocketCanCycle {
  public:
-  SocketCanCycle(app::Controller<N>& c, hal::socketcan::SocketCanPort& socket, const FirmwareRunOptions& o,
+  SocketCanCycle(app::Controller<N>& c, BusSockets& socket, const FirmwareRunOptions& o,
                  std::uint64_t t_start, std::uint64_t t1_ns, long frames, FaultTelemetry& telemetry, RunSummary& summary)
       : c_(c), socket_(socket), o_(o), t_start_(t_start), t1_ns_(t1_ns), frames_(frames), telemetry_(telemetry),
         summary_(summary) {}
@@ -110,7 +126,7 @@ class SocketCanCycle {
 
  private:
   app::Controller<N>& c_;
-  hal::socketcan::SocketCanPort& socket_;
+  BusSockets& socket_;
   const FirmwareRunOptions& o_;
   std::uint64_t t_start_, t1_ns_;
   long frames_;
@@ -176,12 +192,15 @@ class FirmwareCanRun {
   int run_realtime();
   int report_timing();
 
+  int open_buses(const app::ControllerConfig<N>& config);
+
   const FirmwareRunOptions& o_;
-  hal::socketcan::SocketCanPort socket_;
+  BusSockets socket_;
   std::uint64_t t_ = 0;  // the controller's clock
   const ControllerTime<N> stamp_clock_;
-  hal::log::CandumpWriter candump_;
-  std::optional<hal::log::LoggingCanPort> logged_;
+  std::vector<std::unique_ptr<hal::log::CandumpWriter>> candumps_;  // per bus, when --candump
+  std::vector<std::unique_ptr<hal::log::LoggingCanPort>> logged_;
+  std::vector<hal::CanPort*> ports_;  // what the controller talks to, per bus
   std::unique_ptr<app::Controller<N>> controller_;
   std::uint64_t startup_ms_ = 0;
   std::uint64_t t1_ns_ = 0;
@@ -194,19 +213,43 @@ class FirmwareCanRun {
   std::unique_ptr<rt::CycleStats> stats_;
 };
 
+// One socket per bus of the configuration (its filters from the bus assignment, CAN FD where the
+// bus is FD), and per bus a candump log when asked for.
 template <int N>
-int FirmwareCanRun<N>::open(const model::ModelParams<N>& params, const app::ControllerConfig<N>& config) {
-  if (!socket_.open(o_.interface_name, master_filters(N))) {
-    std::fprintf(stderr, "freefloat-fw: error: %s\n", socket_.error().c_str());
-    return kExitRunFailed;
-  }
-  if (!o_.candump.empty() && !candump_.open(o_.candump, o_.interface_name)) {
-    std::fprintf(stderr, "freefloat-fw: error: %s: %s\n", o_.candump.c_str(), candump_.error().c_str());
+int FirmwareCanRun<N>::open_buses(const app::ControllerConfig<N>& config) {
+  const canopen::BusAssignment& a = config.master.buses;
+  const std::vector<std::string> names = split_interfaces(o_.interface_name);
+  if (names.size() != a.bus_count) {
+    std::fprintf(stderr, "freefloat-fw: error: --bus %s: %zu interface(s) for a layout of %u bus(es)\n",
+                 o_.interface_name.c_str(), names.size(), static_cast<unsigned>(a.bus_count));
     return kExitBadInput;
   }
-  logged_.emplace(socket_, candump_, &stamp_clock_);
-  hal::CanPort& port = candump_.is_open() ? static_cast<hal::CanPort&>(*logged_) : socket_;
-  controller_ = std::make_unique<app::Controller<N>>(params, config, port);
+  for (std::size_t b = 0; b < names.size(); ++b) {
+    auto port = std::make_unique<hal::socketcan::SocketCanPort>();
+    const bool fd = (a.fd_buses & (1u << b)) != 0;
+    if (!port->open(names[b], master_filters(a, N, config.master.navigation_node, static_cast<int>(b)), fd)) {
+      std::fprintf(stderr, "freefloat-fw: error: %s\n", port->error().c_str());
+      return kExitRunFailed;
+    }
+    ports_.push_back(port.get());
+    socket_.ports.push_back(std::move(port));
+    if (o_.candump.empty()) continue;
+    const std::string path = bus_candump_path(o_.candump, b, names[b]);
+    candumps_.push_back(std::make_unique<hal::log::CandumpWriter>());
+    if (!candumps_.back()->open(path, names[b])) {
+      std::fprintf(stderr, "freefloat-fw: error: %s: %s\n", path.c_str(), candumps_.back()->error().c_str());
+      return kExitBadInput;
+    }
+    logged_.push_back(std::make_unique<hal::log::LoggingCanPort>(*socket_.ports.back(), *candumps_.back(), &stamp_clock_));
+    ports_.back() = logged_.back().get();
+  }
+  return kExitOk;
+}
+
+template <int N>
+int FirmwareCanRun<N>::open(const model::ModelParams<N>& params, const app::ControllerConfig<N>& config) {
+  if (const int code = open_buses(config); code != kExitOk) return code;
+  controller_ = std::make_unique<app::Controller<N>>(params, config, std::span<hal::CanPort* const>(ports_.data(), ports_.size()));
   if (controller_->init() != executive::ExecutiveStatus::kOk) {
     std::fprintf(stderr, "freefloat-fw: error: the executive refused the configuration\n");
     return kExitBadInput;
@@ -286,7 +329,7 @@ int FirmwareCanRun<N>::finish() {
   fault_summary_.faults_injected = o_.faults_injected;
   telemetry_->finish(controller_->executive().counters(), controller_->executive().mode(), fault_summary_);
   if (!o_.telemetry_dir.empty() && !write_fault_summary(o_.telemetry_dir, fault_summary_)) return kExitRunFailed;
-  candump_.close();
+  for (auto& c : candumps_) c->close();
   std::printf("freefloat-fw: %ld cycles on %s (%s), start-up %llu ms, %llu SDO transfers, %llu cycles incomplete%s%s\n",
               one_cycle_->k, o_.interface_name.c_str(), o_.realtime ? "real time" : "lockstep",
               static_cast<unsigned long long>(startup_ms_),
@@ -323,6 +366,24 @@ int FirmwareCanRun<N>::report_timing() {
 }
 
 }  // namespace
+
+std::vector<std::string> split_interfaces(const std::string& list) {
+  std::vector<std::string> out;
+  for (std::size_t at = 0; at <= list.size() && !list.empty();) {
+    const std::size_t comma = list.find(',', at);
+    out.push_back(list.substr(at, comma == std::string::npos ? std::string::npos : comma - at));
+    if (comma == std::string::npos) break;
+    at = comma + 1;
+  }
+  return out;
+}
+
+std::string bus_candump_path(const std::string& path, std::size_t bus, const std::string& interface_name) {
+  if (bus == 0) return path;
+  const std::size_t dot = path.rfind(".log");
+  const std::string stem = dot == std::string::npos ? path : path.substr(0, dot);
+  return stem + "-" + interface_name + ".log";
+}
 
 template <int N>
 int run_firmware_can(const model::ModelParams<N>& params, const app::ControllerConfig<N>& config,

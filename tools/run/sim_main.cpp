@@ -24,9 +24,11 @@ int main(int argc, char** argv) {
   ff::tools::CanProcessOptions o;
   app.add_option("scenario", scenario_path, "scenario YAML file")->required();
   app.add_option("--mode", mode, "input mode")->check(CLI::IsMember({"torque", "velocity"}));
-  app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...), or slcan:PATH[@BAUD]: a serial line "
+  app.add_option("--bus", o.interface_name, "SocketCAN interface (vcan0, can0, ...), one per bus of the layout "
+                                            "comma-separated (vcan0,vcan1,vcan2), or slcan:PATH[@BAUD]: a serial line "
                                             "speaking slcan (a tty, a pty, or a Unix-domain socket such as qemu's UART)")
       ->required();
+  app.add_option("--bus-file", o.bus_file, "a bus layout replacing the scenario's (sim/buses/*.yaml)");
   app.add_option("--timeout", o.timeout_s, "seconds without a frame before giving up")->check(CLI::Range(1, 3600));
   app.add_option("--drive", drive, "velocity drive model")->check(CLI::IsMember({"ideal", "pi"}));
   app.add_option("--out", o.out_dir, "output directory for log.csv, skeleton.csv, summary.json")->required();
@@ -42,7 +44,8 @@ int main(int argc, char** argv) {
   }
   ff::description::Scenario scenario;
   std::string error;
-  if (!ff::description::load_scenario(scenario_path, scenario, error)) {
+  if (!ff::description::load_scenario(scenario_path, scenario, error) ||
+      (!o.bus_file.empty() && !ff::description::apply_bus_file(scenario, o.bus_file, error))) {
     std::fprintf(stderr, "%s: error: %s\n", name, error.c_str());
     return ff::tools::kExitBadInput;
   }

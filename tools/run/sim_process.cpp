@@ -2,9 +2,11 @@
 // navigation emulators behind one bus port. Host code.
 #include "ff/tools/run/can_process.hpp"
 
+#include <poll.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <cstdio>
 #include <deque>
 #include <memory>
@@ -17,6 +19,7 @@
 #include "ff/hal/linux/slcan_port.hpp"
 #include "ff/hal/linux/socketcan_port.hpp"
 #include "ff/hal/log/candump.hpp"
+#include "ff/tools/run/fw_process.hpp"
 #include "ff/tools/run/routed_port.hpp"
 #include "ff/sim/drives/bus_plant.hpp"
 #include "ff/tools/run/run_log.hpp"
@@ -43,10 +46,10 @@ class BusLink {
  public:
   // Opens `spec`. kExitOk on success; else prints why and returns the exit code (kExitBadInput:
   // the spec names nothing usable, kExitRunFailed: the link failed).
-  int open(const std::string& spec, std::vector<hal::CanFilter> filters) {
+  int open(const std::string& spec, std::vector<hal::CanFilter> filters, bool fd = false) {
     filters_ = std::move(filters);
     if (std::string_view(spec).substr(0, kSlcanPrefix.size()) != kSlcanPrefix) {
-      if (socket_.open(spec, filters_)) return kExitOk;
+      if (socket_.open(spec, filters_, fd)) return kExitOk;
       std::fprintf(stderr, "freefloat-sim: error: %s\n", socket_.error().c_str());
       return kExitRunFailed;
     }
@@ -62,6 +65,9 @@ class BusLink {
     return e == ENOENT || e == ENOTDIR || e == EINVAL || e == ENOTSOCK || e == ENOTTY || e == ENAMETOOLONG || e == EACCES ? kExitBadInput : kExitRunFailed;
   }
   hal::CanPort& port() { return slcan_on_ ? static_cast<hal::CanPort&>(slcan_) : socket_; }
+  // The descriptor to poll (SocketCAN only).
+  [[nodiscard]] int fd() const { return socket_.fd(); }
+  [[nodiscard]] bool is_slcan() const { return slcan_on_; }
   bool wait_readable(int timeout_ms) { return slcan_on_ ? slcan_.wait_readable(timeout_ms) : socket_.wait_readable(timeout_ms); }
   // The next frame for the nodes; frames no node serves are passed to `skipped` (for the log).
   template <typename Skipped>
@@ -102,7 +108,9 @@ class SimulatorProcess {
  private:
   int open_link();
   void build_plant();
-  bool deliver_batch();
+  bool deliver_batch(std::size_t bus);
+  bool deliver_round();
+  bool wait_readable(int timeout_ms);
   void log_received(const hal::CanFrame& f) {
     if (candump_.is_open()) received_.push_back(f);
   }
@@ -110,7 +118,10 @@ class SimulatorProcess {
   const description::Scenario& scenario_;
   const CanProcessOptions& o_;
   const int joints_;
-  BusLink link_;
+  // One link per bus of the layout (`--bus a,b,c`); an slcan line carries the one bus of a layout.
+  std::vector<std::unique_ptr<BusLink>> links_;
+  std::vector<std::string> names_;
+  std::vector<bool> synced_;  // this cycle's SYNC has been handed over, per bus
   // --candump: every frame received from the link and every frame sent on it, at the simulator's
   // lockstep time (the `now` the plant is polled at).
   hal::log::CandumpWriter candump_;
@@ -125,32 +136,64 @@ class SimulatorProcess {
   bool stopped_ = false;
 };
 
-int SimulatorProcess::open_link() {
+// The nodes a bus carries (node-ids from the layout), as receive filters.
+std::vector<hal::CanFilter> bus_filters(const description::Scenario& s, const std::vector<sim::Cia402DriveConfig>& drives,
+                                        std::size_t bus) {
   std::vector<hal::CanFilter> filters;
-  for (int j = 0; j < joints_; ++j)
-    for (const hal::CanFilter& f : node_filters(static_cast<std::uint8_t>(co::kFirstJointNode + j))) filters.push_back(f);
-  for (const hal::CanFilter& f : node_filters(co::kNavNode)) filters.push_back(f);
-  if (const int rc = link_.open(o_.interface_name, filters); rc != kExitOk) return rc;
-  if (!o_.candump.empty() && !candump_.open(o_.candump, link_.log_name(o_.interface_name))) {
+  for (std::size_t j = 0; j < drives.size(); ++j)
+    if (s.bus.bus_of_joint(static_cast<int>(j)) == static_cast<int>(bus))
+      for (const hal::CanFilter& f : node_filters(drives[j].node_id)) filters.push_back(f);
+  if (std::max(0, s.bus.bus_of_navigation()) == static_cast<int>(bus))
+    for (const hal::CanFilter& f : node_filters(nav_config(s).node_id)) filters.push_back(f);
+  return filters;
+}
+
+int SimulatorProcess::open_link() {
+  names_ = split_interfaces(o_.interface_name);
+  if (names_.size() != scenario_.bus.buses.size()) {
+    std::fprintf(stderr, "freefloat-sim: error: --bus %s: %zu link(s) for the %zu bus(es) of %s\n", o_.interface_name.c_str(),
+                 names_.size(), scenario_.bus.buses.size(), scenario_.bus.source.c_str());
+    return kExitBadInput;
+  }
+  const std::vector<sim::Cia402DriveConfig> drives = drive_configs(scenario_);
+  for (std::size_t b = 0; b < names_.size(); ++b) {
+    links_.push_back(std::make_unique<BusLink>());
+    if (const int rc = links_.back()->open(names_[b], bus_filters(scenario_, drives, b), scenario_.bus.buses[b].fd); rc != kExitOk)
+      return rc;
+  }
+  synced_.assign(links_.size(), false);
+  if (links_.size() > 1 && (!o_.candump.empty() || links_.front()->is_slcan())) {
+    std::fprintf(stderr, "freefloat-sim: error: --candump and slcan links carry one bus; this layout has %zu\n", links_.size());
+    return kExitBadInput;
+  }
+  if (!o_.candump.empty() && !candump_.open(o_.candump, links_[0]->log_name(o_.interface_name))) {
     std::fprintf(stderr, "freefloat-sim: error: %s: %s\n", o_.candump.c_str(), candump_.error().c_str());
     return kExitBadInput;
   }
-  logged_.emplace(link_.port(), candump_);
+  logged_.emplace(links_[0]->port(), candump_);
   return kExitOk;
 }
 
 void SimulatorProcess::build_plant() {
-  hal::CanPort& bus = candump_.is_open() ? static_cast<hal::CanPort&>(*logged_) : link_.port();
+  const std::vector<sim::Cia402DriveConfig> drives = drive_configs(scenario_);
+  auto bus_port = [&](int bus) -> hal::CanPort& {
+    if (bus == 0 && candump_.is_open()) return *logged_;
+    return links_[static_cast<std::size_t>(bus)]->port();
+  };
   std::vector<hal::CanPort*> joint_ports;
   for (int j = 0; j < joints_; ++j) {
-    locals_.push_back(std::make_unique<RoutedPort>(bus, node_filters(static_cast<std::uint8_t>(co::kFirstJointNode + j))));
+    hal::CanPort& bus = bus_port(std::max(0, scenario_.bus.bus_of_joint(j)));
+    locals_.push_back(std::make_unique<RoutedPort>(bus, node_filters(drives[static_cast<std::size_t>(j)].node_id)));
     joint_ports.push_back(locals_.back().get());
   }
-  locals_.push_back(std::make_unique<RoutedPort>(bus, node_filters(co::kNavNode)));
+  locals_.push_back(std::make_unique<RoutedPort>(bus_port(std::max(0, scenario_.bus.bus_of_navigation())),
+                                                 node_filters(nav_config(scenario_).node_id)));
   sim::BusPlantConfig pc;
   pc.cycle_s = scenario_.rates.inner_period;
   pc.velocity_drive = o_.drive == description::VelocityDrive::kPi ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
-  pc.drives = drive_configs(scenario_);
+  pc.drives = drives;
+  pc.nav = nav_config(scenario_);
+  pc.silent_nav = scenario_.bus.navigation_node() == nullptr;
   pc.faults = scenario_.faults;  // the controller faults are the virtual bus's only: skipped here
   std::unique_ptr<sim::Plant> initial = make_plant(scenario_, o_.mode, o_.drive);
   plant_.emplace(std::move(*initial), joint_ports, *locals_.back(), pc);
@@ -185,12 +228,16 @@ int SimulatorProcess::open() {
 
 // Hands the frames to the nodes in bus order, up to and including a SYNC: that is the point at
 // which the plant advances, for every node alike. True if the batch ended with a SYNC.
-bool SimulatorProcess::deliver_batch() {
+bool SimulatorProcess::deliver_batch(std::size_t bus) {
   bool sync = false;
   hal::CanFrame f;
-  while (!sync && link_.receive(f, [this](const hal::CanFrame& skipped) { log_received(skipped); })) {
+  BusLink& link = *links_[bus];
+  while (!sync && link.receive(f, [this](const hal::CanFrame& skipped) { log_received(skipped); })) {
     log_received(f);
-    for (const auto& local : locals_) local->route(f);
+    for (std::size_t j = 0; j < locals_.size(); ++j) {
+      const int node_bus = j + 1 < locals_.size() ? scenario_.bus.bus_of_joint(static_cast<int>(j)) : scenario_.bus.bus_of_navigation();
+      if (std::max(0, node_bus) == static_cast<int>(bus)) locals_[j]->route(f);
+    }
     const co::CobId c = co::classify(f.can_id());
     if (k_ < 0 && c.service == co::Service::kRpdo && c.pdo == 1) {
       k_ = 0;
@@ -205,21 +252,42 @@ bool SimulatorProcess::deliver_batch() {
   return sync;
 }
 
+// One batch from every bus that has not yet handed over this cycle's SYNC. True once every bus
+// has: the plant advances then, one cycle for every node alike. Before the first SYNC (start-up)
+// every batch is handed to the plant as it comes.
+bool SimulatorProcess::deliver_round() {
+  for (std::size_t b = 0; b < links_.size(); ++b)
+    if (!synced_[b]) synced_[b] = deliver_batch(b);
+  for (const bool s : synced_)
+    if (!s) return false;
+  synced_.assign(links_.size(), false);
+  return true;
+}
+
+bool SimulatorProcess::wait_readable(int timeout_ms) {
+  if (links_.size() == 1) return links_[0]->wait_readable(timeout_ms);
+  std::vector<pollfd> fds;
+  for (const auto& l : links_) fds.push_back(pollfd{l->fd(), POLLIN, 0});
+  return ::poll(fds.data(), fds.size(), timeout_ms) > 0;
+}
+
 // The log starts at the last SYNC before the first RPDO1 (frame 0 of the run: the warm-up cycles
 // before it leave the robot at rest), as the virtual-bus run does.
 int SimulatorProcess::run() {
   auto wall_ms = [&] { return (monotonic_ns() - wall0_) / kMs * kMs; };
   while (!stopped_) {
-    if (!link_.wait_readable(o_.timeout_s * 1000)) {
-      if (link_.closed()) {
-        std::fprintf(stderr, "freefloat-sim: error: %s (after %ld SYNCs)\n", link_.error().c_str(), syncs_);
+    if (!wait_readable(o_.timeout_s * 1000)) {
+      if (links_[0]->closed()) {
+        std::fprintf(stderr, "freefloat-sim: error: %s (after %ld SYNCs)\n", links_[0]->error().c_str(), syncs_);
         return kExitRunFailed;
       }
       std::fprintf(stderr, "freefloat-sim: error: no frame from the firmware on %s for %d s (after %ld SYNCs)\n",
                    o_.interface_name.c_str(), o_.timeout_s, syncs_);
       return kExitRunFailed;
     }
-    const bool sync = deliver_batch();
+    const bool sync = deliver_round();
+    // Several buses: a SYNC handed over on some but not all of them waits for the others.
+    if (!sync && std::find(synced_.begin(), synced_.end(), true) != synced_.end()) continue;
     if (sync && syncs_ == 0) sync_base_ = wall_ms() + kMs;
     const std::uint64_t now = syncs_ == 0 && !sync ? wall_ms() : sync_base_ + static_cast<std::uint64_t>(syncs_) * kMs;
     for (const hal::CanFrame& r : received_) candump_.write(r, now);

@@ -63,23 +63,6 @@ bool write_n(const description::Scenario& s, description::Mode mode, description
 
 }  // namespace
 
-canopen::MasterConfig master_config(const description::Scenario& s, description::Mode mode) {
-  canopen::MasterConfig m;
-  m.mode = mode == description::Mode::kVelocity ? hal::CommandMode::kVelocity : hal::CommandMode::kTorque;
-  m.cycle_period_s = s.rates.inner_period;
-  return m;
-}
-
-template <int N>
-app::ControllerConfig<N> controller_config(const description::Scenario& s, description::Mode mode,
-                                           description::VelocityDrive drive) {
-  app::ControllerConfig<N> c;
-  c.executive = executive_config(s, mode);
-  c.faults = fault_config<N>(s, mode, drive);
-  c.master = master_config(s, mode);
-  return c;
-}
-
 // The bus assignment: u8 bus_count, per joint {u8 node-id, u8 bus}, u8 nav node-id, nav bus, fd_buses.
 template <int N>
 void encode_buses(const canopen::BusAssignment& b, ByteWriter& w) {
@@ -231,8 +214,6 @@ bool decode_stored_config(const std::vector<std::uint8_t>& bytes, const std::str
 }
 
 #define FF_INSTANTIATE(N)                                                                                            \
-  template app::ControllerConfig<N> controller_config<N>(const description::Scenario&, description::Mode,            \
-                                                         description::VelocityDrive);                                \
   template void encode_stored_config<N>(const app::ControllerConfig<N>&, const model::ModelParams<N>&,               \
                                         std::vector<std::uint8_t>&);                                                 \
   template bool decode_stored_config<N>(const std::vector<std::uint8_t>&, const std::string&, app::ControllerConfig<N>&, \

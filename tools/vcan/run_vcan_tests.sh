@@ -22,7 +22,7 @@
 # Environment:
 #   UML_KERNEL         the UML kernel binary (default /usr/bin/linux.uml, else /usr/bin/linux)
 #   UML_MODULES        its modules' kernel/ directory (default /usr/lib/uml/modules/VERSION/kernel)
-#   VCAN_INTERFACES    interfaces to create (default "vcan0")
+#   VCAN_INTERFACES    interfaces to create (default "vcan0 vcan1 vcan2": the three-bus runs)
 #   VCAN_PASS_ENV      more variable names to pass into the guest; always passed when set: CI, LANG,
 #                      LC_*, TZ, CTEST_*, GTEST_*, FF_*, FREEFLOAT_*
 #
@@ -39,7 +39,7 @@ mem=1024M
 force_uml=0
 build_dir=""
 ctest_extra=()
-ifaces=${VCAN_INTERFACES:-vcan0}
+ifaces=${VCAN_INTERFACES:-vcan0 vcan1 vcan2}
 run_dir=""
 log_prefix="[vcan]"
 

@@ -103,4 +103,8 @@ const char* to_string(VelocityDrive drive);
 // On any error returns false and sets `error` to a message naming the file and the field.
 bool load_scenario(const std::string& path, Scenario& out, std::string& error);
 
+// Replaces the scenario's bus layout by the bus file at `path` (`--bus-file`). Its SYNC period and
+// outer ratio must be the scenario's rates; on any error returns false with `error` naming the file.
+bool apply_bus_file(Scenario& s, const std::string& path, std::string& error);
+
 }  // namespace ff::description

@@ -19,7 +19,8 @@ namespace ff::tools {
 struct CanProcessOptions {
   description::Mode mode = description::Mode::kTorque;
   description::VelocityDrive drive = description::VelocityDrive::kIdeal;
-  std::string interface_name = "vcan0";
+  std::string interface_name = "vcan0";  // one per bus of the layout, comma-separated
+  std::string bus_file;       // a bus layout replacing the scenario's (passed to both processes)
   std::string out_dir;        // simulator: log.csv, skeleton.csv, summary.json (the launcher: also telemetry)
   std::string candump;        // every frame sent and received, candump -L format
   bool force = false;         // overwrite a run already in out_dir
@@ -34,6 +35,12 @@ struct CanProcessOptions {
 int run_firmware_process(const description::Scenario& scenario, description::Mode mode, description::VelocityDrive drive,
                          const FirmwareRunOptions& options);
 int run_simulator_process(const description::Scenario& scenario, const CanProcessOptions& options);
+
+// The SocketCAN interfaces of a run on `layout`, comma-separated, one per bus: `bus` "socketcan"
+// takes each bus's `interface` from the layout; else `bus` lists them ("vcan0" for a one-bus
+// layout). False with `error` naming what does not match.
+bool socketcan_interfaces(const description::BusLayout& layout, const std::string& bus, std::string& out,
+                          std::string& error);
 
 // Starts freefloat-sim, waits until it is listening, starts freefloat-fw, waits for both.
 // `exe_dir` holds the two executables.

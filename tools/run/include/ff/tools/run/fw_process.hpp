@@ -6,6 +6,7 @@
 // controller's configuration and the model's parameters, not the scenario files: a host converts
 // those (from a scenario, or from a stored configuration as a flight computer has it). Host code.
 #include <string>
+#include <vector>
 
 #include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/model/model_params.hpp"
@@ -14,9 +15,12 @@
 namespace ff::tools {
 
 struct FirmwareRunOptions {
+  // The SocketCAN interfaces, one per bus of the configuration's bus assignment, comma-separated
+  // ("vcan0" or "vcan0,vcan1,vcan2").
   std::string interface_name = "vcan0";
   std::string label;          // the scenario's name, for the timing summary
-  std::string candump;        // every frame sent and received, candump -L format (empty: none)
+  std::string candump;        // every frame sent and received, candump -L format (empty: none); with
+                              // several buses bus b > 0 writes FILE-<interface>.log beside it
   std::string telemetry_dir;  // telemetry.csv, events.csv, fault_summary.json (empty: none)
   bool realtime = false;
   int priority = 80;          // real time: SCHED_FIFO priority (0: SCHED_OTHER)
@@ -29,6 +33,11 @@ struct FirmwareRunOptions {
   bool faults_injected = false;
   double first_fault_s = -1.0;
 };
+
+// "a,b,c" → {a, b, c}; "" → {}.
+std::vector<std::string> split_interfaces(const std::string& list);
+// The candump path of bus b: `path` itself for bus 0, else path with "-<interface>" before ".log".
+std::string bus_candump_path(const std::string& path, std::size_t bus, const std::string& interface_name);
 
 // Returns an ExitCode and prints errors to stderr.
 template <int N>

@@ -11,16 +11,9 @@
 #include "ff/firmware/app/stored_config.hpp"
 #include "ff/firmware/model/model_params.hpp"
 #include "ff/tools/description/scenario.hpp"
+#include "ff/tools/run/setup.hpp"  // controller_config: what a run and its stored configuration are made of
 
 namespace ff::tools {
-
-// The CANopen master's configuration of a run: CSV or CST by the mode, one SYNC per minor frame,
-// the profile's defaults otherwise.
-canopen::MasterConfig master_config(const description::Scenario& s, description::Mode mode);
-// Everything the controller application is configured with for this scenario, mode and drive.
-template <int N>
-app::ControllerConfig<N> controller_config(const description::Scenario& s, description::Mode mode,
-                                           description::VelocityDrive drive);
 
 // Appends the stored configuration of `config` and `params` to `out` (layout in stored_config.hpp).
 template <int N>
