@@ -232,15 +232,7 @@ bool load_bus_layout(const std::string& path, int joints, BusLayout& out, std::s
   const Reader rd(path);
   try {
     YAML::Node doc;
-    try {
-      doc = YAML::LoadFile(path);
-    } catch (const YAML::BadFile&) {
-      error = path + ": cannot open the file";
-      return false;
-    } catch (const YAML::ParserException& e) {
-      error = path + ": is not valid YAML: " + e.msg + " (line " + std::to_string(e.mark.line + 1) + ")";
-      return false;
-    }
+    if (!detail::load_yaml_file(path, doc, error)) return false;
     BusLayout l;
     l.source = path;
     parse_layout(rd, doc, joints, std::filesystem::path(path).parent_path(), l);

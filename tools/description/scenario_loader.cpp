@@ -508,16 +508,7 @@ bool load_scenario(const std::string& path, Scenario& out, std::string& error) {
       return false;
     }
     YAML::Node doc;
-    try {
-      doc = YAML::LoadFile(path);
-    } catch (const YAML::BadFile&) {
-      error = path + ": cannot open the file";
-      return false;
-    } catch (const YAML::ParserException& e) {
-      error = path + ": is not valid YAML: " + e.msg + " (line " + std::to_string(e.mark.line + 1) +
-              ")";
-      return false;
-    }
+    if (!detail::load_yaml_file(path, doc, error)) return false;
     Scenario s;
     s.source_file = path;
     parse(rd, doc, std::filesystem::path(path), s);

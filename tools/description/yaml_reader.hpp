@@ -183,6 +183,20 @@ class Reader {
   std::string file_;
 };
 
+// Reads the YAML file at `path` into `doc`; false with `error` set ("<path>: cannot open the file",
+// "<path>: is not valid YAML: ... (line N)") if it cannot.
+inline bool load_yaml_file(const std::string& path, YAML::Node& doc, std::string& error) {
+  try {
+    doc = YAML::LoadFile(path);
+    return true;
+  } catch (const YAML::BadFile&) {
+    error = path + ": cannot open the file";
+  } catch (const YAML::ParserException& e) {
+    error = path + ": is not valid YAML: " + e.msg + " (line " + std::to_string(e.mark.line + 1) + ")";
+  }
+  return false;
+}
+
 // A scenario's `bus:`: a mapping (the layout inline) or a string (a bus file's path, relative to
 // `dir`). Fails through `rd`.
 void load_bus_layout_node(const Reader& rd, const YAML::Node& n, int joints, const std::filesystem::path& dir,
