@@ -20,5 +20,5 @@ FF_HOST_BUILD="$FF_BUILD" bash "$FF_ROOT/tools/targets/ci_targets.sh"
 ff_stage static; bash "$FF_ROOT/tools/ci/static.sh"
 ff_stage coverage; bash "$FF_ROOT/tools/ci/coverage.sh"
 ff_stage sanitizers; bash "$FF_ROOT/tools/ci/sanitizers.sh" asan tsan  # ASan+UBSan suite, TSan on the threads
-ff_stage fuzz; bash "$FF_ROOT/tools/ci/fuzz.sh"  # six libFuzzer harnesses, 8 s each
+ff_stage fuzz; bash "$FF_ROOT/tools/ci/fuzz.sh"  # eight libFuzzer harnesses, 5 s each
 ff_stage

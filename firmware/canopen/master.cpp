@@ -53,9 +53,8 @@ void describe(const MasterFault& f, char* out, std::size_t size) {
 
 template <int N>
 CanopenMaster<N>::CanopenMaster(hal::CanPort& port, const MasterConfig& config)
-    : config_(config), node_count_(config.navigation_node ? kNodes : N) {
+    : bus_count_(1), config_(config), node_count_(config.navigation_node ? kNodes : N) {
   ports_[0] = &port;
-  bus_count_ = 1;
   if (check_layout(1)) build_configuration();
 }
 
@@ -73,15 +72,15 @@ CanopenMaster<N>::CanopenMaster(std::span<hal::CanPort* const> ports, const Mast
 template <int N>
 bool CanopenMaster<N>::check_layout(std::size_t ports) {
   const BusAssignment& a = config_.buses;
-  joint_of_node_.fill(-1);
+  joint_of_node_.fill(kNoJoint);
   std::uint8_t bad = 0;
   bool ok = ports <= static_cast<std::size_t>(hal::canopen::kMaxBuses) && bus_count_ > 0 && a.bus_count == bus_count_;
   for (int b = 0; b < bus_count_; ++b) ok = ok && ports_[static_cast<std::size_t>(b)] != nullptr;
   for (int j = 0; j < N && ok; ++j) {
     const std::uint8_t id = a.joint_node[static_cast<std::size_t>(j)];
     ok = a.joint_bus[static_cast<std::size_t>(j)] < bus_count_ && id != 0 && id <= co::kMaxNodeId &&
-         joint_of_node_[id] < 0;
-    if (ok) joint_of_node_[id] = static_cast<std::int8_t>(j);
+         joint_of_node_[id] == kNoJoint;
+    if (ok) joint_of_node_[id] = static_cast<std::uint8_t>(j);
     else bad = id;
   }
   if (ok && config_.navigation_node && (a.nav_bus >= bus_count_ || a.nav_node == 0 || a.nav_node >= co::kMaxNodeId)) {
@@ -390,8 +389,8 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
       if (error) last_emcy_code_ = e.error_code;
       for (int i = 0; i < node_count_; ++i)
         if (nodes_[static_cast<std::size_t>(i)].id == node) nodes_[static_cast<std::size_t>(i)].emcy_active = error;
-      const int joint = joint_of_node_[node & co::kMaxNodeId];
-      if (joint >= 0) joints_[static_cast<std::size_t>(joint)].emcy_fault = error;
+      const std::uint8_t joint = joint_of_node_[node & co::kMaxNodeId];
+      if (joint != kNoJoint) joints_[joint].emcy_fault = error;
       return;
     }
     case co::Service::kTpdo: {
@@ -402,8 +401,8 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
           return;
         }
       }
-      const int joint = joint_of_node_[c.node];
-      if (joint >= 0) handle_tpdo(joint, c.pdo, f);
+      const std::uint8_t joint = joint_of_node_[c.node & co::kMaxNodeId];
+      if (joint != kNoJoint) handle_tpdo(joint, c.pdo, f);
       return;
     }
     default: return;

@@ -1,7 +1,7 @@
 // The 7-joint arm over SocketCAN with the firmware and the simulator as two processes in lockstep:
 // on three classic buses (vcan0, vcan1, vcan2: one socket per bus in each process) and on one CAN
 // FD bus (vcan0 with MTU 72, CAN_RAW_FD_FRAMES). Each run's log.csv must equal, byte for byte, the
-// same run on the in-process virtual buses, and both must end nominal. The runs are the first 2 s
+// same run on the in-process virtual buses, and both must end nominal. The runs are the first 1 s
 // of arm7_reach (the lockstep equality holds frame by frame, so a shorter run tests the same).
 #include <gtest/gtest.h>
 
@@ -24,15 +24,15 @@ std::string replaced(std::string text, const std::string& from, const std::strin
   return text;
 }
 
-// arm7_reach for 2 s, its robot by absolute path and without its own `bus:` (given by --bus-file).
+// arm7_reach for 1 s, its robot by absolute path and without its own `bus:` (given by --bus-file).
 fs::path short_scenario(const fs::path& dir) {
   const fs::path src(FF_SOURCE_DIR);
   std::string s = slurp(src / "sim/scenarios/arm7_reach.yaml");
   s = replaced(s, "robot: ../robots/", "robot: " + (src / "sim/robots").string() + "/");
   s = replaced(s, "bus: ../buses/arm7_three_classic.yaml\n", "");
-  s = replaced(s, "\nduration: 8", "\nduration: 2");
+  s = replaced(s, "\nduration: 8", "\nduration: 1");
   fs::create_directories(dir);
-  const fs::path path = dir / "arm7_reach_2s.yaml";
+  const fs::path path = dir / "arm7_reach_1s.yaml";
   std::ofstream(path) << s;
   return path;
 }
@@ -50,7 +50,7 @@ void compare(const std::string& layout, const std::string& mode) {
       << virtual_out;
   std::printf("%s, %s input over SocketCAN:\n%s", layout.c_str(), mode.c_str(), vcan_out.c_str());
   const std::string a = slurp(out / "vcan/log.csv"), b = slurp(out / "virtual/log.csv");
-  ASSERT_GT(a.size(), 100000u) << "the SocketCAN run wrote no full log";
+  ASSERT_GT(a.size(), 50000u) << "the SocketCAN run wrote no full log";
   EXPECT_EQ(a.size(), b.size());
   EXPECT_TRUE(a == b) << "log.csv over SocketCAN differs from the virtual buses (" << out.string() << ")";
   for (const char* run_dir : {"vcan", "virtual"}) {

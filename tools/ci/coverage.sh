@@ -15,7 +15,13 @@ command -v gcovr >/dev/null || { echo "coverage.sh: error: gcovr not found (Debi
 t0=$(date +%s)
 cmake -S "$FF_ROOT" -B "$cov" -G Ninja -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-Og -g" \
   -DFF_EIGEN_NO_MALLOC=OFF -DCMAKE_CXX_FLAGS=--coverage -DCMAKE_EXE_LINKER_FLAGS=--coverage >/dev/null
-cmake --build "$cov" -j "$jobs"
+# What the unit and integration tests run: the test programs and the tools they start (not the
+# benchmarks, not the vcan suites).
+targets=$(ninja -C "$cov" -t targets all | sed -n 's/^\([A-Za-z0-9_+.-]*\): phony$/\1/p' |
+  grep -E '(_tests$|^freefloat|^ff-)' | grep -vE '^(freefloat-microbench|freefloat-steps|freefloat-jitter)$' |
+  grep -vE '_vcan_tests$' | grep -v '^cmake_')
+# shellcheck disable=SC2086
+cmake --build "$cov" -j "$jobs" --target $targets
 t1=$(date +%s)
 find "$cov" -name '*.gcda' -delete  # counts from this run only
 ctest --test-dir "$cov" -L 'unit|integration' -LE vcan -j "$jobs" --output-on-failure

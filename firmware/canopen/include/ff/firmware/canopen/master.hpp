@@ -233,7 +233,8 @@ class CanopenMaster final : public hal::JointIo,
   MasterFault fault_{};
   MasterCounters counters_{};
   std::array<NodeState, kNodes> nodes_{};
-  std::array<std::int8_t, hal::canopen::kMaxNodeId + 1> joint_of_node_{};  // node-id → joint, -1: none
+  static constexpr std::uint8_t kNoJoint = 0xFF;
+  std::array<std::uint8_t, hal::canopen::kMaxNodeId + 1> joint_of_node_{};  // node-id → joint, kNoJoint: none
   std::array<JointState, N> joints_{};
   int node_count_ = 0;
   std::uint64_t phase_start_ns_ = 0;
