@@ -23,6 +23,11 @@ bool classic_standard(const CanFrame& f) {
   return (f.id & (CanFrame::kExtendedFlag | CanFrame::kRemoteFlag | CanFrame::kErrorFlag)) == 0 && !f.is_fd();
 }
 
+// A data frame with an 11-bit identifier, classic or FD (a SYNC is either, on an FD bus).
+bool standard_data(const CanFrame& f) {
+  return (f.id & (CanFrame::kExtendedFlag | CanFrame::kRemoteFlag | CanFrame::kErrorFlag)) == 0;
+}
+
 bool same_bytes(const CanFrame& a, const CanFrame& b) {
   return a.id == b.id && a.len == b.len && a.flags == b.flags && std::memcmp(a.data.data(), b.data.data(), a.len) == 0;
 }
@@ -66,12 +71,15 @@ void check_decoders(const CanFrame& f) {
 
   std::uint8_t counter = 0;
   if (co::decode_sync(f, counter)) {
-    FF_PROPERTY(classic_standard(f) && f.len <= 1, what());
+    FF_PROPERTY(standard_data(f) && f.len <= 1, what());
     const CanFrame e = co::encode_sync(counter);
     std::uint8_t again = 0xFF;
     FF_PROPERTY(co::decode_sync(e, again) && again == counter, what());
-    // A SYNC counter is 1..240 (CiA 301): only then is the frame canonical.
-    if (f.len == 0 || counter != 0) FF_PROPERTY(same_bytes(e, f), what());
+    // A SYNC counter is 1..240 (CiA 301): only then is the frame canonical (as a classic frame: an
+    // FD SYNC carries the same bytes).
+    CanFrame as_classic = f;
+    as_classic.flags = 0;
+    if (f.len == 0 || counter != 0) FF_PROPERTY(same_bytes(e, as_classic), what());
   }
 
   co::NmtState state{};

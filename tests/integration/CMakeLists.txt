@@ -66,6 +66,12 @@ target_compile_definitions(sim_standalone_cli_tests PRIVATE FF_SOURCE_DIR="${PRO
   FF_SIM_EXE="$<TARGET_FILE:freefloat-sim>")
 add_dependencies(sim_standalone_cli_tests freefloat-sim)
 
+# The 7-joint arm for 0.3 s on three classic buses and on one FD bus, in process.
+ff_add_test(NAME bus_runs_tests LABELS integration
+  SOURCES bus_runs_test.cpp
+  LIBS ff_description ff_runner)
+target_compile_definitions(bus_runs_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The 7-joint arm over CAN at 1 kHz (tools/arm7_buses.sh): arm7_reach and arm7_wide in both inputs
 # on three classic buses and on one CAN FD bus; fails if a run does not end nominal, a bus's load
 # is above 80 % or a cycle's last RPDO is late (tools/plot/bus_runs_table.py).

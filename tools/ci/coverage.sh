@@ -13,7 +13,8 @@ jobs=${FF_JOBS:-$(nproc)}
 command -v gcovr >/dev/null || { echo "coverage.sh: error: gcovr not found (Debian package gcovr)" >&2; exit 2; }
 
 t0=$(date +%s)
-cmake -S "$FF_ROOT" -B "$cov" -G Ninja -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-Og -g" \
+# No debug information: gcov counts lines from the .gcno notes --coverage writes, not from -g.
+cmake -S "$FF_ROOT" -B "$cov" -G Ninja -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-Og" \
   -DFF_EIGEN_NO_MALLOC=OFF -DCMAKE_CXX_FLAGS=--coverage -DCMAKE_EXE_LINKER_FLAGS=--coverage >/dev/null
 # What the unit and integration tests run: the test programs and the tools they start (not the
 # benchmarks, not the vcan suites).

@@ -41,7 +41,9 @@ configure() {  # configure DIR SANITIZERS [cmake args...]
     launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
   fi
   # -O1 with assertions (Eigen's included): the usual sanitizer build, quicker to compile than -O2.
-  cmake -S "$FF_ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCMAKE_CXX_COMPILER=clang++-14 \
+  # Line tables only: the reports' stacks still name file and line, at a fraction of full -g's
+  # compile time.
+  cmake -S "$FF_ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" -DCMAKE_CXX_COMPILER=clang++-14 \
     "${launcher[@]}" -DFF_SANITIZE="$san" -DFF_EIGEN_NO_MALLOC=OFF "$@" >/dev/null
 }
 
@@ -58,7 +60,9 @@ run_asan() {
   # shellcheck disable=SC2046
   cmake --build "$asan_build" -j "$jobs" --target $(asan_targets)
   ff_stage asan-test
-  ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" -LE vcan
+  # arm7_buses (twelve 8-11 s runs of the 7-joint arm, the README's measurement) takes minutes
+  # under ASan; bus_runs_tests runs the same multi-bus and FD paths for 0.3 s each.
+  ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" -LE vcan -E '^arm7_buses$'
 }
 
 run_tsan() {

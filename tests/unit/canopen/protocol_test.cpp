@@ -62,6 +62,22 @@ TEST(Sync, WithAndWithoutCounter) {
   EXPECT_EQ(c, 7);
 }
 
+// On an FD bus the SYNC is an FD frame with bit-rate switch: the same SYNC. Extended, remote and
+// error frames, and more than one byte, are not a SYNC.
+TEST(Sync, FdFrameIsTheSameSync) {
+  CanFrame fd = encode_sync(4);
+  fd.flags = CanFrame::kFdFlag | CanFrame::kBrsFlag;
+  std::uint8_t c = 0;
+  ASSERT_TRUE(decode_sync(fd, c));
+  EXPECT_EQ(c, 4);
+  CanFrame longer = fd;
+  longer.len = 2;
+  EXPECT_FALSE(decode_sync(longer, c));
+  CanFrame extended = encode_sync(4);
+  extended.id |= CanFrame::kExtendedFlag;
+  EXPECT_FALSE(decode_sync(extended, c));
+}
+
 TEST(Heartbeat, BootUpAndStates) {
   EXPECT_EQ(encode_heartbeat(2, NmtState::kBootUp).id, 0x702u);
   EXPECT_EQ(bytes(encode_heartbeat(2, NmtState::kBootUp)), (B{0x00}));
