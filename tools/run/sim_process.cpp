@@ -128,6 +128,7 @@ class SimulatorProcess {
   std::optional<hal::log::LoggingCanPort> logged_;
   std::vector<hal::CanFrame> received_;  // this batch's frames, logged once its `now` is known
   std::vector<std::unique_ptr<RoutedPort>> locals_;  // the joints', then the navigation node's
+  std::vector<std::size_t> local_bus_;                // the bus of each of locals_
   std::optional<sim::BusPlant> plant_;
   std::optional<RunLog> log_;
   std::uint64_t wall0_ = 0;
@@ -184,8 +185,10 @@ void SimulatorProcess::build_plant() {
   for (int j = 0; j < joints_; ++j) {
     hal::CanPort& bus = bus_port(std::max(0, scenario_.bus.bus_of_joint(j)));
     locals_.push_back(std::make_unique<RoutedPort>(bus, node_filters(drives[static_cast<std::size_t>(j)].node_id)));
+    local_bus_.push_back(static_cast<std::size_t>(std::max(0, scenario_.bus.bus_of_joint(j))));
     joint_ports.push_back(locals_.back().get());
   }
+  local_bus_.push_back(static_cast<std::size_t>(std::max(0, scenario_.bus.bus_of_navigation())));
   locals_.push_back(std::make_unique<RoutedPort>(bus_port(std::max(0, scenario_.bus.bus_of_navigation())),
                                                  node_filters(nav_config(scenario_).node_id)));
   sim::BusPlantConfig pc;
@@ -234,10 +237,8 @@ bool SimulatorProcess::deliver_batch(std::size_t bus) {
   BusLink& link = *links_[bus];
   while (!sync && link.receive(f, [this](const hal::CanFrame& skipped) { log_received(skipped); })) {
     log_received(f);
-    for (std::size_t j = 0; j < locals_.size(); ++j) {
-      const int node_bus = j + 1 < locals_.size() ? scenario_.bus.bus_of_joint(static_cast<int>(j)) : scenario_.bus.bus_of_navigation();
-      if (std::max(0, node_bus) == static_cast<int>(bus)) locals_[j]->route(f);
-    }
+    for (std::size_t j = 0; j < locals_.size(); ++j)
+      if (local_bus_[j] == bus) locals_[j]->route(f);
     const co::CobId c = co::classify(f.can_id());
     if (k_ < 0 && c.service == co::Service::kRpdo && c.pdo == 1) {
       k_ = 0;
