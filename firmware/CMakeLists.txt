@@ -22,6 +22,7 @@ add_library(ff_firmware STATIC
   fault/fault_monitor.cpp
   canopen/master.cpp
   app/controller.cpp
+  app/commands.cpp
   app/stored_config.cpp
 )
 # Each module's public headers sit under <module>/include/ff/firmware/<module>/, so every include

@@ -1,5 +1,8 @@
 #include "ff/firmware/app/controller.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <cmath>
 #include <cstdio>
 
 #include "ff/firmware/joint_counts.hpp"
@@ -17,6 +20,21 @@ const char* to_string(CycleOutcome o) {
 }
 
 namespace {
+// The arm's reach from its first joint: the distances from each joint to the next and from the
+// last to Σ_E, added (every joint stretched out in line).
+template <int N>
+double arm_reach(const model::ModelParams<N>& p) {
+  double r = p.end_effector.translation.norm();
+  for (int i = 1; i < N; ++i) r += p.joint_placement[static_cast<std::size_t>(i)].translation.norm();
+  return r;
+}
+
+bool finite_all(const double* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+
 template <int N>
 canopen::MasterConfig master_config(const ControllerConfig<N>& c) {
   canopen::MasterConfig m = c.master;
@@ -32,7 +50,8 @@ Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerC
     : config_(config),
       model_(params),
       master_(std::in_place, bus, master_config(config)),
-      executive_(model_, config_.executive, bus_ports(observer), config_.faults) {}
+      executive_(model_, config_.executive, bus_ports(observer), config_.faults),
+      reach_(arm_reach(params)) {}
 
 template <int N>
 Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config,
@@ -40,7 +59,8 @@ Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerC
     : config_(config),
       model_(params),
       master_(std::in_place, buses, master_config(config)),
-      executive_(model_, config_.executive, bus_ports(observer), config_.faults) {}
+      executive_(model_, config_.executive, bus_ports(observer), config_.faults),
+      reach_(arm_reach(params)) {}
 
 template <int N>
 Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerConfig<N>& config,
@@ -52,7 +72,8 @@ Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerC
                                   ports.drive_control, ports.link, ports.phase_observer},
                  config_.faults),
       // Without a bus nothing has to arrive or warm up: frame 0 is the first cycle.
-      running_(true) {}
+      running_(true),
+      reach_(arm_reach(params)) {}
 
 template <int N>
 executive::Ports Controller<N>::bus_ports(executive::PhaseObserver* observer) {
@@ -66,7 +87,30 @@ executive::ExecutiveStatus Controller<N>::init() {
   startup_ticks_ = 0;
   slip_run_ = 0;
   running_ = !master_.has_value();
-  return executive_.init();
+  queue_ = CommandQueue{};
+  command_log_ = CommandLog{};
+  command_counters_ = CommandCounters{};
+  last_sequence_ = {};
+  seen_sequence_ = {};
+  submitted_this_cycle_ = 0;
+  next_timed_ = 0;
+  const executive::ExecutiveStatus status = executive_.init();
+  // The scenario's path is command 0 of the scenario's link: the loader has checked it, and it
+  // starts at frame 0 as the executive's first path.
+  Command path;
+  path.id = CommandId::kGoto;
+  path.source = CommandSource::kScenario;
+  path.go.frame = GotoFrame::kRelative;
+  active_goto_ = path;
+  active_ = status == executive::ExecutiveStatus::kOk;
+  seen_sequence_[static_cast<std::size_t>(CommandSource::kScenario)] = true;
+  if (active_) {
+    ++command_counters_.submitted;
+    ++command_counters_.accepted;
+    log_command(CommandEventKind::kAccepted, path);
+    log_command(CommandEventKind::kStarted, path);
+  }
+  return status;
 }
 
 template <int N>
@@ -107,6 +151,7 @@ template <int N>
 void Controller<N>::begin_cycle(std::uint64_t now_ns) {
   clock_.set(now_ns);
   now_ns_ = now_ns;
+  submitted_this_cycle_ = 0;
   if (master_ && operational()) master_->begin_cycle(now_ns);
 }
 
@@ -135,8 +180,253 @@ CycleOutcome Controller<N>::compute() {
     return CycleOutcome::kWarmingUp;
   }
   executive_.report_slips(slip_run_);
+  feed_timeline();
+  dispatch_commands();
   executive_.step();
+  track_commands();
   return CycleOutcome::kStepped;
+}
+
+template <int N>
+void Controller<N>::log_command(CommandEventKind kind, const Command& c, Refusal reason) {
+  CommandEvent e;
+  e.frame = executive_.counters().frames;
+  e.kind = kind;
+  e.command = c.id;
+  e.source = c.source;
+  e.command_sequence = c.sequence;
+  e.reason = reason;
+  command_log_.push(e);
+}
+
+template <int N>
+CommandResult Controller<N>::submit(const Command& c) {
+  ++command_counters_.submitted;
+  const auto src = static_cast<std::size_t>(c.source);
+  Refusal r = Refusal::kAccepted;
+  if (src >= last_sequence_.size()) {
+    r = Refusal::kMalformed;
+  } else if (++submitted_this_cycle_ > config_.commands.per_cycle) {
+    r = Refusal::kFlood;
+  } else if (seen_sequence_[src] && c.sequence <= last_sequence_[src]) {
+    r = Refusal::kReplayed;
+  } else {
+    last_sequence_[src] = c.sequence;
+    seen_sequence_[src] = true;
+    r = check(c);
+    if (r == Refusal::kAccepted) r = apply(c);
+  }
+  if (r == Refusal::kAccepted) {
+    ++command_counters_.accepted;
+    log_command(CommandEventKind::kAccepted, c);
+    if (c.id == CommandId::kHold) log_command(CommandEventKind::kStarted, c);  // at once
+  } else {
+    ++command_counters_.refused[static_cast<std::size_t>(r)];
+    log_command(CommandEventKind::kRefused, c, r);
+  }
+  return CommandResult{r, c.sequence};
+}
+
+// What can be refused before anything is done: the command's own arguments, and the mode.
+template <int N>
+Refusal Controller<N>::check(const Command& c) const {
+  const int id = static_cast<int>(c.id);
+  if (id < 1 || id > kCommandIdMax) return Refusal::kUnknownCommand;
+  const fault::SafetyMode mode = executive_.mode();
+  const bool controlled = mode == fault::SafetyMode::kNominal || mode == fault::SafetyMode::kDegraded;
+  switch (c.id) {
+    case CommandId::kGoto: return check_goto(c.go);
+    case CommandId::kHold:
+    case CommandId::kStop: return controlled ? Refusal::kAccepted : Refusal::kWrongMode;
+    case CommandId::kAcknowledge: return mode == fault::SafetyMode::kDegraded ? Refusal::kAccepted : Refusal::kWrongMode;
+    case CommandId::kRecover:
+      if (!executive_.has_drive_control()) return Refusal::kNoDriveControl;
+      return mode == fault::SafetyMode::kDisabled && !executive_.recovering() ? Refusal::kAccepted : Refusal::kWrongMode;
+    case CommandId::kAbort: return Refusal::kAccepted;
+    case CommandId::kNone: break;
+  }
+  return Refusal::kUnknownCommand;
+}
+
+template <int N>
+void Controller<N>::planned_start(Eigen::Vector3d& p, Eigen::Matrix3d& r) const {
+  if (!queue_.empty()) {
+    p = plan_position_;
+    r = plan_rotation_;
+  } else if (!executive_.path_pending() && executive_.trajectory().started()) {
+    const control::TrajectorySample end = executive_.trajectory().sample(executive_.trajectory().duration());
+    p = end.position;
+    r = end.rotation;
+  } else {
+    p = executive_.data().ee_position;
+    r = executive_.data().ee_rotation;
+  }
+}
+
+// A goto: its arguments, then against the arm. The workspace bound is the reach from the first
+// joint where it is now; the joint rates the quintic's peak twist needs are estimated at the
+// current configuration by damped least squares, q̇ = J*ᵀ(J* J*ᵀ + λ²E)⁻¹ ẋ (finite through a
+// singularity, where the transpose law still moves the arm), and a target that moves Σ_E along a
+// direction no joint moves it in (a zero row of J*, as out of the plane of a planar arm) is out of
+// the workspace.
+template <int N>
+Refusal Controller<N>::check_goto(const GotoArgs& g) const {
+  if (!finite_all(g.position.data(), 3) || !finite_all(g.orientation_wxyz.data(), 4) ||
+      !finite_all(g.rotation_axis.data(), 3) || !std::isfinite(g.rotation_angle) || !std::isfinite(g.duration_s))
+    return Refusal::kNotFinite;
+  const bool absolute = g.frame == GotoFrame::kAbsolute;
+  if (!absolute && g.frame != GotoFrame::kRelative) return Refusal::kMalformed;
+  if (!(g.duration_s > 0.0) || g.duration_s > config_.commands.max_duration_s) return Refusal::kMalformed;
+  const Eigen::Quaterniond q(g.orientation_wxyz[0], g.orientation_wxyz[1], g.orientation_wxyz[2], g.orientation_wxyz[3]);
+  const Eigen::Vector3d axis(g.rotation_axis[0], g.rotation_axis[1], g.rotation_axis[2]);
+  if (absolute && !g.keep_orientation && std::abs(q.norm() - 1.0) > config_.commands.quaternion_tolerance)
+    return Refusal::kMalformed;
+  if (!absolute && !g.keep_orientation && std::abs(axis.norm() - 1.0) > config_.commands.quaternion_tolerance)
+    return Refusal::kMalformed;
+  if (executive_.mode() != fault::SafetyMode::kNominal) return Refusal::kWrongMode;
+  if (executive_.counters().outer_steps == 0) return Refusal::kNotRunning;
+  if (queue_.size() == CommandQueue::kCapacity) return Refusal::kQueueFull;
+
+  Eigen::Vector3d p0;
+  Eigen::Matrix3d r0;
+  planned_start(p0, r0);
+  const Eigen::Vector3d pos(g.position[0], g.position[1], g.position[2]);
+  const Eigen::Vector3d target = absolute ? pos : Eigen::Vector3d(p0 + pos);
+  Eigen::Matrix3d target_rotation = r0;
+  if (!g.keep_orientation)
+    target_rotation = absolute ? q.normalized().toRotationMatrix()
+                               : Eigen::Matrix3d(Eigen::AngleAxisd(g.rotation_angle, axis) * r0);
+  const model::Data<N>& d = executive_.data();
+  if ((target - d.body_origin[1]).norm() > config_.commands.reach_margin * reach_) return Refusal::kOutOfWorkspace;
+
+  const control::PathSpec spec = control::path_between(p0, r0, target, &target_rotation, g.duration_s);
+  model::Vector6 peak;
+  const double scale = 1.875 / g.duration_s;  // the quintic's peak ds/dt
+  peak.head<3>() = scale * spec.displacement;
+  peak.tail<3>() = (scale * spec.rotation_angle) * spec.rotation_axis;
+  for (int row = 0; row < 6; ++row)
+    if (d.j_star.row(row).norm() < 1e-12 && std::abs(peak(row)) > 1e-9) return Refusal::kOutOfWorkspace;
+  const double lambda = config_.commands.dls_damping;
+  const model::Matrix6 jjt = d.j_star * d.j_star.transpose() + (lambda * lambda) * model::Matrix6::Identity();
+  const model::JointVector<N> rates = d.j_star.transpose() * jjt.ldlt().solve(peak);
+  const fault::FaultConfig<N>& f = config_.faults;
+  const bool velocity_input = config_.executive.mode == executive::InputMode::kVelocity;
+  for (int i = 0; i < N; ++i) {
+    const double limit = velocity_input ? std::min(f.velocity_max(i), f.command_max(i)) : f.velocity_max(i);
+    if (std::abs(rates(i)) > limit) return Refusal::kOverDriveLimits;
+  }
+  return Refusal::kAccepted;
+}
+
+// A checked command's effect: a goto is queued (its target becomes the next one's start); the
+// others act on the executive, which carries them out from its next step.
+template <int N>
+Refusal Controller<N>::apply(const Command& c) {
+  switch (c.id) {
+    case CommandId::kGoto: {
+      Eigen::Vector3d p0;
+      Eigen::Matrix3d r0;
+      planned_start(p0, r0);
+      const GotoArgs& g = c.go;
+      const Eigen::Vector3d pos(g.position[0], g.position[1], g.position[2]);
+      plan_position_ = g.frame == GotoFrame::kAbsolute ? pos : Eigen::Vector3d(p0 + pos);
+      plan_rotation_ = r0;
+      if (!g.keep_orientation) {
+        const Eigen::Vector3d axis(g.rotation_axis[0], g.rotation_axis[1], g.rotation_axis[2]);
+        plan_rotation_ = g.frame == GotoFrame::kAbsolute
+                             ? Eigen::Quaterniond(g.orientation_wxyz[0], g.orientation_wxyz[1], g.orientation_wxyz[2],
+                                                  g.orientation_wxyz[3])
+                                   .normalized()
+                                   .toRotationMatrix()
+                             : Eigen::Matrix3d(Eigen::AngleAxisd(g.rotation_angle, axis) * r0);
+      }
+      return queue_.push(c) ? Refusal::kAccepted : Refusal::kQueueFull;
+    }
+    case CommandId::kHold:
+      drop_queue();
+      if (active_) log_command(CommandEventKind::kInterrupted, active_goto_);
+      active_ = false;
+      executive_.start_path(executive::PathGoal::hold());
+      return Refusal::kAccepted;
+    case CommandId::kStop: return executive_.request_stop() ? Refusal::kAccepted : Refusal::kWrongMode;
+    case CommandId::kAcknowledge: return executive_.acknowledge() ? Refusal::kAccepted : Refusal::kFaultPresent;
+    case CommandId::kRecover: return executive_.request_recovery() ? Refusal::kAccepted : Refusal::kFaultPresent;
+    case CommandId::kAbort: drop_queue(); return Refusal::kAccepted;
+    case CommandId::kNone: break;
+  }
+  return Refusal::kUnknownCommand;
+}
+
+template <int N>
+void Controller<N>::drop_queue() {
+  for (; !queue_.empty(); queue_.pop()) {
+    log_command(CommandEventKind::kDropped, queue_.front());
+    ++command_counters_.dropped;
+  }
+}
+
+// Before a step: the timeline's commands that are due, within what is left of this cycle's intake
+// (the rest wait for the next cycle).
+template <int N>
+void Controller<N>::feed_timeline() {
+  if (executive_.counters().outer_steps == 0) return;
+  const std::uint64_t frame = executive_.counters().frames;
+  for (; next_timed_ < timeline_.size() && submitted_this_cycle_ < config_.commands.per_cycle; ++next_timed_) {
+    if (timeline_[next_timed_].frame > frame) return;
+    (void)submit(timeline_[next_timed_].command);
+  }
+}
+
+// Before a step: the next queued goto starts once the path before it has ended, in nominal mode.
+template <int N>
+void Controller<N>::dispatch_commands() {
+  if (queue_.empty() || executive_.mode() != fault::SafetyMode::kNominal) return;
+  if (executive_.path_pending() || (active_ && !executive_.path_finished())) return;
+  if (active_ && executive_.path_finished()) {
+    ++command_counters_.completed;
+    log_command(CommandEventKind::kCompleted, active_goto_);
+  }
+  const Command& c = queue_.front();
+  const GotoArgs& g = c.go;
+  executive::PathGoal goal;
+  goal.absolute = g.frame == GotoFrame::kAbsolute;
+  goal.duration = g.duration_s;
+  goal.keep_orientation = g.keep_orientation;
+  if (goal.absolute) {
+    goal.position = Eigen::Vector3d(g.position[0], g.position[1], g.position[2]);
+    goal.rotation = Eigen::Quaterniond(g.orientation_wxyz[0], g.orientation_wxyz[1], g.orientation_wxyz[2],
+                                       g.orientation_wxyz[3])
+                        .normalized()
+                        .toRotationMatrix();
+  } else {
+    goal.relative.displacement = Eigen::Vector3d(g.position[0], g.position[1], g.position[2]);
+    goal.relative.duration = g.duration_s;
+    goal.relative.rotation_angle = g.keep_orientation ? 0.0 : g.rotation_angle;
+    goal.relative.rotation_axis = Eigen::Vector3d(g.rotation_axis[0], g.rotation_axis[1], g.rotation_axis[2]);
+  }
+  executive_.start_path(goal);
+  active_goto_ = c;
+  active_ = true;
+  queue_.pop();
+  log_command(CommandEventKind::kStarted, active_goto_);
+}
+
+// After a step: a goto that has reached its end is completed; a safe hold or disabled drops the
+// queue and cuts the current goto short (after recovery the arm holds its pose).
+template <int N>
+void Controller<N>::track_commands() {
+  const fault::SafetyMode mode = executive_.mode();
+  if (mode == fault::SafetyMode::kSafeHold || mode == fault::SafetyMode::kDisabled) {
+    drop_queue();
+    if (active_) log_command(CommandEventKind::kInterrupted, active_goto_);
+    active_ = false;
+    return;
+  }
+  if (active_ && queue_.empty() && executive_.path_finished()) {
+    ++command_counters_.completed;
+    log_command(CommandEventKind::kCompleted, active_goto_);
+    active_ = false;
+  }
 }
 
 template <int N>

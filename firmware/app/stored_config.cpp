@@ -269,6 +269,29 @@ bool read_config_header(Reader& in, StoredConfigHeader& h) {
   return in.ok() && h.version == kConfigVersion;
 }
 
+namespace {
+
+void read_commands(Reader& in, CommandLimits& c) {
+  c.max_duration_s = in.f64();
+  c.quaternion_tolerance = in.f64();
+  c.reach_margin = in.f64();
+  c.dls_damping = in.f64();
+  c.per_cycle = in.i32();
+}
+
+bool check_commands(const CommandLimits& c, const char*& error) {
+  if (!(c.max_duration_s > 0.0) || !std::isfinite(c.max_duration_s))
+    return fail(error, "commands.max_duration_s: must be finite and > 0");
+  if (!(c.quaternion_tolerance > 0.0 && c.quaternion_tolerance < 1.0))
+    return fail(error, "commands.quaternion_tolerance: must be in (0, 1)");
+  if (!(c.reach_margin > 0.0) || !std::isfinite(c.reach_margin)) return fail(error, "commands.reach_margin: must be finite and > 0");
+  if (!(c.dls_damping > 0.0) || !std::isfinite(c.dls_damping)) return fail(error, "commands.dls_damping: must be finite and > 0");
+  if (c.per_cycle < 1 || c.per_cycle > 64) return fail(error, "commands.per_cycle: must be in 1..64");
+  return true;
+}
+
+}  // namespace
+
 template <int N>
 bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& config, model::ModelParams<N>& params,
                  const char*& error) {
@@ -286,6 +309,7 @@ bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& c
   read_master<N>(in, config.master, navigation_node);
   read_executive(in, config.executive);
   config.warmup_cycle_limit = in.u32();
+  read_commands(in, config.commands);
   read_faults<N>(in, config.faults);
   read_model<N>(in, params);
   char end[sizeof kConfigEndMagic] = {};
@@ -296,6 +320,7 @@ bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& c
   if (!check_master(config.master, navigation_node, error) || !check_buses<N>(config.master.buses, error)) return false;
   if (!check_executive(config.executive, config.master, error)) return false;
   if (config.warmup_cycle_limit == 0) return fail(error, "warmup_cycle_limit: must be > 0");
+  if (!check_commands(config.commands, error)) return false;
   if (!check_faults<N>(config.faults, error)) return false;
   return check_model<N>(params, error);
 }

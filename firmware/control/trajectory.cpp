@@ -31,6 +31,21 @@ void StraightLineTrajectory::start(const Eigen::Vector3d& position, const Eigen:
   started_ = true;
 }
 
+PathSpec path_between(const Eigen::Vector3d& from_position, const Eigen::Matrix3d& from_rotation,
+                      const Eigen::Vector3d& to_position, const Eigen::Matrix3d* to_rotation, double duration) {
+  PathSpec spec;
+  spec.displacement = to_position - from_position;
+  spec.duration = duration;
+  if (to_rotation != nullptr) {
+    const Eigen::AngleAxisd turn(*to_rotation * from_rotation.transpose());
+    if (turn.angle() > 1e-12) {
+      spec.rotation_axis = turn.axis();
+      spec.rotation_angle = turn.angle();
+    }
+  }
+  return spec;
+}
+
 TrajectorySample StraightLineTrajectory::sample(double t) const {
   const double tau = t / spec_.duration;
   const double s = scaling(tau);

@@ -66,6 +66,11 @@ ExecutiveStatus Executive<N>::init() {
   if (!faults_ok) return ExecutiveStatus::kBadConfig;
   frame_ = 0;
   path_start_frame_ = 0;
+  goal_ = PathGoal{};
+  goal_.relative = config_.path;
+  goal_pending_ = true;
+  goal_clock_at_start_ = false;
+  trajectory_ = control::StraightLineTrajectory{};
   counters_ = {};
   initialised_ = true;
   return ExecutiveStatus::kOk;
@@ -94,6 +99,30 @@ void Executive<N>::outer_step(const model::BaseState& base) {
   record_.orientation_error = rotation_angle_between(data_.ee_rotation, target.rotation);
   record_.nu_l = terms.nu_l;
   record_.nu_a = terms.nu_a;
+}
+
+template <int N>
+void Executive<N>::start_path(const PathGoal& goal) {
+  goal_ = goal;
+  goal_pending_ = true;
+  goal_clock_at_start_ = true;
+}
+
+template <int N>
+void Executive<N>::begin_path() {
+  const control::PathSpec spec =
+      goal_.absolute ? control::path_between(data_.ee_position, data_.ee_rotation, goal_.position,
+                                             goal_.keep_orientation ? nullptr : &goal_.rotation, goal_.duration)
+                     : goal_.relative;
+  trajectory_.start(data_.ee_position, data_.ee_rotation, spec);
+  if (goal_clock_at_start_) path_start_frame_ = frame_;
+  goal_pending_ = false;
+}
+
+template <int N>
+bool Executive<N>::path_finished() const {
+  if (goal_pending_ || !trajectory_.started()) return false;
+  return static_cast<double>(frame_ - path_start_frame_) * config_.inner_period >= trajectory_.duration();
 }
 
 template <int N>
@@ -145,7 +174,7 @@ void Executive<N>::control_step(ExecutiveStatus& status, bool is_outer, bool vel
   history_next_ = (history_next_ + 1) % kHistory;
   if (stale && (!have_momentum_ || momentum_stamp_ != nav_sample_.stamp_ns)) estimate_momentum();
   model_.update_kinematics(data_, base, q_);
-  if (!trajectory_.started()) trajectory_.start(data_.ee_position, data_.ee_rotation, config_.path);
+  if (goal_pending_) begin_path();
   record_.ee_position = data_.ee_position;
 
   if (is_outer || velocity_mode) {
@@ -281,14 +310,9 @@ void Executive<N>::recovery_step() {
   } else if (recovery_ == Recovery::kEnableRequested && monitor_.usable() && monitor_.faults().empty() && safety_.recover()) {
     recovery_ = Recovery::kNone;
     monitor_.reanchor();
-    control::PathSpec hold = config_.path;
-    hold.displacement.setZero();
-    hold.rotation_angle = 0.0;
-    config_.path = hold;
-    trajectory_ = control::StraightLineTrajectory{};
+    start_path(PathGoal::hold());
     inner_loop_.reset();
     have_momentum_ = false;
-    path_start_frame_ = frame_ + 1;
   }
 }
 

@@ -93,6 +93,8 @@ SafetyMode SafetyManager::update(std::uint64_t frame, std::uint64_t time_ns, con
     }
   }
   previous_mask_ = faults.mask;
+  want_hold = want_hold || stop_requested_;
+  stop_requested_ = false;
 
   if (want_hold && (mode_ == SafetyMode::kNominal || mode_ == SafetyMode::kDegraded)) {
     enter(SafetyMode::kSafeHold, frame, time_ns);
@@ -116,6 +118,12 @@ SafetyMode SafetyManager::update(std::uint64_t frame, std::uint64_t time_ns, con
 bool SafetyManager::acknowledge() {
   if (mode_ != SafetyMode::kDegraded || previous_mask_ != 0) return false;
   enter(SafetyMode::kNominal, last_frame_, last_time_ns_);
+  return true;
+}
+
+bool SafetyManager::request_stop() {
+  if (mode_ != SafetyMode::kNominal && mode_ != SafetyMode::kDegraded) return false;
+  stop_requested_ = true;
   return true;
 }
 

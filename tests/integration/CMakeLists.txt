@@ -78,3 +78,9 @@ target_compile_definitions(bus_runs_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURC
 add_test(NAME arm7_buses
   COMMAND env FF_BUILD=${PROJECT_BINARY_DIR} FF_OUT=${CMAKE_CURRENT_BINARY_DIR}/arm7 bash ${PROJECT_SOURCE_DIR}/tools/arm7_buses.sh)
 set_tests_properties(arm7_buses PROPERTIES LABELS integration)
+
+# A scenario flown by a command timeline, both modes, with and without the bus.
+ff_add_test(NAME command_run_tests LABELS integration
+  SOURCES command_run_test.cpp
+  LIBS ff_description ff_runner)
+target_compile_definitions(command_run_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

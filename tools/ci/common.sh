@@ -36,7 +36,7 @@ ff_install_missing() {
   fi
 }
 
-ff_build() {
-  cmake -S "$FF_ROOT" -B "$FF_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+ff_build() {  # ff_build [cmake arguments...]: configures (Release) and builds $FF_BUILD
+  cmake -S "$FF_ROOT" -B "$FF_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
   cmake --build "$FF_BUILD" -j "$(nproc)"
 }

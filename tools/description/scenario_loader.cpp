@@ -279,6 +279,13 @@ void parse_path_rotation(const Reader& rd, const YAML::Node& n, PathSpec& p) {
 }
 
 void parse_path(const Reader& rd, const YAML::Node& doc, Scenario& s) {
+  if (!Reader::present(doc["path"]) && Reader::present(doc["commands"])) {
+    // No path: command 0 holds the initial pose (a zero displacement) and ends at once (t_f = 1 ms),
+    // so that a goto at 0 starts with the first frame it can be checked in.
+    s.path = PathSpec{};
+    s.path.duration = 1e-3;
+    return;
+  }
   const YAML::Node n = rd.need(doc, "", "path");
   rd.expect_map(n, "path",
                 {"displacement", "duration", "orientation", "rotation_axis", "rotation_angle_deg",
@@ -431,12 +438,75 @@ void parse_bus(const Reader& rd, const YAML::Node& doc, const std::filesystem::p
             " differs from rates.outer_period / rates.inner_period = " + std::to_string(ratio));
 }
 
+// goto's orientation: keep, a quaternion (absolute) or an axis and an angle (relative).
+void parse_goto_orientation(const Reader& rd, const YAML::Node& n, const std::string& field, TimedCommandSpec& c) {
+  c.keep_orientation = true;
+  const YAML::Node o = n["orientation"];
+  if (!Reader::present(o) || (o.IsScalar() && o.Scalar() == "keep")) return;
+  c.keep_orientation = false;
+  if (!c.relative) {
+    if (!o.IsSequence())
+      rd.fail("field '" + field + ".orientation' must be 'keep' or a quaternion [w, x, y, z]" + Reader::line_of(o));
+    c.orientation_wxyz = rd.fixed<4>(o, field + ".orientation");
+    rd.normalize(c.orientation_wxyz, "field '" + field + ".orientation' is a zero quaternion");
+    return;
+  }
+  if (!o.IsMap())
+    rd.fail("field '" + field + ".orientation' must be 'keep' or {axis: [x, y, z], angle_deg: a}" + Reader::line_of(o));
+  rd.expect_map(o, field + ".orientation", {"axis", "angle_deg", "angle_rad"});
+  c.rotation_axis = rd.fixed<3>(rd.need(o, field + ".orientation", "axis"), field + ".orientation.axis");
+  rd.normalize(c.rotation_axis, "field '" + field + ".orientation.axis' is a zero vector");
+  const std::string key = rd.need_either(o, field + ".orientation", "angle_deg", "angle_rad");
+  c.rotation_angle = key == "angle_deg" ? rd.number(o["angle_deg"], field + ".orientation.angle_deg") * kDeg
+                                        : rd.number(o["angle_rad"], field + ".orientation.angle_rad");
+}
+
+void parse_commands(const Reader& rd, const YAML::Node& list, Scenario& s) {
+  if (!Reader::present(list)) return;
+  if (!list.IsSequence()) rd.fail("field 'commands' must be a list" + Reader::line_of(list));
+  static const char* const kNames[] = {"goto", "hold", "stop", "acknowledge", "recover", "abort"};
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string field = "commands[" + std::to_string(i) + "]";
+    const YAML::Node n = list[i];
+    TimedCommandSpec c;
+    c.command = rd.text(rd.need(n, field, "command"), field + ".command");
+    const bool known = std::any_of(std::begin(kNames), std::end(kNames), [&](const char* k) { return c.command == k; });
+    if (!known)
+      rd.fail("field '" + field + ".command' is '" + c.command +
+              "', must be one of goto, hold, stop, acknowledge, recover, abort" + Reader::line_of(n["command"]));
+    if (c.command == "goto")
+      rd.expect_map(n, field, {"at", "command", "position", "duration", "frame", "orientation"});
+    else
+      rd.expect_map(n, field, {"at", "command"});
+    c.at = rd.number(rd.need(n, field, "at"), field + ".at");
+    if (c.at < 0.0 || c.at >= s.duration)
+      rd.fail("field '" + field + ".at' is " + std::to_string(c.at) + ", must be in [0, duration = " +
+              std::to_string(s.duration) + ")" + Reader::line_of(n["at"]));
+    if (!s.commands.empty() && c.at < s.commands.back().at)
+      rd.fail("field '" + field + ".at' is before the item before it: the timeline must be in time order" +
+              Reader::line_of(n["at"]));
+    if (c.command == "goto") {
+      if (Reader::present(n["frame"])) {
+        const std::string f = rd.text(n["frame"], field + ".frame");
+        if (f != "absolute" && f != "relative")
+          rd.fail("field '" + field + ".frame' is '" + f + "', must be 'absolute' or 'relative'" + Reader::line_of(n["frame"]));
+        c.relative = f == "relative";
+      }
+      c.position = rd.fixed<3>(rd.need(n, field, "position"), field + ".position");
+      c.duration = rd.number(rd.need(n, field, "duration"), field + ".duration");
+      rd.positive(c.duration, field + ".duration");
+      parse_goto_orientation(rd, n, field, c);
+    }
+    s.commands.push_back(c);
+  }
+}
+
 void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path& yaml_path,
            Scenario& s) {
   if (!doc.IsMap()) rd.fail("is not a scenario: the top level must be a YAML mapping");
   rd.expect_map(doc, "",
                 {"name", "robot", "end_effector", "initial", "path", "gains", "rates", "mode",
-                 "drives", "duration", "faults", "bus"});
+                 "drives", "duration", "faults", "bus", "commands"});
   s.name = rd.text(rd.need(doc, "", "name"), "name");
   parse_robot(rd, doc, yaml_path, s);
   parse_initial(rd, doc, s);
@@ -452,6 +522,7 @@ void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path&
   s.duration = rd.number(rd.need(doc, "", "duration"), "duration");
   rd.positive(s.duration, "duration");
   parse_faults(rd, doc["faults"], s);
+  parse_commands(rd, doc["commands"], s);
   parse_bus(rd, doc, yaml_path, s);
 }
 

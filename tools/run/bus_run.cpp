@@ -189,6 +189,7 @@ class VirtualBusRun {
   hal::CanPort* nav_port_ = nullptr;
   RunLog log_;
   std::unique_ptr<app::Controller<N>> controller_;
+  std::vector<app::TimedCommand> timeline_;  // the scenario's commands, for the controller
   std::optional<sim::BusPlant> plant_;
   std::optional<Progress> progress_;
   FaultTelemetry telemetry_;
@@ -225,6 +226,8 @@ bool VirtualBusRun<N>::build(const model::ModelParams<N>& params) {
   controller_ = std::make_unique<app::Controller<N>>(params, controller_config<N>(scenario_, mode_, drive_), ports);
   if (const executive::ExecutiveStatus st = controller_->init(); st != executive::ExecutiveStatus::kOk)
     return fail(scenario_.source_file + ": the executive refused the configuration: " + executive::to_string(st));
+  timeline_ = command_timeline(scenario_);
+  controller_->set_timeline(timeline_);
   return build_plant() && open_outputs();
 }
 
@@ -342,9 +345,9 @@ typename VirtualBusRun<N>::Next VirtualBusRun<N>::cycle(std::uint64_t t) {
 // A stepped frame is recorded; the end of warm-up makes the next cycle frame 0 of the run.
 template <int N>
 typename VirtualBusRun<N>::Next VirtualBusRun<N>::after_compute(app::CycleOutcome outcome, std::uint64_t t) {
-  const executive::Executive<N>& exec = controller_->executive();
   if (outcome == app::CycleOutcome::kStepped) {
-    telemetry_.record<N>(exec.last_record(), exec.fault_log(), summary());
+    telemetry_.record<N>(*controller_, summary());
+    if (!scenario_.commands.empty()) log_.follow_commands(controller_->command_log(), plant().plant());
     run_all(t + t1_ns_);
     ++k_;
     progress_->update(static_cast<double>(k_) * scenario_.rates.inner_period);

@@ -32,6 +32,7 @@ int firmware_from_scenario(const description::Scenario& scenario, description::M
   if (f.duration_s <= 0.0) f.duration_s = scenario.duration;
   f.faults_injected = !scenario.faults.empty();
   f.first_fault_s = first_fault_start_s(scenario.faults);
+  f.timeline = command_timeline(scenario);
   return run_firmware_can<N>(params, controller_config<N>(scenario, mode, drive), f);
 }
 

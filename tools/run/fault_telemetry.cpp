@@ -8,13 +8,16 @@ bool FaultTelemetry::open(const std::string& dir, std::string& error) {
   if (dir.empty()) return true;
   const std::string tpath = dir + "/telemetry.csv";
   const std::string epath = dir + "/events.csv";
+  const std::string cpath = dir + "/commands.csv";
   telemetry_ = std::fopen(tpath.c_str(), "w");
   events_ = std::fopen(epath.c_str(), "w");
-  if (telemetry_ == nullptr || events_ == nullptr) {
-    error = (telemetry_ == nullptr ? tpath : epath) + ": cannot be written";
+  commands_ = std::fopen(cpath.c_str(), "w");
+  if (telemetry_ == nullptr || events_ == nullptr || commands_ == nullptr) {
+    error = (telemetry_ == nullptr ? tpath : events_ == nullptr ? epath : cpath) + ": cannot be written";
     close();
     return false;
   }
+  std::fputs("event,frame,t,kind,command,source,sequence,reason\n", commands_);
   std::fputs("sequence,t,mode,faults,status,command...\n", telemetry_);
   std::fputs("event,frame,t,fault,source,value,mode\n", events_);
   return true;
@@ -55,6 +58,26 @@ void FaultTelemetry::drain(const fault::FaultLog& log, RunSummary& s) {
   }
 }
 
+void FaultTelemetry::drain_commands(const app::CommandLog& log, const app::CommandCounters& counters, RunSummary& s) {
+  for (; next_command_event_ < log.total(); ++next_command_event_) {
+    const app::CommandEvent* e = log.find(next_command_event_);
+    if (e == nullptr) {
+      ++s.command_events_lost;
+      continue;
+    }
+    ++s.command_events;
+    if (commands_ != nullptr)
+      std::fprintf(commands_, "%llu,%llu,%.6f,%s,%s,%s,%u,%s\n", static_cast<unsigned long long>(e->sequence),
+                   static_cast<unsigned long long>(e->frame), static_cast<double>(e->frame) * period_,
+                   app::to_string(e->kind), app::to_string(e->command), app::to_string(e->source),
+                   static_cast<unsigned>(e->command_sequence), app::to_string(e->reason));
+  }
+  s.commands_accepted = counters.accepted;
+  s.commands_refused = counters.submitted - counters.accepted;
+  s.commands_completed = counters.completed;
+  s.commands_dropped = counters.dropped;
+}
+
 void FaultTelemetry::finish(const executive::ExecutiveCounters& c, fault::SafetyMode mode, RunSummary& s) {
   s.final_mode = fault::to_string(mode);
   s.commands_clamped = c.commands_clamped;
@@ -73,8 +96,10 @@ void record_executive_counters(const executive::ExecutiveCounters& c, RunSummary
 void FaultTelemetry::close() {
   if (telemetry_ != nullptr) std::fclose(telemetry_);
   if (events_ != nullptr) std::fclose(events_);
+  if (commands_ != nullptr) std::fclose(commands_);
   telemetry_ = nullptr;
   events_ = nullptr;
+  commands_ = nullptr;
 }
 
 }  // namespace ff::tools

@@ -115,7 +115,7 @@ class SocketCanCycle {
       return Next::kFailed;
     }
     if (outcome == app::CycleOutcome::kStepped) {
-      telemetry_.record<N>(c_.executive().last_record(), c_.executive().fault_log(), summary_);
+      telemetry_.record<N>(c_, summary_);
       ++k;
     }
     return Next::kGoOn;
@@ -254,6 +254,7 @@ int FirmwareCanRun<N>::open(const model::ModelParams<N>& params, const app::Cont
     std::fprintf(stderr, "freefloat-fw: error: the executive refused the configuration\n");
     return kExitBadInput;
   }
+  controller_->set_timeline(o_.timeline);
   return kExitOk;
 }
 

@@ -135,6 +135,7 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
     app::ControllerConfig<N> c;
     c.executive = executive_config(s, mode);
     direct_ = std::make_unique<DirectTransport<N>>(params, c, &timer_);
+    timeline_ = command_timeline(s);
     plant_ = make_plant(s, mode, drive);
     if (placement_ == PlantPlacement::kThread) {
       plant_side_ = std::make_unique<SimPlantSide>(*plant_, t1_, t1_ns_, N);
@@ -147,6 +148,7 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
       error = std::string("the executive refused the configuration: ") + executive::to_string(st);
       return false;
     }
+    direct_->controller().set_timeline(timeline_);
     if (link_ && !link_->start(*plant_side_, error)) {
       error = "the plant thread did not start: " + error;
       return false;
@@ -236,6 +238,7 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
   rt::CycleStats stats_;
   PhaseTimer timer_;
   std::unique_ptr<DirectTransport<N>> direct_;
+  std::vector<app::TimedCommand> timeline_;  // the scenario's commands
   std::unique_ptr<sim::Plant> plant_;
   double t1_;
   std::uint64_t t1_ns_;

@@ -60,13 +60,15 @@ RunLog::RunLog(const description::Scenario& scenario, const RunOptions& options,
   s.max_abs_torque.assign(static_cast<std::size_t>(n), 0.0);
   s.max_abs_velocity.assign(static_cast<std::size_t>(n), 0.0);
   tf_frame_ = std::lround(scenario.path.duration / scenario.rates.inner_period);
+  // Commanded: the maxima and "at t_f" are over the whole run.
+  if (!scenario.commands.empty()) tf_frame_ = std::lround(scenario.duration / scenario.rates.inner_period);
 }
 
 RunLog::~RunLog() = default;
 
 bool check_out_dir(const std::string& dir, std::string& error) {
   static constexpr const char* kRunFiles[] = {"log.csv",       "skeleton.csv", "summary.json",      "candump.log",
-                                              "telemetry.csv", "events.csv",   "fault_summary.json"};
+                                              "telemetry.csv", "events.csv",   "commands.csv",     "fault_summary.json"};
   for (const char* name : kRunFiles) {
     std::error_code ec;
     if (std::filesystem::exists(std::filesystem::path(dir) / name, ec)) {
@@ -106,6 +108,37 @@ bool RunLog::open(const sim::Plant& plant, std::string& error) {
   return true;
 }
 
+void RunLog::follow_commands(const app::CommandLog& log, const sim::Plant& plant) {
+  for (; next_command_event_ < log.total(); ++next_command_event_) {
+    const app::CommandEvent* e = log.find(next_command_event_);
+    if (e == nullptr || e->kind != app::CommandEventKind::kStarted || e->source != app::CommandSource::kScenario ||
+        e->command_sequence == 0)
+      continue;
+    const std::size_t i = e->command_sequence - 1;  // the timeline's numbering (setup.hpp)
+    if (i >= scenario_.commands.size()) continue;
+    const description::TimedCommandSpec& c = scenario_.commands[i];
+    const sim::FramePose ee = plant.dynamics().end_effector_pose(plant.state());
+    const Eigen::Vector3d p(c.position[0], c.position[1], c.position[2]);
+    control::PathSpec spec;  // hold: no displacement, no turn
+    spec.duration = 1.0;
+    if (c.command == "goto") {
+      const Eigen::Matrix3d target =
+          c.keep_orientation ? ee.rotation
+          : c.relative       ? Eigen::Matrix3d(Eigen::AngleAxisd(c.rotation_angle,
+                                                                 Eigen::Vector3d(c.rotation_axis[0], c.rotation_axis[1],
+                                                                                 c.rotation_axis[2])) *
+                                               ee.rotation)
+                             : Eigen::Quaterniond(c.orientation_wxyz[0], c.orientation_wxyz[1], c.orientation_wxyz[2],
+                                                  c.orientation_wxyz[3])
+                                   .toRotationMatrix();
+      spec = control::path_between(ee.position, ee.rotation, c.relative ? Eigen::Vector3d(ee.position + p) : p,
+                                   &target, c.duration);
+    }
+    path_.start(ee.position, ee.rotation, spec);
+    path_t0_ = static_cast<double>(e->frame) * scenario_.rates.inner_period;
+  }
+}
+
 void RunLog::record(long k, const sim::Plant& plant, const Eigen::VectorXd& command) {
   const sim::FloatingBaseDynamics& dyn = plant.dynamics();
   const sim::PlantState& st = plant.state();
@@ -113,7 +146,7 @@ void RunLog::record(long k, const sim::Plant& plant, const Eigen::VectorXd& comm
   Sample x;
   x.t = static_cast<double>(k) * scenario_.rates.inner_period;
   x.ee = dyn.end_effector_pose(st);
-  x.desired = path_.sample(x.t);
+  x.desired = path_.sample(x.t - path_t0_);
   x.e_p = (x.desired.position - x.ee.position).norm();
   x.e_o = rotation_angle(x.ee.rotation, x.desired.rotation);
   x.momentum = dyn.momentum(st);

@@ -44,6 +44,8 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
     result.error = scenario.source_file + ": the executive refused the configuration: " + executive::to_string(st);
     return result;
   }
+  const std::vector<app::TimedCommand> timeline = command_timeline(scenario);
+  direct->controller().set_timeline(timeline);
   const executive::Executive<N>& exec = direct->executive();
   const std::unique_ptr<sim::Plant> plant = make_plant(scenario, mode, drive);
   RunLog log(scenario, options, mode, drive, "direct");
@@ -58,7 +60,8 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
   Eigen::VectorXd command = Eigen::VectorXd::Zero(N);
   for (long k = 0; k < frames; ++k) {
     direct->cycle(*plant, static_cast<std::uint64_t>(k) * t1_ns);
-    telemetry.record<N>(exec.last_record(), exec.fault_log(), log.result().summary);
+    telemetry.record<N>(direct->controller(), log.result().summary);
+    if (!scenario.commands.empty()) log.follow_commands(direct->controller().command_log(), *plant);
     if (k == 0) log.record(0, *plant, command);
     direct->command(command);
     plant->advance(t1, command);

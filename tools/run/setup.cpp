@@ -77,6 +77,34 @@ app::ControllerConfig<N> controller_config(const Scenario& s, Mode mode, Velocit
   return c;
 }
 
+std::vector<app::TimedCommand> command_timeline(const Scenario& s) {
+  std::vector<app::TimedCommand> out;
+  std::uint32_t sequence = 0;
+  for (const description::TimedCommandSpec& c : s.commands) {
+    app::TimedCommand t;
+    t.frame = static_cast<std::uint64_t>(std::ceil(c.at / s.rates.inner_period - 1e-9));
+    app::Command& cmd = t.command;
+    cmd.source = app::CommandSource::kScenario;
+    cmd.sequence = ++sequence;
+    static const std::pair<const char*, app::CommandId> kIds[] = {
+        {"goto", app::CommandId::kGoto},       {"hold", app::CommandId::kHold},
+        {"stop", app::CommandId::kStop},       {"acknowledge", app::CommandId::kAcknowledge},
+        {"recover", app::CommandId::kRecover}, {"abort", app::CommandId::kAbort}};
+    for (const auto& [name, id] : kIds)
+      if (c.command == name) cmd.id = id;
+    app::GotoArgs& g = cmd.go;
+    g.frame = c.relative ? app::GotoFrame::kRelative : app::GotoFrame::kAbsolute;
+    g.position = c.position;
+    g.keep_orientation = c.keep_orientation;
+    g.orientation_wxyz = c.orientation_wxyz;
+    g.rotation_axis = c.rotation_axis;
+    g.rotation_angle = c.rotation_angle;
+    g.duration_s = c.duration;
+    out.push_back(t);
+  }
+  return out;
+}
+
 #define FF_INSTANTIATE(N)                                                                \
   template fault::FaultConfig<N> fault_config<N>(const Scenario&, Mode, VelocityDrive); \
   template app::ControllerConfig<N> controller_config<N>(const Scenario&, Mode, VelocityDrive);

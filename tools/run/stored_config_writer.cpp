@@ -114,6 +114,12 @@ void encode_stored_config(const app::ControllerConfig<N>& config, const model::M
   w.v3(e.path.rotation_axis);
   w.f64(e.path.rotation_angle);
   w.u32(config.warmup_cycle_limit);
+  const app::CommandLimits& cl = config.commands;
+  w.f64(cl.max_duration_s);
+  w.f64(cl.quaternion_tolerance);
+  w.f64(cl.reach_margin);
+  w.f64(cl.dls_damping);
+  w.i32(cl.per_cycle);
   const fault::FaultConfig<N>& f = config.faults;
   for (int i = 0; i < N; ++i) w.f64(f.position_min(i));
   for (int i = 0; i < N; ++i) w.f64(f.position_max(i));

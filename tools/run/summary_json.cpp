@@ -30,6 +30,9 @@ Json fault_protection(const RunSummary& s) {
   j["commands_clamped"] = s.commands_clamped;
   j["drive_requests"] = s.drive_requests;
   j["detections"] = std::move(detections);
+  j["commands"] = Json{{"accepted", s.commands_accepted},   {"refused", s.commands_refused},
+                       {"completed", s.commands_completed}, {"dropped", s.commands_dropped},
+                       {"events", s.command_events},        {"events_lost", s.command_events_lost}};
   return j;
 }
 

@@ -106,12 +106,14 @@ static_assert(sizeof(ff::canopen::MasterConfig) == 80, "MasterConfig changed: st
 static_assert(sizeof(ff::executive::ExecutiveConfig) == 280, "ExecutiveConfig changed: store the new field");
 static_assert(sizeof(ff::fault::FaultConfig<3>) == 216, "FaultConfig changed: store the new field");
 static_assert(sizeof(ff::fault::FaultConfig<7>) == 376, "FaultConfig changed: store the new field");
-static_assert(sizeof(ff::app::ControllerConfig<3>) == 584, "ControllerConfig changed: store the new field");
+static_assert(sizeof(ff::app::CommandLimits) == 40, "CommandLimits changed: store the new field");
+static_assert(sizeof(ff::app::ControllerConfig<3>) == 624, "ControllerConfig changed: store the new field");
 
-// The layout's size (stored_config.hpp): header, master, executive, warm-up, faults, model, end.
+// The layout's size (stored_config.hpp): header, master, executive, warm-up, commands, faults,
+// model, end.
 constexpr std::size_t layout_size(int n) {
   const auto N = static_cast<std::size_t>(n);
-  return 17 + (29 + 6 + 2 * N) + 268 + 4 + (40 * N + 88) + (200 + 224 * N) + 4;
+  return 17 + (29 + 6 + 2 * N) + 268 + 4 + 36 + (40 * N + 88) + (200 + 224 * N) + 4;
 }
 
 // A source over exactly `size` bytes that records every call: a read that would pass the end is
@@ -200,6 +202,12 @@ void round_trip(const std::string& scenario_name, Mode mode, VelocityDrive drive
   EXPECT_EQ(c.master.buses.nav_bus, expected_buses.nav_bus);
   EXPECT_EQ(c.master.buses.fd_buses, expected_buses.fd_buses);
   EXPECT_EQ(c.warmup_cycle_limit, ff::app::ControllerConfig<N>{}.warmup_cycle_limit);
+  const ff::app::CommandLimits cl{};
+  EXPECT_SAME(c.commands.max_duration_s, cl.max_duration_s);
+  EXPECT_SAME(c.commands.quaternion_tolerance, cl.quaternion_tolerance);
+  EXPECT_SAME(c.commands.reach_margin, cl.reach_margin);
+  EXPECT_SAME(c.commands.dls_damping, cl.dls_damping);
+  EXPECT_EQ(c.commands.per_cycle, cl.per_cycle);
 
   // The same through the file helpers' decoder.
   ff::app::ControllerConfig<N> c2;
@@ -371,6 +379,11 @@ TEST(StoredConfig, OutOfRangeValuesRefusedNamingTheField) {
          c.executive.path.rotation_axis = Eigen::Vector3d(0, 0, 2);
        }},
       {"warmup_cycle_limit", [](auto& c, auto&, double, double) { c.warmup_cycle_limit = 0; }},
+      {"commands.max_duration_s", [](auto& c, auto&, double, double i) { c.commands.max_duration_s = i; }},
+      {"commands.quaternion_tolerance", [](auto& c, auto&, double, double) { c.commands.quaternion_tolerance = 0.0; }},
+      {"commands.reach_margin", [](auto& c, auto&, double n, double) { c.commands.reach_margin = n; }},
+      {"commands.dls_damping", [](auto& c, auto&, double, double) { c.commands.dls_damping = -1.0; }},
+      {"commands.per_cycle", [](auto& c, auto&, double, double) { c.commands.per_cycle = 0; }},
       {"faults.position_min/position_max", [](auto& c, auto&, double, double) { c.faults.position_min(1) = 4.0; }},
       {"faults.position_min/position_max", [](auto& c, auto&, double n, double) { c.faults.position_max(2) = n; }},
       {"faults.velocity_max", [](auto& c, auto&, double, double) { c.faults.velocity_max(0) = 0.0; }},

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <new>
 
+#include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "test_robots.hpp"
@@ -71,6 +72,63 @@ TEST(NoHeap, TenThousandCyclesPaperRobotTorque) { EXPECT_EQ(allocations_in_cycle
 TEST(NoHeap, TenThousandCyclesPaperRobotVelocity) { EXPECT_EQ(allocations_in_cycles<3>(test::paper_robot(), InputMode::kVelocity, 10000), 0); }
 TEST(NoHeap, TenThousandCyclesArm7Torque) { EXPECT_EQ(allocations_in_cycles<7>(test::random_arm7(3), InputMode::kTorque, 10000), 0); }
 TEST(NoHeap, TenThousandCyclesArm7Velocity) { EXPECT_EQ(allocations_in_cycles<7>(test::random_arm7(3), InputMode::kVelocity, 10000), 0); }
+
+// Commands through the controller: gotos queued and run, a refusal, hold, abort and stop, while
+// the controller cycles.
+TEST(NoHeap, CommandsSubmittedAndRunWhileCycling) {
+  hal::sim::LockstepPort port(3);
+  app::ControllerConfig<3> config;
+  config.executive.mode = InputMode::kVelocity;
+  config.executive.gains.kp = config.executive.gains.ko = 100;
+  config.executive.gains.k_lv = config.executive.gains.k_av = 10 * Eigen::Matrix3d::Identity();
+  config.executive.path.displacement = Eigen::Vector3d(-0.01, 0.01, 0);
+  config.executive.path.duration = 0.1;
+  app::Controller<3> controller(test::paper_robot(), config, executive::Ports{&port, &port, nullptr});
+  ASSERT_EQ(controller.init(), ExecutiveStatus::kOk);
+  std::array<hal::JointMeasurement, 3> joints{};
+  for (int i = 0; i < 3; ++i) {
+    joints[static_cast<std::size_t>(i)].position_rad = 0.5 - 0.4 * i;
+    joints[static_cast<std::size_t>(i)].health = hal::JointHealth::kOk;
+  }
+  hal::BaseNavState nav;
+  nav.health = hal::NavHealth::kOk;
+  std::uint32_t seq = 0;
+  const auto command = [&](app::CommandId id, double dx, double duration) {
+    app::Command c;
+    c.id = id;
+    c.source = app::CommandSource::kGround;
+    c.sequence = ++seq;
+    c.go.frame = app::GotoFrame::kRelative;
+    c.go.position = {dx, 0.0, 0.0};
+    c.go.duration_s = duration;
+    return controller.submit(c);
+  };
+  g_allocations = 0;
+  g_counting = true;
+  int accepted = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const std::uint64_t t = static_cast<std::uint64_t>(k) * 1'000'000u;
+    for (auto& j : joints) j.stamp_ns = t;
+    nav.stamp_ns = t;
+    port.publish_joints(joints);
+    port.publish_navigation(nav);
+    controller.begin_cycle(t);
+    controller.receive();
+    (void)controller.compute();
+    if (k % 100 == 1) accepted += command(app::CommandId::kGoto, 0.005, 0.05).accepted() ? 1 : 0;
+    if (k % 100 == 2) accepted += command(app::CommandId::kGoto, 1.0, 0.0).accepted() ? 1 : 0;  // refused
+    if (k == 1500) accepted += command(app::CommandId::kHold, 0, 0).accepted() ? 1 : 0;
+    if (k == 1600) accepted += command(app::CommandId::kAbort, 0, 0).accepted() ? 1 : 0;
+    if (k == 2900) accepted += command(app::CommandId::kStop, 0, 0).accepted() ? 1 : 0;
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(accepted, 32);  // 29 gotos (the 30th comes after the stop), hold, abort, stop
+  EXPECT_GT(controller.command_counters().completed, 20u);
+  EXPECT_EQ(controller.executive().counters().measurement_missing, 0u);
+  EXPECT_EQ(controller.executive().counters().outer_steps, 291u);  // frames 0, 10, ..., 2900: none in the hold
+  EXPECT_EQ(controller.executive().mode(), fault::SafetyMode::kDisabled);  // 50 frames at rest after the stop
+}
 
 }  // namespace
 }  // namespace ff::executive

@@ -26,7 +26,7 @@ std::vector<std::uint8_t> golden() {
 
 TEST(StoredConfigReader, DecodesThePaperScenarioOnThisCpu) {
   const std::vector<std::uint8_t> bytes = golden();
-  ASSERT_EQ(bytes.size(), 1414u) << FF_STORED_CONFIG_GOLDEN;
+  ASSERT_EQ(bytes.size(), 1450u) << FF_STORED_CONFIG_GOLDEN;
   ff::app::MemorySource src(bytes.data(), bytes.size());
   ff::app::Reader in(src);
   ff::app::StoredConfigHeader h;

@@ -15,16 +15,22 @@
 //                 commands written (RPDOs on a bus);
 //   slips in      cycle_ended(slipped) after each cycle, from the transport's runtime: the run of
 //                 consecutive slips goes to the fault monitor with the next step.
+//   commands      submit(command) between cycles, from any link (a scenario's timeline, the bus,
+//                 the ground): checked at once against the current configuration and mode, and
+//                 taken or refused with a reason; a taken goto waits in the queue until the path
+//                 before it ends, and starts in compute(). Every outcome goes to command_log().
 //
 // Every transport (the in-process virtual bus, SocketCAN in lockstep or real time, slcan, the
 // in-process lockstep port, the bare-metal image) is a loop that only moves frames or samples and
 // calls these in this order. No heap: the caller places the object (static storage on a target, one
 // allocation before the loop on a host).
 #include <cstddef>
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
 
+#include "ff/firmware/app/commands.hpp"
 #include "ff/firmware/canopen/master.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/firmware/fault/fault.hpp"
@@ -51,6 +57,7 @@ struct ControllerConfig {
   executive::ExecutiveConfig executive;
   fault::FaultConfig<N> faults;
   canopen::MasterConfig master;  // on a bus; its mode follows executive.mode
+  CommandLimits commands;
   // Warm-up cycles after which a run that has not started is a failure (the measurements never
   // became complete): ten SYNC counter periods.
   std::uint32_t warmup_cycle_limit = 10u * hal::canopen::kSyncCounterOverflow;
@@ -103,6 +110,25 @@ class Controller {
   CycleOutcome compute();
   void cycle_ended(bool slipped) { slip_run_ = slipped ? slip_run_ + 1 : 0; }
 
+  // ---- commands ----
+  // Checks `c` and takes it (a goto is queued; the others act from the next step) or refuses it;
+  // either way the outcome is logged. At most `commands.per_cycle` submissions per cycle.
+  CommandResult submit(const Command& c);
+  // A timeline of commands (a scenario's `commands:`), owned by the caller and kept until the run
+  // ends: compute() submits each at the first cycle at or after its frame, once the run has had
+  // its first outer step (before it, a goto has no configuration to be checked against).
+  void set_timeline(std::span<const TimedCommand> timeline) {
+    timeline_ = timeline;
+    next_timed_ = 0;
+  }
+  [[nodiscard]] const CommandLog& command_log() const { return command_log_; }
+  [[nodiscard]] const CommandCounters& command_counters() const { return command_counters_; }
+  [[nodiscard]] std::size_t queued_commands() const { return queue_.size(); }
+  // The sequence number of the goto being followed (0: the scenario's path), or -1 if none.
+  [[nodiscard]] std::int64_t active_command() const { return active_ ? static_cast<std::int64_t>(active_goto_.sequence) : -1; }
+  // The arm's reach from its first joint (the workspace bound of a goto), m.
+  [[nodiscard]] double reach() const { return reach_; }
+
   // ---- end of a run ----
   // NMT stop to every node (PDOs stop, heartbeats go on). False if a frame could not be sent.
   bool stop();
@@ -116,6 +142,17 @@ class Controller {
 
  private:
   executive::Ports bus_ports(executive::PhaseObserver* observer);
+  Refusal check(const Command& c) const;
+  Refusal check_goto(const GotoArgs& g) const;
+  Refusal apply(const Command& c);
+  void feed_timeline();
+  void dispatch_commands();
+  void track_commands();
+  void log_command(CommandEventKind kind, const Command& c, Refusal reason = Refusal::kAccepted);
+  void drop_queue();
+  // The pose the next goto to be queued would start from: the last queued goto's target, else the
+  // current path's end, else where Σ_E is.
+  void planned_start(Eigen::Vector3d& p, Eigen::Matrix3d& r) const;
 
   ControllerConfig<N> config_;
   model::Model<N> model_;
@@ -127,6 +164,20 @@ class Controller {
   std::uint32_t warmup_cycles_ = 0;
   int slip_run_ = 0;
   bool running_ = false;
+
+  double reach_ = 0.0;
+  CommandQueue queue_;
+  CommandLog command_log_;
+  CommandCounters command_counters_;
+  std::array<std::uint32_t, static_cast<std::size_t>(CommandSource::kCount)> last_sequence_{};
+  std::array<bool, static_cast<std::size_t>(CommandSource::kCount)> seen_sequence_{};
+  int submitted_this_cycle_ = 0;
+  std::span<const TimedCommand> timeline_{};
+  std::size_t next_timed_ = 0;
+  Command active_goto_{};  // the goto being followed, if active_
+  bool active_ = false;
+  Eigen::Vector3d plan_position_ = Eigen::Vector3d::Zero();  // the last queued goto's target
+  Eigen::Matrix3d plan_rotation_ = Eigen::Matrix3d::Identity();
 };
 
 }  // namespace ff::app

@@ -8,7 +8,7 @@
 //
 // All integers little-endian, doubles as their IEEE-754 bits in a little-endian u64
 // (byte_reader.hpp), matrices row by row, N = the number of joints:
-//   header:     magic "FFCONFIG", u32 version (2), u32 joints N, u8 mode (0 torque, 1 velocity)
+//   header:     magic "FFCONFIG", u32 version (3), u32 joints N, u8 mode (0 torque, 1 velocity)
 //   master:     u32 rated_torque_mnm, u8 navigation_node (0 or 1), u32 boot_timeout_ms,
 //               u32 sdo_timeout_ms, u32 enable_timeout_ms, u32 heartbeat_consumer_ms,
 //               f64 cycle_period_s, u16 heartbeat_period_ms,
@@ -18,6 +18,7 @@
 //               f64 kp, ko, k_lv[9], k_av[9], alpha_l, alpha_a, beta_l, beta_a,
 //               f64 displacement[3], duration, rotation_axis[3], rotation_angle
 //   controller: u32 warmup_cycle_limit
+//   commands:   f64 max_duration_s, quaternion_tolerance, reach_margin, dls_damping, i32 per_cycle
 //   faults:     f64 position_min[N], position_max[N], velocity_max[N], torque_max[N], command_max[N],
 //               u64 joint_stale_ns, u64 nav_stale_ns, f64 encoder_tolerance_rad,
 //               f64 implausible_joint_rate, nav_position_limit_m, implausible_base_speed,
@@ -45,7 +46,7 @@ namespace ff::app {
 
 inline constexpr char kConfigMagic[8] = {'F', 'F', 'C', 'O', 'N', 'F', 'I', 'G'};
 inline constexpr char kConfigEndMagic[4] = {'C', 'E', 'N', 'D'};
-inline constexpr std::uint32_t kConfigVersion = 2;
+inline constexpr std::uint32_t kConfigVersion = 3;
 
 struct StoredConfigHeader {
   std::uint32_t version = 0;

@@ -13,6 +13,13 @@ struct PathSpec {
   double rotation_angle = 0.0;                              // rad; 0 holds the orientation
 };
 
+// The path from a pose to a target pose in `duration`: the displacement between the positions and
+// the rotation R_target·R_fromᵀ as an axis and an angle (0, holding the orientation, when the two
+// agree to 1e-12 rad). `to_rotation` null: the orientation is held.
+[[nodiscard]] PathSpec path_between(const Eigen::Vector3d& from_position, const Eigen::Matrix3d& from_rotation,
+                                    const Eigen::Vector3d& to_position, const Eigen::Matrix3d* to_rotation,
+                                    double duration);
+
 struct TrajectorySample {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();        // p_d
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();    // desired Σ_E to Σ_I
@@ -26,6 +33,7 @@ class StraightLineTrajectory {
   void start(const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation, const PathSpec& spec);
   [[nodiscard]] bool started() const { return started_; }
   [[nodiscard]] TrajectorySample sample(double t) const;
+  [[nodiscard]] double duration() const { return spec_.duration; }
   // Maxima of ‖v_Ed‖ and ‖ω_Ed‖ over the path: 1.875 · distance / t_f, 1.875 · angle / t_f.
   [[nodiscard]] double max_speed() const { return max_speed_; }
   [[nodiscard]] double max_angular_speed() const { return max_angular_speed_; }

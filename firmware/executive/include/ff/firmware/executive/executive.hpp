@@ -34,6 +34,25 @@ struct ExecutiveConfig {
   control::PathSpec path;
 };
 
+// A path for the executive to start at its next control step, from where Σ_E is then: relative (a
+// displacement and a turn about a fixed axis, as a scenario's `path:`) or to a target pose.
+struct PathGoal {
+  bool absolute = false;
+  control::PathSpec relative{};                             // !absolute
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();       // absolute: p_E target in Σ_I, m
+  bool keep_orientation = true;                             // absolute: keep the orientation Σ_E has
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();   // absolute, !keep_orientation: Σ_E to Σ_I
+  double duration = 1.0;                                    // absolute: t_f, s
+
+  // A path of zero displacement and no turn: hold the pose Σ_E has when it starts.
+  static PathGoal hold() {
+    PathGoal g;
+    g.relative.displacement.setZero();
+    g.relative.rotation_angle = 0.0;
+    return g;
+  }
+};
+
 // Everything the executive reaches the world through; none of it owned, all of it must outlive the
 // executive. joints, navigation and clock are required; the others are optional (null):
 //   drive_control  fault protection's requests to the drives (none: a port without drives to
@@ -114,6 +133,18 @@ class Executive {
   // a drive's own (EMCY, fault bit, not operational) is present, or without drive control.
   bool request_recovery();
   [[nodiscard]] bool recovering() const { return recovery_ != Recovery::kNone; }
+  [[nodiscard]] bool has_drive_control() const { return ports_.drive_control != nullptr; }
+  // A commanded stop: safe hold from the next frame, then disabled (SafetyManager::request_stop).
+  bool request_stop() { return safety_.request_stop(); }
+
+  // The path to follow from the next control step on, from where Σ_E is then (the path that is
+  // being followed ends there). The scenario's path is the first, started by init(); its clock
+  // counts from frame 0, every later path's from the frame it starts.
+  void start_path(const PathGoal& goal);
+  // True while a path given to start_path() waits for its first control step.
+  [[nodiscard]] bool path_pending() const { return goal_pending_; }
+  // The current path has reached its end (t ≥ t_f): Σ_E's target is its final pose.
+  [[nodiscard]] bool path_finished() const;
 
   [[nodiscard]] fault::SafetyMode mode() const { return safety_.mode(); }
   [[nodiscard]] const fault::FaultLog& fault_log() const { return safety_.log(); }
@@ -134,6 +165,7 @@ class Executive {
   void hold_command(bool velocity_mode);
   void drive_actions();
   void outer_step(const model::BaseState& base);
+  void begin_path();
   void estimate_momentum();
   void mark(Phase p) {
     if (ports_.phase_observer != nullptr) ports_.phase_observer->phase_end(p);
@@ -147,6 +179,7 @@ class Executive {
   control::TrackingLaw<N> law_;
   control::VelocityInnerLoop<N> inner_loop_;
   control::StraightLineTrajectory trajectory_;
+  PathGoal goal_{};  // the path the next control step starts
 
   std::array<hal::JointMeasurement, N> joint_samples_{};
   hal::BaseNavState nav_sample_{};
@@ -190,6 +223,8 @@ class Executive {
   enum class Recovery : std::uint8_t { kNone, kFaultResetSent, kEnableRequested };
   Recovery recovery_ = Recovery::kNone;
   bool initialised_ = false;
+  bool goal_pending_ = false;
+  bool goal_clock_at_start_ = false;  // goal_'s time counts from the frame it starts (else: kept)
 };
 
 }  // namespace ff::executive

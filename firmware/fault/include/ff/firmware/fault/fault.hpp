@@ -9,6 +9,7 @@
 //                          torque input:   τ_d = −(c/T1)·H*(q)·q̇ every frame (damping to rest)
 //   kSafeHold ──joints at rest for `rest_frames`──▶ kDisabled   (CiA 402 disable operation)
 //   kSafeHold ──not at rest after `safe_hold_timeout_ns`──▶ kDisabled   (CiA 402 quick stop)
+//   kNominal/kDegraded ──a commanded stop (request_stop)──▶ kSafeHold, and on as above
 //   kDisabled: nothing is commanded; measurements and telemetry go on.
 // Recovery is never automatic: acknowledge() takes kDegraded back to kNominal, and recover()
 // (fault reset, then re-enable) takes kDisabled back to kNominal, each only while no fault is
@@ -182,6 +183,10 @@ class SafetyManager {
   // kDisabled → kNominal (the caller resets and re-enables the drives first); refused (false) in
   // any other mode or while a fault is present.
   bool recover();
+  // A commanded stop: the next update() enters kSafeHold (logged as a mode change), and the hold
+  // ends disabled as a fault's would. Refused (false) unless kNominal or kDegraded.
+  bool request_stop();
+  [[nodiscard]] bool stop_requested() const { return stop_requested_; }
 
   [[nodiscard]] SafetyMode mode() const { return mode_; }
   [[nodiscard]] const FaultLog& log() const { return log_; }
@@ -195,6 +200,7 @@ class SafetyManager {
   std::uint32_t previous_mask_ = 0;
   std::array<int, kFaultCount> persistence_{};
   int rest_count_ = 0;
+  bool stop_requested_ = false;
   Action action_ = Action::kNone;
   FaultLog log_;
   std::uint64_t last_frame_ = 0;

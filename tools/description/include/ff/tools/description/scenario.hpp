@@ -32,6 +32,20 @@ struct PathSpec {
   double rotation_angle = 0.0;                   // rad, for slerp
 };
 
+// One item of a scenario's command timeline (`commands:`).
+struct TimedCommandSpec {
+  double at = 0.0;              // s after frame 0 of the run
+  std::string command;          // goto | hold | stop | acknowledge | recover | abort
+  // goto only:
+  bool relative = false;        // frame: absolute (default) | relative
+  std::array<double, 3> position{0, 0, 0};          // m, Σ_I: the target, or the displacement
+  bool keep_orientation = true;                     // orientation: keep (default)
+  std::array<double, 4> orientation_wxyz{1, 0, 0, 0};  // absolute: the target (normalised on load)
+  std::array<double, 3> rotation_axis{0, 0, 1};     // relative: the turn's axis (normalised)
+  double rotation_angle = 0.0;                      // relative: rad
+  double duration = 0.0;                            // t_f, s, > 0
+};
+
 struct GainSpec {
   double kp = 0, ko = 0;
   std::array<double, 3> k_lv{0, 0, 0};  // diagonal of K_LV
@@ -62,7 +76,11 @@ struct Scenario {
   std::string source_file;  // the YAML file this came from
   RobotDescription robot;   // loaded from the URDF the scenario names
   InitialState initial;
+  // `path:` the run's first motion (command 0). A scenario with `commands:` may leave it out:
+  // command 0 is then a hold of the initial pose that ends at once, and the arm holds that pose
+  // until the first goto.
   PathSpec path;
+  std::vector<TimedCommandSpec> commands;  // `commands:`, in time order
   GainSpec gains;
   RateSpec rates;
   Mode mode = Mode::kTorque;
@@ -102,6 +120,16 @@ const char* to_string(VelocityDrive drive);
 // is an error naming the file, the item and the key: "paper.yaml: faults[2].rate: must be in [0, 1]".
 // On any error returns false and sets `error` to a message naming the file and the field.
 bool load_scenario(const std::string& path, Scenario& out, std::string& error);
+
+// `commands:` (optional) is a list of mappings in time order, each with
+//   at            s after frame 0 (>= 0, before the end of the run; not before the item before)
+//   command       goto | hold | stop | acknowledge | recover | abort
+//   goto only:    position [x, y, z] (m, Σ_I), duration (s, > 0), frame absolute | relative
+//                 (default absolute: position is the target; relative: a displacement from where
+//                 Σ_E is when the goto starts), orientation keep (default) | [w, x, y, z] (absolute)
+//                 | {axis: [x, y, z], angle_deg: a} (relative)
+// A command is submitted to the controller at the first frame at or after `at` once the run has
+// had its first outer step, and is checked then as a command from any link is.
 
 // Replaces the scenario's bus layout by the bus file at `path` (`--bus-file`). Its SYNC period and
 // outer ratio must be the scenario's rates; on any error returns false with `error` naming the file.

@@ -1,12 +1,14 @@
 #pragma once
-// Reads the executive's telemetry (one CycleRecord per frame) and fault log after every frame of a
-// run: checks that the records' sequence numbers have no gap, collects the first detection of each
-// fault and the frames at which the safety modes were entered into the run's summary, and writes
-// telemetry.csv (a row per frame) and events.csv (a row per fault event) if there is an output
-// directory. Host code.
+// Reads the executive's telemetry (one CycleRecord per frame), its fault log and the controller's
+// command log after every frame of a run: checks that the records' sequence numbers have no gap,
+// collects the first detection of each fault and the frames at which the safety modes were
+// entered into the run's summary, and writes telemetry.csv (a row per frame), events.csv (a row
+// per fault event) and commands.csv (a row per command event) if there is an output directory.
+// Host code.
 #include <cstdio>
 #include <string>
 
+#include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/tools/run/run_summary.hpp"
 
@@ -20,9 +22,16 @@ class FaultTelemetry {
   FaultTelemetry(const FaultTelemetry&) = delete;
   FaultTelemetry& operator=(const FaultTelemetry&) = delete;
 
-  // Opens telemetry.csv and events.csv in `dir` (nothing if empty). False with `error` on failure.
+  // Opens telemetry.csv, events.csv and commands.csv in `dir` (nothing if empty). False with
+  // `error` on failure.
   bool open(const std::string& dir, std::string& error);
 
+  // After each frame the controller computed.
+  template <int N>
+  void record(const app::Controller<N>& c, RunSummary& s) {
+    record<N>(c.executive().last_record(), c.executive().fault_log(), s);
+    drain_commands(c.command_log(), c.command_counters(), s);
+  }
   template <int N>
   void record(const executive::CycleRecord<N>& r, const fault::FaultLog& log, RunSummary& s) {
     const std::uint64_t seq = r.sequence;
@@ -42,13 +51,16 @@ class FaultTelemetry {
 
  private:
   void drain(const fault::FaultLog& log, RunSummary& s);
+  void drain_commands(const app::CommandLog& log, const app::CommandCounters& counters, RunSummary& s);
 
   double period_;
   double first_fault_s_;
   std::uint64_t last_sequence_ = 0;
   std::uint64_t next_event_ = 0;
+  std::uint64_t next_command_event_ = 0;
   std::FILE* telemetry_ = nullptr;
   std::FILE* events_ = nullptr;
+  std::FILE* commands_ = nullptr;
 };
 
 // The executive's frame counters (frames, outer steps, missing measurements, write failures) into

@@ -21,7 +21,7 @@ struct FirmwareRunOptions {
   std::string label;          // the scenario's name, for the timing summary
   std::string candump;        // every frame sent and received, candump -L format (empty: none); with
                               // several buses bus b > 0 writes FILE-<interface>.log beside it
-  std::string telemetry_dir;  // telemetry.csv, events.csv, fault_summary.json (empty: none)
+  std::string telemetry_dir;  // telemetry.csv, events.csv, commands.csv, fault_summary.json (empty: none)
   bool realtime = false;
   int priority = 80;          // real time: SCHED_FIFO priority (0: SCHED_OTHER)
   int cpu = -1;               // real time: CPU (-1: any)
@@ -32,6 +32,8 @@ struct FirmwareRunOptions {
   // (wall time) and the master sees the frame missing; first_fault_s is the earliest fault's start.
   bool faults_injected = false;
   double first_fault_s = -1.0;
+  // The scenario's command timeline (empty: none, as from a stored configuration).
+  std::vector<app::TimedCommand> timeline;
 };
 
 // "a,b,c" → {a, b, c}; "" → {}.

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "ff/firmware/app/commands.hpp"
 #include "ff/firmware/control/trajectory.hpp"
 #include "ff/sim/dynamics/plant.hpp"
 #include "ff/tools/description/scenario.hpp"
@@ -29,6 +30,11 @@ class RunLog {
   // Opens the files (if there is an output directory) and latches the path's start at the plant's
   // initial Σ_E, as the firmware does at its first frame.
   bool open(const sim::Plant& plant, std::string& error);
+  // A scenario with `commands:`: the reference follows each goto (and hold) the controller starts,
+  // read from its command log after the frame's step (before the physics step), as the host's own
+  // quintic from the plant's true Σ_E at that frame to the goto's target. The scenario's path
+  // (command 0) is the reference open() starts.
+  void follow_commands(const app::CommandLog& log, const sim::Plant& plant);
   // One row: the state after the physics step of frame k (k = 0: the initial state).
   void record(long k, const sim::Plant& plant, const Eigen::VectorXd& command);
   // Fills the summary and writes summary.json; false (with error) if it cannot be written.
@@ -56,6 +62,8 @@ class RunLog {
   const description::Scenario& scenario_;
   RunOptions options_;
   control::StraightLineTrajectory path_;
+  double path_t0_ = 0.0;                 // the reference's time origin, s after frame 0
+  std::uint64_t next_command_event_ = 0;
   RunResult result_;
   std::unique_ptr<std::FILE, Closer> log_, skeleton_;
   long tf_frame_ = 0;

@@ -66,6 +66,9 @@ struct RunSummary {
   };
   std::vector<Detection> detections;  // first occurrence of each fault, in order
   std::string events;                 // path of events.csv, if written
+  // Commands, from the controller's command log (the scenario's path is command 0).
+  unsigned long long commands_accepted = 0, commands_refused = 0, commands_completed = 0, commands_dropped = 0;
+  unsigned long long command_events = 0, command_events_lost = 0;
 };
 
 }  // namespace ff::tools

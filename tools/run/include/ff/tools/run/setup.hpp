@@ -32,6 +32,9 @@ fault::FaultConfig<N> fault_config(const description::Scenario& s, description::
 template <int N>
 app::ControllerConfig<N> controller_config(const description::Scenario& s, description::Mode mode,
                                            description::VelocityDrive drive);
+// The scenario's `commands:` as the controller's timeline: each at its frame (at / T1, rounded
+// up), from the scenario's link, numbered 1, 2, ... (0 is the scenario's path).
+std::vector<app::TimedCommand> command_timeline(const description::Scenario& s);
 sim::PlantConfig plant_config(const description::Scenario& s, description::Mode mode, description::VelocityDrive drive);
 // The plant at the scenario's initial state (zero momentum unless the base twist is given).
 std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, description::Mode mode,
