@@ -23,6 +23,7 @@ add_library(ff_firmware STATIC
   canopen/master.cpp
   app/controller.cpp
   app/commands.cpp
+  app/ground_protocol.cpp
   app/stored_config.cpp
 )
 # Each module's public headers sit under <module>/include/ff/firmware/<module>/, so every include

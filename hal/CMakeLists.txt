@@ -58,3 +58,9 @@ find_package(Threads REQUIRED)
 add_library(ff_hal_realtime STATIC linux/realtime.cpp)
 target_include_directories(ff_hal_realtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
 target_link_libraries(ff_hal_realtime PUBLIC ff_hal Threads::Threads PRIVATE ff_warnings)
+
+# ---- Ground link ----
+# The datagram port over UDP (Linux): the ground link's telemetry out and commands in. Host code.
+add_library(ff_hal_udp STATIC linux/udp_port.cpp)
+target_include_directories(ff_hal_udp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
+target_link_libraries(ff_hal_udp PUBLIC ff_hal PRIVATE ff_warnings)

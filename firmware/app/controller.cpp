@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "ff/firmware/joint_counts.hpp"
 
@@ -71,9 +72,9 @@ Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerC
                  executive::Ports{ports.joints, ports.navigation, ports.clock != nullptr ? ports.clock : &clock_,
                                   ports.drive_control, ports.link, ports.phase_observer},
                  config_.faults),
+      reach_(arm_reach(params)),
       // Without a bus nothing has to arrive or warm up: frame 0 is the first cycle.
-      running_(true),
-      reach_(arm_reach(params)) {}
+      running_(true) {}
 
 template <int N>
 executive::Ports Controller<N>::bus_ports(executive::PhaseObserver* observer) {
@@ -219,7 +220,7 @@ CommandResult Controller<N>::submit(const Command& c) {
   if (r == Refusal::kAccepted) {
     ++command_counters_.accepted;
     log_command(CommandEventKind::kAccepted, c);
-    if (c.id == CommandId::kHold) log_command(CommandEventKind::kStarted, c);  // at once
+    carry_out(c);
   } else {
     ++command_counters_.refused[static_cast<std::size_t>(r)];
     log_command(CommandEventKind::kRefused, c, r);
@@ -342,19 +343,27 @@ Refusal Controller<N>::apply(const Command& c) {
       }
       return queue_.push(c) ? Refusal::kAccepted : Refusal::kQueueFull;
     }
-    case CommandId::kHold:
-      drop_queue();
-      if (active_) log_command(CommandEventKind::kInterrupted, active_goto_);
-      active_ = false;
-      executive_.start_path(executive::PathGoal::hold());
-      return Refusal::kAccepted;
+    case CommandId::kHold: return Refusal::kAccepted;  // carried out once logged (carry_out)
     case CommandId::kStop: return executive_.request_stop() ? Refusal::kAccepted : Refusal::kWrongMode;
     case CommandId::kAcknowledge: return executive_.acknowledge() ? Refusal::kAccepted : Refusal::kFaultPresent;
     case CommandId::kRecover: return executive_.request_recovery() ? Refusal::kAccepted : Refusal::kFaultPresent;
-    case CommandId::kAbort: drop_queue(); return Refusal::kAccepted;
+    case CommandId::kAbort: return Refusal::kAccepted;  // carried out once logged (carry_out)
     case CommandId::kNone: break;
   }
   return Refusal::kUnknownCommand;
+}
+
+// What an accepted hold or abort does at once, logged after its acceptance: the queue's gotos
+// dropped, the current goto cut short and the hold started (hold).
+template <int N>
+void Controller<N>::carry_out(const Command& c) {
+  if (c.id != CommandId::kHold && c.id != CommandId::kAbort) return;
+  drop_queue();
+  if (c.id == CommandId::kAbort) return;
+  if (active_) log_command(CommandEventKind::kInterrupted, active_goto_);
+  active_ = false;
+  executive_.start_path(executive::PathGoal::hold());
+  log_command(CommandEventKind::kStarted, c);
 }
 
 template <int N>
@@ -432,6 +441,33 @@ void Controller<N>::track_commands() {
 template <int N>
 bool Controller<N>::stop() {
   return !master_ || master_->stop_nodes();
+}
+
+template <int N>
+void Controller<N>::telemetry(ground::Telemetry& out) const {
+  static_assert(N <= ground::Telemetry::kMaxJoints);
+  const executive::CycleRecord<N>& r = executive_.last_record();
+  out.frame = r.sequence;
+  out.time = static_cast<double>(r.sequence) * config_.executive.inner_period;
+  out.mode = static_cast<std::uint8_t>(r.mode);
+  out.faults = r.faults;
+  out.status = static_cast<std::uint8_t>(r.status);
+  out.command_active = static_cast<std::int32_t>(active_command());
+  out.commands_queued = static_cast<std::uint8_t>(queue_.size());
+  for (int i = 0; i < 3; ++i) {
+    out.ee_position[static_cast<std::size_t>(i)] = r.ee_position(i);
+    out.target_position[static_cast<std::size_t>(i)] = r.target_position(i);
+  }
+  out.position_error = r.position_error;
+  out.orientation_error = r.orientation_error;
+  out.joints = N;
+  for (int i = 0; i < N; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    out.joint_rate[u] = r.joint_rate(i);
+    out.joint_rate_limit[u] = config_.faults.velocity_max(i);
+    out.joint_command[u] = r.command(i);
+  }
+  out.bus_load = std::numeric_limits<double>::quiet_NaN();
 }
 
 #define FF_INSTANTIATE(N) template class Controller<N>;

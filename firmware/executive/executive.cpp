@@ -358,6 +358,7 @@ ExecutiveStatus Executive<N>::step() {
   if (send) write_command(velocity_mode, status);
 
   record_.command = command_;
+  record_.joint_rate = dq_;
   record_.status = status;
   record_.mode = safety_.mode();
   record_.faults = monitor_.faults().mask;

@@ -40,6 +40,13 @@ add_test(NAME paper_logs_unchanged
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/ci/paper_logs.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paper-logs)
 set_tests_properties(paper_logs_unchanged PROPERTIES LABELS integration)
 
+# The dictionary the ground tools read (docs/dictionary.json) is what freefloat-dictionary writes
+# from the firmware's macros: regenerate it (`freefloat-dictionary --out docs/dictionary.json`)
+# when a command, channel or event changes.
+add_test(NAME dictionary_current
+  COMMAND bash -c "$<TARGET_FILE:freefloat-dictionary> | diff -u ${PROJECT_SOURCE_DIR}/docs/dictionary.json - && echo 'docs/dictionary.json is current'")
+set_tests_properties(dictionary_current PROPERTIES LABELS unit)
+
 # A check of the source tree (a tools/ci script taking a tree's root): NAME runs it on this tree,
 # NAME_catches_violations on a fixture tree of violations, whose summary line must read EXPECT.
 function(ff_add_tree_check NAME SCRIPT FIXTURE EXPECT)

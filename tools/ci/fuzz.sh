@@ -7,8 +7,8 @@
 # that finds a crash, a violated property, a leak, a timeout or an out-of-memory, and leaves the
 # input in build/fuzz/artifacts/ (reproduce: build/fuzz/tests/fuzz/<harness> <that file>).
 #
-# Usage: tools/ci/fuzz.sh [HARNESS...]      (default: all eight)
-# Environment: FF_FUZZ_SECONDS  time per harness (default 5: about 45 s in all)
+# Usage: tools/ci/fuzz.sh [HARNESS...]      (default: all nine)
+# Environment: FF_FUZZ_SECONDS  time per harness (default 5: about 50 s in all)
 #              FF_FUZZ_BUILD    build directory (default build/fuzz)
 #              FF_JOBS          build jobs (default: nproc)
 source "$(dirname "$0")/common.sh"
@@ -17,7 +17,7 @@ FF_PACKAGES+=(clang-14 libclang-rt-14-dev llvm-14)
 build=${FF_FUZZ_BUILD:-$FF_ROOT/build/fuzz}
 seconds=${FF_FUZZ_SECONDS:-5}
 jobs=${FF_JOBS:-$(nproc)}
-all=(fuzz_canopen_codec fuzz_canopen_master fuzz_drive_slave fuzz_candump fuzz_slcan fuzz_scenario_loader fuzz_urdf_loader fuzz_eds_loader)
+all=(fuzz_canopen_codec fuzz_canopen_master fuzz_drive_slave fuzz_candump fuzz_slcan fuzz_scenario_loader fuzz_urdf_loader fuzz_eds_loader fuzz_ground_command)
 harnesses=("$@")
 [ ${#harnesses[@]} -gt 0 ] || harnesses=("${all[@]}")
 

@@ -49,5 +49,5 @@ set_target_properties(freefloat-fw freefloat-sim PROPERTIES RUNTIME_OUTPUT_DIREC
 # direct --realtime, and the jitter benchmark beside cyclictest (tools/bench).
 add_library(ff_rt_direct STATIC rt_direct.cpp)
 target_include_directories(ff_rt_direct PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ff_rt_direct PUBLIC ff_description ff_hal_realtime ff_rt_tools PRIVATE ff_runner ff_firmware ff_sim ff_hal_sim ff_warnings)
+target_link_libraries(ff_rt_direct PUBLIC ff_description ff_hal_realtime ff_rt_tools ff_ground_link PRIVATE ff_runner ff_firmware ff_sim ff_hal_sim ff_warnings)
 target_link_libraries(freefloat-fw PRIVATE ff_rt_direct)

@@ -162,6 +162,18 @@ void add_scenario_options(CLI::App& app, CommandLine& c) {
   app.add_option("--plant-poll-us", c.plant_poll_us, "--bus direct: the plant thread polls for commands this often "
                                                      "(default 100; 0: a futex doorbell rung by the loop)")
       ->check(CLI::Range(0.0, 1e5));
+  app.add_option("--ground", c.d.loop.ground_link.send_to, "--bus direct: the ground link: telemetry and events over "
+                                                           "UDP to HOST:PORT (docs/ground-link.md)");
+  app.add_option("--ground-listen", c.d.loop.ground_link.listen, "--ground: take commands on HOST:PORT "
+                                                                 "(default 127.0.0.1:0, any port, printed)");
+  app.add_option("--ground-device", c.d.loop.ground_link.device, "--ground: bind the link to this interface");
+  app.add_option("--telemetry-rate", c.d.loop.ground_link.telemetry_rate_hz,
+                 "--ground: telemetry datagrams per second (default 50; 1000: every frame)")
+      ->check(CLI::Range(0.1, 1000.0));
+  app.add_option("--inject-invalid-at", c.d.loop.invalid_measurement_at_s,
+                 "--bus direct: one invalid measurement (joint 1's velocity NaN) at this time, s (a degraded run "
+                 "to acknowledge)")
+      ->check(CLI::Range(0.0, 1e6));
 }
 
 // --bus direct: the real-time loop against the in-process simulator.
@@ -185,6 +197,11 @@ int run_direct(const CLI::App& app, CommandLine& c, const ff::description::Scena
   d.loop.link.max_wait_ns = static_cast<std::uint64_t>(c.plant_wait_us * 1e3);
   d.loop.link.poll_ns = static_cast<std::uint64_t>(c.plant_poll_us * 1e3);
   d.loop.link.priority = c.plant_priority;
+  d.loop.ground = app.count("--ground") > 0;
+  if (!d.loop.ground && (app.count("--ground-listen") || app.count("--ground-device") || app.count("--telemetry-rate"))) {
+    std::fprintf(stderr, "freefloat-fw: error: --ground-listen, --ground-device and --telemetry-rate need --ground\n");
+    return kExitBadInput;
+  }
   return ff::tools::run_firmware_direct_realtime(scenario, d);
 }
 

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/firmware/joint_counts.hpp"
@@ -24,7 +25,7 @@ namespace ff::tools {
 namespace hrt = hal::rt;  // the runtime (a port); rt:: is ff::tools::rt, its statistics and plant link
 
 std::vector<std::string> direct_phase_names() {
-  return {"read", "estimate", "outer_law", "inner_loop", "write", "bus", "plant"};
+  return {"read", "estimate", "outer_law", "inner_loop", "write", "bus", "plant", "ground"};
 }
 
 const char* to_string(PlantPlacement p) { return p == PlantPlacement::kThread ? "thread" : "inline"; }
@@ -130,11 +131,12 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
         t1_(s.rates.inner_period),
         t1_ns_(static_cast<std::uint64_t>(std::llround(s.rates.inner_period * 1e9))),
         command_(Eigen::VectorXd::Zero(N)),
-        placement_(o.plant) {
+        placement_(o.plant),
+        options_(o) {
+    if (o.invalid_measurement_at_s >= 0.0)
+      invalid_frame_ = static_cast<std::uint64_t>(std::llround(o.invalid_measurement_at_s / s.rates.inner_period));
     static_assert(N <= static_cast<int>(rt::kLinkMaxJoints));
-    app::ControllerConfig<N> c;
-    c.executive = executive_config(s, mode);
-    direct_ = std::make_unique<DirectTransport<N>>(params, c, &timer_);
+    direct_ = std::make_unique<DirectTransport<N>>(params, controller_config<N>(s, mode, drive), &timer_);
     timeline_ = command_timeline(s);
     plant_ = make_plant(s, mode, drive);
     if (placement_ == PlantPlacement::kThread) {
@@ -149,6 +151,10 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
       return false;
     }
     direct_->controller().set_timeline(timeline_);
+    if (options_.ground) {
+      ground_ = std::make_unique<rt::GroundLink>();
+      if (!ground_->start(options_.ground_link, t1_, error)) return false;
+    }
     if (link_ && !link_->start(*plant_side_, error)) {
       error = "the plant thread did not start: " + error;
       return false;
@@ -171,6 +177,10 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
   void stop_plant() override {
     if (link_) link_->stop();
   }
+  const rt::GroundLink* ground() const override { return ground_.get(); }
+  void stop_ground() override {
+    if (ground_) ground_->stop();
+  }
 
  private:
   void on_cycle(const hrt::CycleTiming& t) override {
@@ -187,6 +197,7 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
     if (link_) return cycle_with_plant_thread();
     const std::uint64_t a = hrt::monotonic_ns();
     publish_to_port(direct_->port(), *plant_, frame_ * t1_ns_);
+    inject();
     stats_.add_phase(kPhBus, hrt::monotonic_ns() - a);
     step();
     const std::uint64_t b = hrt::monotonic_ns();
@@ -209,6 +220,7 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
       port.publish_navigation(m->nav);
     }
     port.set_time_ns(frame_ * t1_ns_);
+    inject();
     stats_.add_phase(kPhBus, hrt::monotonic_ns() - a);
     step();
     const std::uint64_t b = hrt::monotonic_ns();
@@ -229,9 +241,24 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
     if (direct_->executive().last_record().status != executive::ExecutiveStatus::kOk) ++faults_;
   }
 
+  // The injected invalid measurement: joint 1's velocity of this frame's sample is NaN.
+  void inject() {
+    if (frame_ != invalid_frame_) return;
+    hal::sim::LockstepPort& port = direct_->port();
+    std::array<hal::JointMeasurement, N> j{};
+    if (port.read(std::span<hal::JointMeasurement>(j)) != hal::Status::kOk) return;
+    j[0].velocity_rad_s = std::numeric_limits<double>::quiet_NaN();
+    port.publish_joints(std::span<const hal::JointMeasurement>(j));
+  }
+
   void finish_frame() {
     const double e = direct_->executive().last_record().position_error;
     if (e > max_error_) max_error_ = e;
+    if (ground_) {
+      const std::uint64_t a = hrt::monotonic_ns();
+      ground_->after_frame(direct_->controller());
+      stats_.add_phase(kPhGround, hrt::monotonic_ns() - a);
+    }
     ++frame_;
   }
 
@@ -239,11 +266,14 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
   PhaseTimer timer_;
   std::unique_ptr<DirectTransport<N>> direct_;
   std::vector<app::TimedCommand> timeline_;  // the scenario's commands
+  std::unique_ptr<rt::GroundLink> ground_;
   std::unique_ptr<sim::Plant> plant_;
   double t1_;
   std::uint64_t t1_ns_;
   Eigen::VectorXd command_;
   PlantPlacement placement_;
+  DirectLoopOptions options_;
+  std::uint64_t invalid_frame_ = ~std::uint64_t{0};
   std::unique_ptr<SimPlantSide> plant_side_;
   std::unique_ptr<rt::PlantLink> link_;  // after the plant: destroyed (stopped) before it
   std::uint64_t frame_ = 0;
@@ -309,6 +339,21 @@ int report_direct_run(const description::Scenario& scenario, const DirectRtOptio
   std::printf("  executive: %llu frames, %llu with a fault status; max |e_P| %.3f mm, last %.4f mm\n",
               static_cast<unsigned long long>(loop.frames()), static_cast<unsigned long long>(loop.executive_faults()),
               1e3 * loop.max_position_error(), 1e3 * loop.last_position_error());
+  if (const rt::GroundLink* g = loop.ground(); g != nullptr) {
+    const rt::GroundLinkCounters& k = g->counters();
+    std::uint64_t refused = 0;
+    for (const auto& r : k.decode_refused) refused += r.load();
+    std::printf("  ground link: %llu telemetry (%llu dropped), %llu events (%llu dropped), %llu acks; %llu sent, "
+                "%llu send failures; %llu received, %llu commands, %llu refused undecoded, %llu dropped\n",
+                static_cast<unsigned long long>(k.telemetry_queued.load()),
+                static_cast<unsigned long long>(k.telemetry_dropped.load()),
+                static_cast<unsigned long long>(k.events_queued.load()),
+                static_cast<unsigned long long>(k.events_dropped.load()),
+                static_cast<unsigned long long>(k.acks_queued.load()), static_cast<unsigned long long>(k.sent.load()),
+                static_cast<unsigned long long>(k.send_failures.load()), static_cast<unsigned long long>(k.received.load()),
+                static_cast<unsigned long long>(k.commands_decoded.load()), static_cast<unsigned long long>(refused),
+                static_cast<unsigned long long>(k.commands_dropped.load()));
+  }
   if (!o.out_dir.empty()) {
     std::string error;
     if (!rt::write_summary_json(o.out_dir + "/summary.json", s, error)) {
@@ -359,12 +404,19 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
   std::printf("freefloat-fw: %s on the direct port in real time: %llu cycles of %.3f ms, %s; %s\n",
               scenario.name.c_str(), static_cast<unsigned long long>(cycles), static_cast<double>(rc.period_ns) * 1e-6,
               setup.policy_text().c_str(), loop->plant_text().c_str());
+  if (const rt::GroundLink* g = loop->ground(); g != nullptr) {
+    const std::string& listen = o.loop.ground_link.listen;
+    std::printf("freefloat-fw: ground link: telemetry and events to %s, commands on %s:%u\n",
+                o.loop.ground_link.send_to.c_str(), listen.substr(0, listen.rfind(':')).c_str(),
+                static_cast<unsigned>(g->command_port()));
+  }
   std::fflush(stdout);
 
   hrt::MonotonicClock clock;
   hrt::PeriodicTask task(clock, rc.period_ns, rc.max_consecutive_slips);
   const hrt::RunStatus status = run_until_signalled(*loop, task, cycles);
   loop->stop_plant();
+  loop->stop_ground();
   log.stop();
   return report_direct_run(scenario, o, *loop, task, status, setup, rc.period_ns, log);
 }

@@ -27,3 +27,9 @@ add_test(NAME FreefloatFw.DirectRealtimeRunWritesTheSummary
           --out ${CMAKE_CURRENT_BINARY_DIR}/fw_direct_rt)
 set_tests_properties(FreefloatFw.DirectRealtimeRunWritesTheSummary PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "cycles 300, slips [0-9]+.*wrote .*summary.json")
+
+# The ground link over loopback UDP (real sockets, no CAN needed).
+ff_add_test(NAME ground_link_tests LABELS unit
+  SOURCES ground_link_test.cpp
+  LIBS ff_ground_link ff_hal_sim)
+target_include_directories(ground_link_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -96,6 +96,16 @@ enum class GotoFrame : std::uint8_t {
   kRelative = 1,  // position: a displacement in Σ_I; orientation: a turn about a fixed Σ_I axis
 };
 
+// goto's arguments in the order every link carries them: X(name, type, count, unit, range).
+#define FF_GOTO_ARGS(X)                                                                                   \
+  X("frame", "u8", 1, "", "0 absolute (position is the target), 1 relative (a displacement)")            \
+  X("position", "f64", 3, "m", "Σ_I; within the arm's reach of its first joint")                          \
+  X("keep_orientation", "u8", 1, "", "1: keep the orientation Σ_E has when the goto starts, 0: turn")      \
+  X("orientation_wxyz", "f64", 4, "", "absolute: the target orientation, a unit quaternion (±1e-6)")       \
+  X("rotation_axis", "f64", 3, "", "relative: the turn's axis in Σ_I, a unit vector (±1e-6)")              \
+  X("rotation_angle", "f64", 1, "rad", "relative: the turn's angle")                                     \
+  X("duration_s", "f64", 1, "s", "t_f, > 0 and at most the configured limit (3600 s)")
+
 struct GotoArgs {
   GotoFrame frame = GotoFrame::kAbsolute;
   std::array<double, 3> position{};                // m, Σ_I

@@ -31,6 +31,7 @@
 #include <span>
 
 #include "ff/firmware/app/commands.hpp"
+#include "ff/firmware/app/ground_protocol.hpp"
 #include "ff/firmware/canopen/master.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/firmware/fault/fault.hpp"
@@ -126,6 +127,8 @@ class Controller {
   [[nodiscard]] std::size_t queued_commands() const { return queue_.size(); }
   // The sequence number of the goto being followed (0: the scenario's path), or -1 if none.
   [[nodiscard]] std::int64_t active_command() const { return active_ ? static_cast<std::int64_t>(active_goto_.sequence) : -1; }
+  // The last frame's telemetry (bus_load is NaN: a transport with a bus sets it).
+  void telemetry(ground::Telemetry& out) const;
   // The arm's reach from its first joint (the workspace bound of a goto), m.
   [[nodiscard]] double reach() const { return reach_; }
 
@@ -145,6 +148,7 @@ class Controller {
   Refusal check(const Command& c) const;
   Refusal check_goto(const GotoArgs& g) const;
   Refusal apply(const Command& c);
+  void carry_out(const Command& c);
   void feed_timeline();
   void dispatch_commands();
   void track_commands();
@@ -154,6 +158,8 @@ class Controller {
   // current path's end, else where Σ_E is.
   void planned_start(Eigen::Vector3d& p, Eigen::Matrix3d& r) const;
 
+  // Declared in construction order (config_, model_, master_ come before executive_, which holds
+  // references into them), then by alignment.
   ControllerConfig<N> config_;
   model::Model<N> model_;
   CycleClock clock_;
@@ -161,23 +167,22 @@ class Controller {
   executive::Executive<N> executive_;
   std::uint64_t now_ns_ = 0;
   std::uint64_t startup_ticks_ = 0;
-  std::uint32_t warmup_cycles_ = 0;
-  int slip_run_ = 0;
-  bool running_ = false;
-
   double reach_ = 0.0;
+  std::span<const TimedCommand> timeline_{};
+  std::size_t next_timed_ = 0;
+  Eigen::Vector3d plan_position_ = Eigen::Vector3d::Zero();  // the last queued goto's target
+  Eigen::Matrix3d plan_rotation_ = Eigen::Matrix3d::Identity();
   CommandQueue queue_;
   CommandLog command_log_;
   CommandCounters command_counters_;
-  std::array<std::uint32_t, static_cast<std::size_t>(CommandSource::kCount)> last_sequence_{};
-  std::array<bool, static_cast<std::size_t>(CommandSource::kCount)> seen_sequence_{};
-  int submitted_this_cycle_ = 0;
-  std::span<const TimedCommand> timeline_{};
-  std::size_t next_timed_ = 0;
   Command active_goto_{};  // the goto being followed, if active_
+  std::array<std::uint32_t, static_cast<std::size_t>(CommandSource::kCount)> last_sequence_{};
+  std::uint32_t warmup_cycles_ = 0;
+  int slip_run_ = 0;
+  int submitted_this_cycle_ = 0;
+  std::array<bool, static_cast<std::size_t>(CommandSource::kCount)> seen_sequence_{};
+  bool running_ = false;
   bool active_ = false;
-  Eigen::Vector3d plan_position_ = Eigen::Vector3d::Zero();  // the last queued goto's target
-  Eigen::Matrix3d plan_rotation_ = Eigen::Matrix3d::Identity();
 };
 
 }  // namespace ff::app

@@ -91,6 +91,7 @@ struct CycleRecord {
   ExecutiveStatus status = ExecutiveStatus::kOk;
   model::JointVector<N> command = model::JointVector<N>::Zero();  // what was sent (N·m or rad/s)
   model::JointVector<N> tau_d = model::JointVector<N>::Zero();    // the law's output at the last outer step
+  model::JointVector<N> joint_rate = model::JointVector<N>::Zero();  // q̇ the frame used (last usable)
   model::Vector3 ee_position = model::Vector3::Zero();            // p_E, firmware's estimate
   model::Vector3 target_position = model::Vector3::Zero();        // p_T at the last outer step
   double position_error = 0.0;     // ‖e_PI‖ at the last outer step, m

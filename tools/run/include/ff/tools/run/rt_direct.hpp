@@ -27,12 +27,15 @@
 #include "ff/hal/linux/realtime.hpp"
 #include "ff/tools/description/scenario.hpp"
 #include "ff/tools/realtime/cycle_stats.hpp"
+#include "ff/tools/realtime/ground_link.hpp"
 #include "ff/tools/realtime/plant_link.hpp"
 
 namespace ff::tools {
 
 // The phases of CycleStats for the direct loop, in this order.
-enum DirectPhase : std::size_t { kPhRead, kPhEstimate, kPhOuterLaw, kPhInnerLoop, kPhWrite, kPhBus, kPhPlant, kPhCount };
+enum DirectPhase : std::size_t {
+  kPhRead, kPhEstimate, kPhOuterLaw, kPhInnerLoop, kPhWrite, kPhBus, kPhPlant, kPhGround, kPhCount
+};
 [[nodiscard]] std::vector<std::string> direct_phase_names();
 
 enum class PlantPlacement : std::uint8_t { kThread, kInline };
@@ -41,6 +44,13 @@ enum class PlantPlacement : std::uint8_t { kThread, kInline };
 struct DirectLoopOptions {
   PlantPlacement plant = PlantPlacement::kThread;
   rt::PlantLinkConfig link;  // kThread: the plant thread's CPU, the bounded wait (0: none)
+  // The ground link (--ground): telemetry, events and acknowledgements out, commands in, over UDP;
+  // its share of the loop's work is the "ground" phase.
+  bool ground = false;
+  rt::GroundLinkConfig ground_link;
+  // A test of the fault path without a bus: joint 1's velocity is NaN in the one frame at this
+  // time (an invalid measurement: degraded until acknowledged), s after frame 0; < 0 never.
+  double invalid_measurement_at_s = -1.0;
 };
 
 // The other CPU for the plant thread when the loop is pinned to `loop_cpu` (-1 if there is none).
@@ -74,6 +84,9 @@ class DirectRtLoop {
   [[nodiscard]] std::string plant_text() const;
   // Stops the plant thread (the destructor does too).
   virtual void stop_plant() = 0;
+  // The ground link's counters (null without --ground); stop_ground() sends what is queued and ends it.
+  [[nodiscard]] virtual const rt::GroundLink* ground() const = 0;
+  virtual void stop_ground() = 0;
 };
 
 struct DirectRtOptions {

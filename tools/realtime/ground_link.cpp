@@ -1,0 +1,136 @@
+#include "ff/tools/realtime/ground_link.hpp"
+
+#include <poll.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace ff::tools::rt {
+
+namespace ground = app::ground;
+
+bool GroundLink::start(const GroundLinkConfig& config, double frame_period_s, std::string& error) {
+  stop();
+  if (!(config.telemetry_rate_hz > 0.0) || !std::isfinite(config.telemetry_rate_hz)) {
+    error = "ground link: telemetry rate " + std::to_string(config.telemetry_rate_hz) + " Hz: must be > 0";
+    return false;
+  }
+  if (!port_.open(config.listen, config.send_to, config.device)) {
+    error = "ground link: " + port_.error();
+    return false;
+  }
+  const double frames = 1.0 / (config.telemetry_rate_hz * frame_period_s);
+  decimation_ = static_cast<std::uint64_t>(std::max(1.0, std::round(frames)));
+  out_ = std::make_unique<SpscRing<Outgoing>>(config.out_capacity);
+  in_ = std::make_unique<SpscRing<Incoming>>(config.in_capacity);
+  poll_ms_ = std::max(1, config.poll_ms);
+  stop_ = false;
+  thread_ = std::thread([this] { run(); });
+  return true;
+}
+
+void GroundLink::stop() {
+  if (!thread_.joinable()) return;
+  stop_ = true;
+  thread_.join();
+  port_.close();
+}
+
+void GroundLink::queue_telemetry() {
+  scratch_.reply = false;
+  if (!ground::encode_telemetry(telemetry_, telemetry_sequence_, scratch_.datagram)) return;
+  ++telemetry_sequence_;
+  if (out_->try_push(scratch_)) {
+    counters_.telemetry_queued.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    counters_.telemetry_dropped.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+void GroundLink::queue_events(const fault::FaultLog& faults, const app::CommandLog& commands) {
+  scratch_.reply = false;
+  const auto push = [this] {
+    ++event_sequence_;
+    if (out_->try_push(scratch_)) {
+      counters_.events_queued.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      counters_.events_dropped.fetch_add(1, std::memory_order_relaxed);
+    }
+  };
+  for (; next_fault_event_ < faults.total(); ++next_fault_event_) {
+    const fault::FaultEvent* e = faults.find(next_fault_event_);
+    if (e == nullptr) {
+      counters_.events_lost.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
+    if (ground::encode_fault_event(*e, event_sequence_, scratch_.datagram)) push();
+  }
+  for (; next_command_event_ < commands.total(); ++next_command_event_) {
+    const app::CommandEvent* e = commands.find(next_command_event_);
+    if (e == nullptr) {
+      counters_.events_lost.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
+    if (ground::encode_command_event(*e, event_sequence_, scratch_.datagram)) push();
+  }
+}
+
+void GroundLink::queue_ack(const app::CommandResult& r, app::CommandId id) {
+  Outgoing& o = scratch_;
+  o.reply = true;
+  if (!ground::encode_ack(r, id, ack_sequence_, o.datagram)) return;
+  ++ack_sequence_;
+  if (out_->try_push(o)) {
+    counters_.acks_queued.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    counters_.acks_dropped.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+void GroundLink::receive_one() {
+  std::size_t size = 0;
+  if (!port_.receive(rx_.data(), rx_.size(), size)) return;
+  counters_.received.fetch_add(1, std::memory_order_relaxed);
+  Incoming in;
+  std::uint32_t sequence = 0;
+  // A datagram longer than the buffer was cut: it is not a command of this protocol's lengths.
+  const ground::DecodeError e = size > rx_.size() ? ground::DecodeError::kTruncated
+                                                  : ground::decode_command(rx_.data(), size, in.command, sequence);
+  if (e != ground::DecodeError::kOk) {
+    counters_.decode_refused[static_cast<std::size_t>(e)].fetch_add(1, std::memory_order_relaxed);
+    if (e == ground::DecodeError::kShort || e == ground::DecodeError::kNotOurs) return;  // nothing to answer
+    in.command = app::Command{};
+    in.command.source = app::CommandSource::kGround;
+    in.command.sequence = sequence;
+    in.refused = ground::refusal_of(e);
+  } else {
+    counters_.commands_decoded.fetch_add(1, std::memory_order_relaxed);
+  }
+  if (!in_->try_push(in)) counters_.commands_dropped.fetch_add(1, std::memory_order_relaxed);
+}
+
+void GroundLink::run() {
+  Outgoing o;
+  while (!stop_.load(std::memory_order_relaxed)) {
+    pollfd p{port_.fd(), POLLIN, 0};
+    const bool idle = out_->size() == 0;
+    if (::poll(&p, 1, idle ? poll_ms_ : 0) > 0 && (p.revents & POLLIN) != 0) receive_one();
+    for (int k = 0; k < 64 && out_->try_pop(o); ++k) {
+      const hal::Status s = o.reply ? port_.reply(o.datagram.bytes.data(), o.datagram.size)
+                                    : port_.send(o.datagram.bytes.data(), o.datagram.size);
+      if (s == hal::Status::kOk) {
+        counters_.sent.fetch_add(1, std::memory_order_relaxed);
+      } else {
+        counters_.send_failures.fetch_add(1, std::memory_order_relaxed);
+      }
+    }
+  }
+  // What is still queued goes out before the thread ends (the last events of a run).
+  while (out_->try_pop(o)) {
+    const hal::Status s = o.reply ? port_.reply(o.datagram.bytes.data(), o.datagram.size)
+                                  : port_.send(o.datagram.bytes.data(), o.datagram.size);
+    (s == hal::Status::kOk ? counters_.sent : counters_.send_failures).fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+}  // namespace ff::tools::rt
