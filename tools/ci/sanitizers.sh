@@ -6,8 +6,9 @@
 #         the fuzz harnesses' corpus replay (FF_FUZZ_REPLAY), then `ctest -LE vcan` (the fuzz corpus
 #         included, label fuzz).
 #   tsan  build/tsan: ThreadSanitizer on the code with threads: the real-time runtime's suites
-#         (slip policy, histograms, SpscRing, CycleLogWriter's thread, set-up) and freefloat-fw
-#         --bus direct --realtime end to end (the loop plus its log-writer thread).
+#         (slip policy, histograms, SpscRing, CycleLogWriter's thread, set-up), the ground link
+#         (its thread and rings, over loopback UDP) and freefloat-fw --bus direct --realtime end
+#         to end (the loop plus its log-writer thread).
 #   vcan  the vcan suites of build/asan (SocketCAN, the two-process paper runs) under ASan inside
 #         the user-mode Linux runner (tools/vcan/); not in CI by default (see
 #         docs/notes/hostile-input.md for its time).
@@ -68,12 +69,12 @@ run_asan() {
 run_tsan() {
   ff_stage tsan-build
   configure "$tsan_build" thread -DFF_FUZZ_REPLAY=OFF
-  cmake --build "$tsan_build" -j "$jobs" --target realtime_tests freefloat-fw
+  cmake --build "$tsan_build" -j "$jobs" --target realtime_tests ground_link_tests freefloat-fw
   ff_stage tsan-test
   # The suites of the real-time runtime (their own labels may come; by name until then) and the
   # end-to-end real-time run of freefloat-fw.
   ctest --test-dir "$tsan_build" --output-on-failure -j "$jobs" \
-    -R '^(SlipPolicy|Histogram|SpscRing|CycleLogWriter|CycleStats|Summary|RealtimeSetup)\.|^FreefloatFw\.'
+    -R '^(SlipPolicy|Histogram|SpscRing|CycleLogWriter|CycleStats|Summary|RealtimeSetup|GroundLink)\.|^FreefloatFw\.'
 }
 
 run_vcan() {
