@@ -458,7 +458,10 @@ class Bridge {
 
   eventHistory(res, q) {
     const { start, end } = this.range(q);
-    const all = (this.history ? this.history.events : []).concat(this.events.toArray());
+    const source = q.get('source');  // "history": a run's CSV files only; "live": what arrived
+    if (source && source !== 'history' && source !== 'live') return this.reply(res, 400, { error: `source=${source}: history or live` });
+    const hist = source === 'live' || !this.history ? [] : this.history.events;
+    const all = hist.concat(source === 'history' ? [] : this.events.toArray());
     return this.reply(res, 200, { events: all.filter((e) => e.utc >= start && e.utc <= end) });
   }
 }
