@@ -31,6 +31,7 @@ if (!build) {
 }
 const BUILD = path.resolve(build);
 const OUT = path.join(BUILD, 'ground');
+fs.rmSync(OUT, { recursive: true, force: true });  // this run's screenshots and logs only
 fs.mkdirSync(OUT, { recursive: true });
 const CHROMIUM = process.env.FF_CHROMIUM || '/usr/bin/chromium';
 const FW = path.join(BUILD, 'tools', 'freefloat', 'freefloat-fw');
@@ -124,7 +125,7 @@ async function main() {
   if (!fake && !fs.existsSync(FW)) fatal(`${FW} is not built (ninja -C ${BUILD} freefloat-fw), or give --fake`);
 
   // The dictionary: the checked-in one, else generated from this build.
-  let dictionary = path.join(ROOT, 'docs', 'dictionary.json');
+  let dictionary = process.env.FF_DICTIONARY || path.join(ROOT, 'docs', 'dictionary.json');
   if (!fs.existsSync(dictionary)) {
     const gen = path.join(BUILD, 'tools', 'dictionary', 'freefloat-dictionary');
     dictionary = path.join(OUT, 'dictionary.json');
@@ -150,10 +151,10 @@ async function main() {
   page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
   page.on('pageerror', (e) => consoleErrors.push(String(e)));
   await page.goto(url, { waitUntil: 'load', timeout: 30000 }).catch((e) => fatal(`${url}: ${e.message}`));
-  // The page has Open MCT loaded and is connected to the bridge once it waits for the telemetry.
-  await page.waitForFunction(() => /first telemetry/.test(document.getElementById('ff-wait')?.textContent || ''), { timeout: 30000 })
-    .catch(() => fatal('the page did not connect to the bridge within 30 s'));
-  log('page loaded, connected to the bridge');
+  // Open MCT is up, connected to the bridge, with the events and commands views shown.
+  await page.waitForFunction(() => document.querySelector('[data-ff="events"]') && document.querySelector('[data-ff-value="mode"]'), { timeout: 30000 })
+    .catch(async () => fatal(`the display did not come up within 30 s (${await page.$eval('#ff-wait', (e) => e.textContent).catch(() => '?')})`));
+  log('display up, connected to the bridge');
 
   // The controller: the real firmware (or the fake one), sending to the bridge.
   const fwArgs = [SCENARIO, '--bus', 'direct', '--realtime', '--ground', `127.0.0.1:${udpPort}`,
@@ -168,6 +169,12 @@ async function main() {
   const commandsOn = await fw.until(/ground link: telemetry and events to \S+, commands on (\S+)/, 10000).catch((e) => fatal(e.message));
   log(`controller: commands on ${commandsOn[1]}`);
 
+  // Watched from now on, on every change of the page: when the fault's row first appears (the
+  // page's clock), whatever the checks before it are doing meanwhile.
+  const faultTimeout = (INJECT_AT + 15) * 1000;
+  const faultShown = page.waitForFunction(
+    () => (document.querySelector('.ff-event[data-fault="invalid_measurement"]') ? Date.now() : false),
+    { polling: 'mutation', timeout: faultTimeout }).then((h) => h.jsonValue(), () => null);
   const text = (sel) => page.$eval(sel, (e) => e.textContent).catch(() => null);
   const MODE = '[data-ff-value="mode"]';
   const FRAME = '[data-ff-value="frame"]';
@@ -175,7 +182,7 @@ async function main() {
   await check('live values arrive and change', async () => {
     await page.waitForFunction((s) => /^\d+$/.test(document.querySelector(s)?.textContent || ''), { timeout: 15000 }, FRAME)
       .catch(() => { throw new Error('no frame shown within 15 s of the start of the run'); });
-    log(`display up ${((Date.now() - fwStarted) / 1000).toFixed(1)} s after the run started`);
+    log(`first telemetry shown ${((Date.now() - fwStarted) / 1000).toFixed(1)} s after the run started`);
     const a = Number(await text(FRAME));
     const ta = await text('[data-ff-value="time"]');
     await new Promise((r) => setTimeout(r, 600));
@@ -183,27 +190,39 @@ async function main() {
     const tb = await text('[data-ff-value="time"]');
     assert(b > a, `the frame shown did not advance in 600 ms (${a} then ${b})`);
     assert(ta !== tb, `the time shown did not change (${ta})`);
-    // The tracking error plot's legend shows the latest value Open MCT's plot received.
-    const legend = await page.waitForFunction(() => {
-      const frames = [...document.querySelectorAll('.c-so-view')];
-      const f = frames.find((x) => /Tracking error/.test(x.querySelector('.c-object-label__name')?.textContent || ''));
-      const v = f && f.querySelector('.plot-series-value');
-      return v && /\d/.test(v.textContent) ? v.textContent.trim() : false;
-    }, { timeout: 5000 }).then((h) => h.jsonValue()).catch(() => null);
-    assert(legend !== null, 'the tracking error plot shows no value');
+    // The tracking error plot has samples: with the pointer over it, its legend shows the value
+    // nearest the pointer, which differs between two places along the time axis.
+    const area = await page.evaluateHandle(() => {
+      const f = [...document.querySelectorAll('.c-so-view')].find((x) => /Tracking error/.test(x.querySelector('.c-object-label__name')?.textContent || ''));
+      return f && f.querySelector('.gl-plot-chart-area canvas, .gl-plot-chart-wrapper canvas');
+    });
+    const box = area.asElement() ? await area.asElement().boundingBox() : null;
+    assert(box, 'the tracking error plot has no chart');
+    const legendAt = async (fx) => {
+      await page.mouse.move(box.x + fx * box.width, box.y + box.height / 2);
+      await new Promise((r) => setTimeout(r, 300));
+      return page.evaluate(() => {
+        const f = [...document.querySelectorAll('.c-so-view')].find((x) => /Tracking error/.test(x.querySelector('.c-object-label__name')?.textContent || ''));
+        const v = f && f.querySelector('.plot-legend-item .plot-series-value');
+        return v && /\d/.test(v.textContent) ? v.textContent.trim() : null;
+      });
+    };
+    const legends = [];
+    for (const fx of [0.97, 0.93, 0.89, 0.85]) legends.push(await legendAt(fx));
+    await page.mouse.move(0, 0);
+    const shown = legends.filter(Boolean);
+    assert(shown.length > 0, 'the tracking error plot shows no value under the pointer');
+    assert(new Set(shown).size > 1, `the tracking error plot shows one value along its last seconds: ${shown[0]}`);
+    const legend = shown.join(', ');
     const status = await (await fetch(`${url}api/status`)).json();
     assert(status.telemetry.received > 0, 'the bridge counted no telemetry');
     await page.screenshot({ path: path.join(OUT, 'ground_live.png') });
-    return `frame ${a} -> ${b} in 600 ms, plot legend ${legend}; bridge: ${status.telemetry.received} telemetry, ${status.telemetry.lost} lost`;
+    return `frame ${a} -> ${b} in 600 ms, plot under the pointer ${legend}; bridge: ${status.telemetry.received} telemetry, ${status.telemetry.lost} lost`;
   });
 
   await check(`the injected fault shows in the event list within 1 s of its arrival at the bridge`, async () => {
-    const timeout = (INJECT_AT + 10) * 1000;
-    // The page's own clock when the row appears (checked on every DOM change).
-    const shownAt = await page.waitForFunction(
-      () => (document.querySelector('.ff-event[data-fault="invalid_measurement"]') ? Date.now() : false),
-      { polling: 'mutation', timeout }).then((h) => h.jsonValue())
-      .catch(() => { throw new Error(`no invalid_measurement row in the event list within ${timeout / 1000} s`); });
+    const shownAt = await faultShown;
+    if (shownAt === null) throw new Error(`no invalid_measurement row in the event list within ${faultTimeout / 1000} s of the run's start`);
     const seenByTest = Date.now();
     const events = (await (await fetch(`${url}api/events?source=live`)).json()).events;
     const e = events.find((x) => x.log === 'fault' && x.names.fault === 'invalid_measurement');

@@ -504,18 +504,39 @@
 
   // ---- the plugin ----
 
+  // `joints`: a promise of the joint count. The objects that do not depend on it (the layout, the
+  // commands and events views, the points of the scalar and vector channels, the plots of those)
+  // are there at once; the others (a point per joint, the joint rates plot, the Channels folder)
+  // are handed out when the first telemetry (or the history) has told the count.
   function FreefloatPlugin(client, dictionary, joints) {
     return function install(openmct) {
-      const objects = buildObjects(dictionary, joints);
+      let objects = buildObjects(dictionary, 0);
+      const perJoint = new Set(['plot.rates', 'channels']);
+      let known = false;
+      const ready = joints.then((n) => {
+        const full = buildObjects(dictionary, n);
+        // What Open MCT has changed meanwhile (a plot's series colours) is kept.
+        for (const [k, o] of Object.entries(objects)) if (!perJoint.has(k)) full[k] = o;
+        objects = full;
+        known = true;
+      });
+      const lookup = (identifier) => {
+        const o = objects[identifier.key];
+        return o ? Promise.resolve(structuredClone(o)) : Promise.reject(new Error(`${identifier.key}: no such object`));
+      };
       openmct.types.addType(TELEMETRY_TYPE, { name: 'freefloat telemetry point', description: 'a channel of the controller\'s ground link', cssClass: 'icon-telemetry' });
       openmct.types.addType('freefloat.commands', { name: 'freefloat commands', description: 'the mode, the faults and the commands', cssClass: 'icon-command' });
       openmct.types.addType('freefloat.events', { name: 'freefloat events', description: 'fault and command events', cssClass: 'icon-list-view' });
       openmct.objects.addRoot({ namespace: NS, key: 'root' });
+      // The objects live in this page only: Open MCT may change them (a plot stores its series'
+      // colours, an operator may rearrange the layout), and the change lasts until the page reloads.
       openmct.objects.addProvider(NS, {
         get: (identifier) => {
-          const o = objects[identifier.key];
-          return o ? Promise.resolve(structuredClone(o)) : Promise.reject(new Error(`${identifier.key}: no such object`));
+          const waits = !known && (perJoint.has(identifier.key) || !objects[identifier.key]);
+          return waits ? ready.then(() => lookup(identifier)) : lookup(identifier);
         },
+        create: (o) => { objects[o.identifier.key] = structuredClone(o); return Promise.resolve(true); },
+        update: (o) => { objects[o.identifier.key] = structuredClone(o); return Promise.resolve(true); },
       });
       openmct.telemetry.addProvider(telemetryProvider(client, dictionary));
       openmct.objectViews.addProvider({
@@ -542,15 +563,17 @@
     window.freefloat = { client, dictionary, openmct };
     client.connect();
     say('freefloat: waiting for the bridge …');
-    const joints = await new Promise((resolve) => {
-      const check = () => {
-        if (client.joints) { off(); resolve(client.joints); return; }
-        if (client.status) say('freefloat: waiting for the controller\'s first telemetry (it tells the joint count) …');
-      };
+    // The bridge's hello says whether it has history and live telemetry (the time conductor's
+    // starting mode); the joint count may come later, with the controller's first telemetry.
+    await new Promise((resolve) => {
+      const off = client.on((what) => { if (what === 'hello') { off(); resolve(); } });
+    });
+    say('');
+    const joints = new Promise((resolve) => {
+      const check = () => { if (client.joints) { off(); resolve(client.joints); } };
       const off = client.on(check);
       check();
     });
-    say('');
     const status = client.status || {};
     const hist = status.history;
     const liveNow = status.live || client.latest;
@@ -567,7 +590,7 @@
     openmct.install(openmct.plugins.DisplayLayout({}));
     openmct.install(openmct.plugins.LADTable());
     openmct.install(FreefloatPlugin(client, dictionary, joints));
-    if (!location.hash || location.hash === '#/' || location.hash === '#') location.hash = `#/browse/${NS}:root/${NS}:display`;
+    if (!location.hash || location.hash === '#/' || location.hash === '#') location.hash = `#/browse/${NS}:root/${NS}:display?hideInspector=true`;
     openmct.start(options.element || document.body);
     return window.freefloat;
   }
