@@ -159,7 +159,13 @@ async function main() {
   // The controller: the real firmware (or the fake one), sending to the bridge.
   const fwArgs = [SCENARIO, '--bus', 'direct', '--realtime', '--ground', `127.0.0.1:${udpPort}`,
     '--inject-invalid-at', String(INJECT_AT), '--duration', String(DURATION)];
-  // Without the privilege for SCHED_FIFO the loop runs as SCHED_OTHER.
+  // The plant on the loop's own thread: a plant thread of SCHED_OTHER beside a busy browser on two
+  // cores falls behind, and the loop's stale measurements end the run in safe hold. Without the
+  // privilege for SCHED_FIFO the loop runs as SCHED_OTHER.
+  // And no slip limit: on this 2-core machine beside the browser, wake-up latencies make runs of
+  // two slips in a row (measured), one short of the default limit, whose slip_run fault would end
+  // the run in safe hold; the loop's timing is the benchmarks' subject, not this test's.
+  fwArgs.push('--plant', 'inline', '--slip-limit', '0');
   if (process.getuid && process.getuid() !== 0) fwArgs.push('--priority', '0');
   const fw = fake
     ? start('controller', process.execPath, [path.join(GROUND, 'fake_controller.js'), '--dictionary', dictionary, '--ground', `127.0.0.1:${udpPort}`,

@@ -406,10 +406,16 @@
           set('controller', s.controller || 'unknown');
         };
         // The values come through Open MCT's own telemetry API (the realtime provider above).
+        // The latest value in the time conductor's span first (a run's history has no live
+        // values), then every new one.
         const live = (key, f) => {
           openmct.objects.get({ namespace: NS, key: `point.${key}` }).then((o) => {
             if (!root) return;
-            unsub.push(openmct.telemetry.subscribe(o, (d) => f(d.value, d)));
+            let fresh = false;
+            unsub.push(openmct.telemetry.subscribe(o, (d) => { fresh = true; f(d.value, d); }));
+            openmct.telemetry.request(o, { strategy: 'latest', size: 1 }).then((r) => {
+              if (root && !fresh && r && r.length) f(r[r.length - 1].value, r[r.length - 1]);
+            }).catch(() => {});
           });
         };
         live('mode', (v) => set('mode', modeName(dictionary, v), `ff-mode-${modeName(dictionary, v)}`));
@@ -586,7 +592,11 @@
     openmct.install(openmct.plugins.Espresso());
     openmct.install(openmct.plugins.UTCTimeSystem());
     // A run's history alone opens on its span; anything live opens in realtime.
-    openmct.install(openmct.plugins.Conductor({ menuOptions: hist && !liveNow ? [fixed, realtime] : [realtime, fixed] }));
+    const historyOnly = hist && hist.start && !liveNow;
+    openmct.install(openmct.plugins.Conductor({ menuOptions: historyOnly ? [fixed, realtime] : [realtime, fixed] }));
+    // The conductor applies its realtime offsets to the fixed span it starts with: set the span
+    // again once Open MCT runs (unless the URL brings time settings of its own).
+    if (historyOnly && !/[?&]tc\.mode=/.test(location.hash)) openmct.on('start', () => openmct.time.setMode('fixed', fixed.bounds));
     openmct.install(openmct.plugins.DisplayLayout({}));
     openmct.install(openmct.plugins.LADTable());
     openmct.install(FreefloatPlugin(client, dictionary, joints));
