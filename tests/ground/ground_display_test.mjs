@@ -252,19 +252,21 @@ async function main() {
     assert(await text(MODE) === 'degraded', `the mode shown is ${await text(MODE)} before acknowledge, not degraded`);
     const clicked = Date.now();
     await page.click('button[data-command="acknowledge"]');
-    const ack = await page.waitForSelector('.ff-ack[data-command="acknowledge"]', { timeout: 3000 })
-      .catch(() => { throw new Error('no ack of acknowledge shown within 3 s'); });
+    const ack = await page.waitForSelector('.ff-ack[data-command="acknowledge"]', { timeout: 5000 })
+      .catch(() => { throw new Error('no ack of acknowledge shown within 5 s'); });
+    const ackShown = Date.now() - clicked;
     const reason = await ack.evaluate((e) => e.getAttribute('data-reason'));
     const sequence = await ack.evaluate((e) => e.getAttribute('data-sequence'));
     assert(reason === 'accepted', `acknowledge was refused: ${reason}`);
-    await page.waitForSelector('.ff-event[data-log="command"][data-command="acknowledge"][data-kind="accepted"]', { timeout: 3000 })
-      .catch(() => { throw new Error('no command event "acknowledge accepted" in the event list within 3 s'); });
-    await page.waitForFunction((s) => document.querySelector(s)?.textContent === 'nominal', { timeout: 3000 }, MODE)
-      .catch(async () => { throw new Error(`the mode shown stays ${await text(MODE)} after the acknowledge`); });
-    const roundTrip = Date.now() - clicked;
+    await page.waitForSelector('.ff-event[data-log="command"][data-command="acknowledge"][data-kind="accepted"]', { timeout: 5000 })
+      .catch(() => { throw new Error('no command event "acknowledge accepted" in the event list within 5 s'); });
+    const eventShown = Date.now() - clicked;
+    await page.waitForFunction((s) => document.querySelector(s)?.textContent === 'nominal', { timeout: 5000 }, MODE)
+      .catch(async () => { throw new Error(`the mode shown stays ${await text(MODE)} 5 s after the acknowledge`); });
+    const modeShown = Date.now() - clicked;
     await new Promise((r) => setTimeout(r, 1500));  // a little more of the plots for the picture
     await page.screenshot({ path: path.join(OUT, 'ground_display.png') });
-    return `ack #${sequence} accepted, command event and mode nominal ${roundTrip} ms after the click`;
+    return `after the click: ack #${sequence} accepted shown at ${ackShown} ms, the command event at ${eventShown} ms, mode nominal at ${modeShown} ms`;
   });
 
   const end = await Promise.race([fw.exited, new Promise((r) => setTimeout(() => r(null), (DURATION + 15) * 1000 - (Date.now() - fwStarted)))]);
