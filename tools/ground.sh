@@ -5,7 +5,7 @@
 #
 #   tools/ground.sh [--run SCENARIO [--inject-invalid-at S] [--duration S] [--telemetry-rate HZ]]
 #                   [--history DIR] [--http HOST:PORT] [--udp HOST:PORT] [--controller HOST:PORT]
-#                   [--build DIR] [--dictionary FILE]
+#                   [--build DIR] [--dictionary FILE] [-- FREEFLOAT-FW OPTIONS...]
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -25,6 +25,7 @@ usage: tools/ground.sh [options]
   --controller HOST:PORT  the controller's command port (default: where its telemetry comes from)
   --build DIR             the build holding freefloat-fw and freefloat-dictionary (default build/host)
   --dictionary FILE       default docs/dictionary.json (generated with freefloat-dictionary if missing)
+  -- OPTIONS...           with --run: more options for freefloat-fw (e.g. -- --plant thread)
   -h, --help              this text
 Then open the printed URL in a browser on this machine.
 EOF
@@ -34,6 +35,7 @@ die() { echo "tools/ground.sh: error: $*" >&2; exit 2; }
 
 run_scenario="" inject="" duration="" rate="" build="$root/build/host" dictionary="$root/docs/dictionary.json"
 bridge_args=()
+fw_extra=()
 while [ $# -gt 0 ]; do
   need() { [ $# -ge 2 ] || die "$1 needs a value (see --help)"; }
   case "$1" in
@@ -45,11 +47,12 @@ while [ $# -gt 0 ]; do
     --history|--http|--udp|--controller) need "$@"; bridge_args+=("$1" "$2"); shift 2 ;;
     --build) need "$@"; build=$2; shift 2 ;;
     --dictionary) need "$@"; dictionary=$2; shift 2 ;;
+    --) shift; fw_extra=("$@"); break ;;
     *) usage >&2; die "unknown argument $1" ;;
   esac
 done
-if [ -z "$run_scenario" ] && { [ -n "$inject" ] || [ -n "$duration" ] || [ -n "$rate" ]; }; then
-  die "--inject-invalid-at, --duration and --telemetry-rate need --run SCENARIO"
+if [ -z "$run_scenario" ] && { [ -n "$inject" ] || [ -n "$duration" ] || [ -n "$rate" ] || [ ${#fw_extra[@]} -gt 0 ]; }; then
+  die "--inject-invalid-at, --duration, --telemetry-rate and -- OPTIONS need --run SCENARIO"
 fi
 
 # Node and npm from Debian if missing; then the display's packages (puppeteer-core never
@@ -106,8 +109,12 @@ if [ -n "$run_scenario" ]; then
   [ -z "$inject" ] || fw_args+=(--inject-invalid-at "$inject")
   [ -z "$duration" ] || fw_args+=(--duration "$duration")
   [ -z "$rate" ] || fw_args+=(--telemetry-rate "$rate")
+  # The plant on the loop's thread unless asked otherwise: a plant thread of SCHED_OTHER beside a
+  # browser on a small machine falls behind, and the stale measurements end the run in safe hold.
+  case " ${fw_extra[*]} " in *" --plant "*) ;; *) fw_args+=(--plant inline) ;; esac
   # Without the privilege for SCHED_FIFO the loop runs as SCHED_OTHER.
   [ "$(id -u)" = 0 ] || fw_args+=(--priority 0)
+  fw_args+=("${fw_extra[@]}")
   echo "tools/ground.sh: $fw ${fw_args[*]}"
   "$fw" "${fw_args[@]}" &
   fw_pid=$!
