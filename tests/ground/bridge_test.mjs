@@ -117,52 +117,63 @@ test('the display is served on the loopback only', () => {
   assert.equal(parseArgs(['--http', 'localhost:0']).httpAddr.port, 0);
 });
 
-function once(ws, pred, ms = 3000) {
-  return new Promise((resolve, reject) => {
-    const timer = setTimeout(() => { ws.off('message', f); reject(new Error(`no matching message within ${ms} ms`)); }, ms);
-    const f = (data) => {
-      const m = JSON.parse(data);
-      if (pred(m)) { clearTimeout(timer); ws.off('message', f); resolve(m); }
-    };
-    ws.on('message', f);
+// Every message a socket received, from its opening on; `wait(pred)` finds the first one from
+// index `from` on that matches, now or within `ms`.
+function inbox(ws) {
+  const seen = [];
+  const waiters = new Set();
+  ws.on('message', (data) => {
+    seen.push(JSON.parse(data));
+    for (const w of [...waiters]) w();
   });
+  const wait = (pred, from = 0, ms = 3000) => new Promise((resolve, reject) => {
+    let i = from;
+    const look = () => {
+      for (; i < seen.length; ++i) if (pred(seen[i])) { waiters.delete(look); clearTimeout(timer); resolve(seen[i]); return true; }
+      return false;
+    };
+    const timer = setTimeout(() => { waiters.delete(look); reject(new Error(`no matching message within ${ms} ms (${pred})`)); }, ms);
+    if (!look()) waiters.add(look);
+  });
+  return { seen, wait };
 }
 
 test('the bridge against the fake controller: telemetry, losses, a command and its ack, bad input', async () => {
   const bridge = new Bridge(parseArgs(['--dictionary', DICTIONARY, '--udp', '127.0.0.1:0', '--http', '127.0.0.1:0', '--quiet', '--ack-timeout-ms', '500']));
   await bridge.start();
-  const fake = spawn(process.execPath, [path.join(GROUND, 'fake_controller.js'), '--dictionary', DICTIONARY,
-    '--ground', `127.0.0.1:${bridge.udpPort}`, '--inject-invalid-at', '0.3', '--duration', '3', '--drop-every', '5'], { stdio: 'ignore' });
+  // The browser's side first, so that it sees everything the fake sends from its start on.
   const ws = new WebSocket(`${bridge.url.replace('http', 'ws')}ws`);
+  const box = inbox(ws);
+  let fake = null;
   try {
     await new Promise((r, j) => { ws.once('open', r); ws.once('error', j); });
-    const tel = await once(ws, (m) => m.type === 'telemetry');
+    fake = spawn(process.execPath, [path.join(GROUND, 'fake_controller.js'), '--dictionary', DICTIONARY,
+      '--ground', `127.0.0.1:${bridge.udpPort}`, '--inject-invalid-at', '0.3', '--duration', '3', '--drop-every', '5'], { stdio: 'ignore' });
+    const tel = await box.wait((m) => m.type === 'telemetry', 0, 5000);
     assert.equal(tel.joints, 3);
     assert.ok('position_error' in tel.values && 'joint_rate_limit_3' in tel.values);
-    const fault = await once(ws, (m) => m.type === 'event' && m.names.fault === 'invalid_measurement');
+    const fault = await box.wait((m) => m.type === 'event' && m.names.fault === 'invalid_measurement');
     assert.equal(fault.names.mode, 'degraded');
 
-    ws.send('{not json');
-    assert.match((await once(ws, (m) => m.type === 'error')).message, /not JSON/);
-    ws.send(JSON.stringify({ type: 'command', command: 'fly', request_id: 'a' }));
-    assert.match((await once(ws, (m) => m.type === 'error' && m.request_id === 'a')).message, /unknown command/);
-    ws.send(JSON.stringify({ type: 'command', command: 'goto', args: { frame: 0 }, request_id: 'b' }));
-    assert.match((await once(ws, (m) => m.type === 'error' && m.request_id === 'b')).message, /position.*missing/);
-    ws.send(JSON.stringify({ type: 'launch' }));
-    assert.match((await once(ws, (m) => m.type === 'error')).message, /unknown message type/);
-    ws.send(JSON.stringify([1, 2]));
-    assert.match((await once(ws, (m) => m.type === 'error')).message, /JSON object/);
+    const ask = (text, pred) => {
+      const from = box.seen.length;
+      ws.send(text);
+      return box.wait(pred, from);
+    };
+    assert.match((await ask('{not json', (m) => m.type === 'error')).message, /not JSON/);
+    assert.match((await ask(JSON.stringify({ type: 'command', command: 'fly', request_id: 'a' }), (m) => m.type === 'error' && m.request_id === 'a')).message, /unknown command/);
+    assert.match((await ask(JSON.stringify({ type: 'command', command: 'goto', args: { frame: 0 }, request_id: 'b' }), (m) => m.type === 'error' && m.request_id === 'b')).message, /position.*missing/);
+    assert.match((await ask(JSON.stringify({ type: 'launch' }), (m) => m.type === 'error')).message, /unknown message type/);
+    assert.match((await ask(JSON.stringify([1, 2]), (m) => m.type === 'error')).message, /JSON object/);
 
-    // The fault lasts one frame of the fake's; then acknowledge is taken.
+    // The fault lasts 10 ms in the fake; then acknowledge is taken.
     await new Promise((r) => setTimeout(r, 100));
-    ws.send(JSON.stringify({ type: 'command', command: 'acknowledge', request_id: 'c' }));
-    const ack = await once(ws, (m) => m.type === 'ack' && m.request_id === 'c');
+    const ack = await ask(JSON.stringify({ type: 'command', command: 'acknowledge', request_id: 'c' }), (m) => m.type === 'ack' && m.request_id === 'c');
     assert.equal(ack.names.reason, 'accepted');
     assert.equal(ack.accepted, true);
-    await once(ws, (m) => m.type === 'event' && m.names.fault_special && m.names.mode === 'nominal');
+    await box.wait((m) => m.type === 'event' && m.names.fault_special && m.names.mode === 'nominal');
     // Acknowledge again: nominal now, so the fake refuses it (wrong_mode), and the ack says so.
-    ws.send(JSON.stringify({ type: 'command', command: 'acknowledge', request_id: 'd' }));
-    const again = await once(ws, (m) => m.type === 'ack' && m.request_id === 'd');
+    const again = await ask(JSON.stringify({ type: 'command', command: 'acknowledge', request_id: 'd' }), (m) => m.type === 'ack' && m.request_id === 'd');
     assert.equal(again.names.reason, 'wrong_mode');
     assert.ok(again.fields.command_sequence > ack.fields.command_sequence);
 
@@ -180,7 +191,7 @@ test('the bridge against the fake controller: telemetry, losses, a command and i
     assert.equal(rebound, 403);
   } finally {
     ws.close();
-    fake.kill();
+    if (fake) fake.kill();
     bridge.stop();
   }
 });

@@ -112,8 +112,9 @@
         case 'hello':
           this.status = msg.status;
           if (msg.joints) this.joints = msg.joints;
+          // A reconnection brings the bridge's events and acks again: they replace what was kept.
           this.events = (msg.events || []).slice();
-          for (const a of msg.acks || []) this.journal.push({ kind: 'ack', msg: a });
+          this.journal = this.journal.filter((j) => j.kind !== 'ack').concat((msg.acks || []).map((a) => ({ kind: 'ack', msg: a })));
           if (msg.latest) this.latest = msg.latest;
           this.notify('hello');
           this.notify('events');
@@ -484,13 +485,16 @@
         root = el('div', { class: 'ff-events' },
           el('table', {}, el('thead', {}, el('tr', {}, el('th', { text: 'received' }), el('th', { text: 'frame' }), el('th', { text: 'log' }), el('th', { text: 'event' }))), body));
         element.append(root);
-        const all = () => body.replaceChildren(...client.events.slice(-500).reverse().map(row));
+        // The live events newest first, then a run's history (events.csv, commands.csv) below
+        // them when the bridge has one.
+        const all = () => {
+          body.replaceChildren(...client.events.slice(-500).reverse().map(row));
+          fetch('/api/events?source=history').then((r) => r.json()).then((b) => {
+            if (!root || !b.events.length) return;
+            for (const m of b.events.slice(-500).reverse()) body.append(row(m));
+          }).catch(() => {});
+        };
         all();
-        // History (a run's events.csv and commands.csv) when the bridge has it.
-        fetch('/api/events?source=history').then((r) => r.json()).then((b) => {
-          if (!root || !b.events.length) return;
-          for (const m of b.events.slice(-500)) body.append(row(m));
-        }).catch(() => {});
         off = client.on((what, m) => {
           if (what === 'event') {
             body.prepend(row(m));
