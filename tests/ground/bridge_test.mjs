@@ -98,6 +98,24 @@ test('telemetry: every channel in order, joint channels one value per joint', ()
   assert.throws(() => codec.decode(buf.subarray(0, buf.length - 8)), /telemetry/);
 });
 
+test('the codec follows the dictionary: a channel or an argument added there is decoded and encoded', () => {
+  const d = structuredClone(dict);
+  d.telemetry.push({ id: 99, name: 'extra', type: 'i32', count: 2, unit: '', description: 'a channel the firmware does not have' });
+  d.commands.find((c) => c.name === 'hold').arguments.push({ name: 'margin', type: 'u8', count: 1, unit: '', range: '0..255' });
+  const c = new Codec(d);
+  const m = c.decode(c.encodeTelemetry(1, 2, { extra: [-5, 7], joint_rate: [1, 2] }));
+  assert.equal(m.values.extra_1, -5);
+  assert.equal(m.values.extra_2, 7);
+  assert.equal(m.values.joint_rate_2, 2);
+  assert.ok(c.points(2).some((p) => p.key === 'extra_2'));
+  const hold = c.encodeCommand('hold', 3, { margin: 9 });
+  assert.equal(hold.length, 8 + 1 + 1);
+  assert.equal(hold[9], 9);
+  assert.throws(() => c.encodeCommand('hold', 3, {}), /margin .*missing/);
+  // The real dictionary's telemetry is not what the modified one's decoder reads.
+  assert.throws(() => codec.decode(c.encodeTelemetry(1, 2, {})), /telemetry/);
+});
+
 test('losses are counted from the sequence gaps, across the u32 wrap and a restart', () => {
   const t = new SequenceTracker();
   for (const s of [0, 1, 2, 5, 6, 8]) t.see(s);
