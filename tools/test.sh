@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up and runs the whole test suite: installs missing Debian packages, builds from scratch in
 # build/test (from scratch in a fresh clone, as CI has), runs the unit and integration tests natively
-# and the tests labelled vcan on a real vcan0 (inside a user-mode Linux kernel when this kernel has
+# and the ground display's tests (a real browser, tools/ground/test.sh), the tests labelled vcan on a
+# real vcan0 (inside a user-mode Linux kernel when this kernel has
 # no CAN, see tools/vcan/), then builds the flight-like targets and runs their checks: the
 # bare-metal Cortex-M7 image (heap symbols, size budgets, stack, replay under qemu) and the
 # cross-built tests on aarch64 and big-endian s390x under qemu-user (tools/targets/).
@@ -18,6 +19,8 @@ ff_build -DCMAKE_CXX_FLAGS=--coverage -DCMAKE_EXE_LINKER_FLAGS=--coverage
 find "$FF_BUILD" -name '*.gcda' -delete  # counts from this run only
 ff_stage test
 ctest --test-dir "$FF_BUILD" --output-on-failure -j "$(nproc)" -LE vcan
+ff_stage ground  # the ground display: the bridge's tests and a real-browser test (headless chromium)
+bash "$FF_ROOT/tools/ground/test.sh" "$FF_BUILD"
 ff_stage vcan
 bash "$FF_ROOT/tools/vcan/run_vcan_tests.sh" "$FF_BUILD"
 ff_stage targets
