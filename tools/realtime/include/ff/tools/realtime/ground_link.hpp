@@ -37,7 +37,10 @@ struct GroundLinkConfig {
   std::string listen = "127.0.0.1:0";  // "HOST:PORT" commands are taken on (port 0: any)
   std::string device;                 // bind to this interface (SO_BINDTODEVICE), "" any
   double telemetry_rate_hz = 50.0;    // 1000 with a 1 ms frame: every record
-  std::size_t out_capacity = 1024;    // datagrams waiting for the link thread
+  // Datagrams waiting for the link thread: 128 is 64 ms of telemetry at every record, far more
+  // than the thread's 2 ms poll lets pile up, and small enough (66 KiB) that the loop's writes
+  // stay in cache instead of walking a ring larger than it.
+  std::size_t out_capacity = 128;
   std::size_t in_capacity = 16;       // decoded commands waiting for the loop
   int poll_ms = 2;                    // the link thread's longest wait for a datagram
 };
