@@ -77,8 +77,8 @@ void check_decode(const std::uint8_t* d, std::size_t n, Rig& rig) {
                                                          " for a datagram of " + std::to_string(n) + " bytes");
   FF_PROPERTY((e == ground::DecodeError::kShort) == !header, "kShort iff shorter than the header");
   if (ours) {
-    std::uint32_t hs = 0;
-    std::memcpy(&hs, d + 4, 4);  // little-endian host (the fuzz targets are)
+    const std::uint32_t hs = static_cast<std::uint32_t>(d[4]) | (static_cast<std::uint32_t>(d[5]) << 8) |
+                             (static_cast<std::uint32_t>(d[6]) << 16) | (static_cast<std::uint32_t>(d[7]) << 24);
     FF_PROPERTY(seq == hs, "the sequence is the header's");
   }
   if (e != ground::DecodeError::kOk) return;
@@ -123,8 +123,8 @@ void check_telemetry(const std::uint8_t* d, std::size_t n) {
   ground::Telemetry t;
   if (!ground::decode_telemetry(d, n, t)) return;
   ground::Datagram back;
-  std::uint32_t seq = 0;
-  std::memcpy(&seq, d + 4, 4);
+  const std::uint32_t seq = static_cast<std::uint32_t>(d[4]) | (static_cast<std::uint32_t>(d[5]) << 8) |
+                            (static_cast<std::uint32_t>(d[6]) << 16) | (static_cast<std::uint32_t>(d[7]) << 24);
   FF_PROPERTY(ground::encode_telemetry(t, seq, back), "decoded telemetry encodes");
   FF_PROPERTY(back.size == n && std::memcmp(back.bytes.data(), d, n) == 0, "telemetry round trip");
 }

@@ -11,6 +11,12 @@
 namespace ff::app::ground {
 namespace {
 
+// A little-endian u32 from the datagram (the wire's order, whatever this CPU's is).
+std::uint32_t le32(const std::uint8_t* b) {
+  return static_cast<std::uint32_t>(b[0]) | (static_cast<std::uint32_t>(b[1]) << 8) |
+         (static_cast<std::uint32_t>(b[2]) << 16) | (static_cast<std::uint32_t>(b[3]) << 24);
+}
+
 std::size_t type_size(const std::string& t) {
   if (t == "u8" || t == "i8") return 1;
   if (t == "u16") return 2;
@@ -181,9 +187,7 @@ TEST(GroundProtocol, EventsAndAcksCarryTheirFields) {
   EXPECT_EQ(d.bytes[d.size - 1], static_cast<std::uint8_t>(Refusal::kOutOfWorkspace));
   ASSERT_TRUE(encode_ack(CommandResult{Refusal::kFlood, 77}, CommandId::kStop, 11, d));
   EXPECT_EQ(d.size, kHeaderSize + 6);
-  std::uint32_t seq = 0;
-  std::memcpy(&seq, d.bytes.data() + kHeaderSize, 4);
-  EXPECT_EQ(seq, 77u);
+  EXPECT_EQ(le32(d.bytes.data() + kHeaderSize), 77u);
   EXPECT_EQ(d.bytes[kHeaderSize + 4], static_cast<std::uint8_t>(CommandId::kStop));
   EXPECT_EQ(d.bytes[kHeaderSize + 5], static_cast<std::uint8_t>(Refusal::kFlood));
 }

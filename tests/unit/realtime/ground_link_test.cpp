@@ -103,8 +103,9 @@ struct Bench {
       ASSERT_TRUE(ground::decode_header(b.data(), n, h));
       ASSERT_EQ(h.kind, ground::Kind::kAck);
       ASSERT_EQ(n, ground::kHeaderSize + 6);
-      std::uint32_t seq = 0;
-      std::memcpy(&seq, b.data() + ground::kHeaderSize, 4);
+      const std::uint8_t* q = b.data() + ground::kHeaderSize;  // little-endian on the wire
+      const std::uint32_t seq = static_cast<std::uint32_t>(q[0]) | (static_cast<std::uint32_t>(q[1]) << 8) |
+                                (static_cast<std::uint32_t>(q[2]) << 16) | (static_cast<std::uint32_t>(q[3]) << 24);
       acks.emplace_back(seq, static_cast<app::Refusal>(b[ground::kHeaderSize + 5]));
       ack_sequences.push_back(h.sequence);
     }
