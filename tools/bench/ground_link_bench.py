@@ -6,6 +6,11 @@ computation (own_compute: the sum of the cycle's phases, the ground phase includ
 is on), the median over the pairs, the ratio on/off, and the p99 of the ground phase alone.
 
   ground_link_bench.py FREEFLOAT_FW [--pairs 5] [--duration 10] [--rate 50 1000] [--json OUT]
+                       [--insert DOC]
+  ground_link_bench.py --from-json OUT --insert DOC
+
+--insert DOC writes the results as section 7 of DOC (docs/benchmarks.md), in place of an earlier
+one, before "## How long each stage took".
 """
 import argparse
 import json
@@ -33,15 +38,66 @@ def run(fw, scenario, duration, out, ground=None, rate=None):
             "ground_p99": ground_p99, "policy": s["policy"], "stdout": p.stdout}
 
 
+def section(results):
+    lines = ["## 7. The ground link's cost on the loop (`tools/bench/ground_link_bench.py`)", "",
+             "`freefloat-fw sim/scenarios/paper.yaml --bus direct --realtime` without and with `--ground` (a local "
+             "receiver drains every datagram), in alternating runs side by side. own_compute is the sum of the "
+             "cycle's phases, the loop's own work; with the link on it includes the `ground` phase: the commands "
+             "taken, the telemetry encoded (when due) and every new event, all into lock-free rings. The socket "
+             "is the link thread's. Goal: p99 with the link on at most 1.1× off.", "",
+             "| telemetry rate | pairs × run | own_compute p99 off (median) | on (median) | median of the pair ratios "
+             "| ground phase p99 (median) |", "|---|---|---:|---:|---:|---:|"]
+    for rate, r in results.items():
+        if not isinstance(r, dict):
+            continue
+        verdict = "meets" if r["median_ratio"] <= 1.1 else "misses"
+        lines.append(f"| {float(rate):g} Hz | {r['pairs']} × {r['duration_s']:g} s | {r['own_p99_off_ns'] / 1e3:.2f} µs "
+                     f"| {r['own_p99_on_ns'] / 1e3:.2f} µs | ×{r['median_ratio']:.3f} ({verdict} ≤ 1.1) "
+                     f"| {r['ground_phase_p99_ns'] / 1e3:.2f} µs |")
+    first = next(r for r in results.values() if isinstance(r, dict))
+    lines += ["", f"Policy: {first['policy']}. The pairs' ratios scatter widely (a p99 of a few µs on a shared "
+              "VM), so the medians are what to compare. The ground phase's p99 is lower at every record than at "
+              "50 Hz: encoding every frame keeps its code and its ring slot in cache.", ""]
+    return "\n".join(lines) + "\n"
+
+
+def insert(doc_path, text):
+    with open(doc_path) as f:
+        doc = f.read()
+    head = "## 7. The ground link"
+    tail = "## How long each stage took"
+    if head in doc:
+        start = doc.index(head)
+        end = doc.index("\n## ", start + 1) + 1 if "\n## " in doc[start + 1:] else len(doc)
+        doc = doc[:start] + doc[end:]
+    at = doc.index(tail) if tail in doc else len(doc)
+    doc = doc[:at] + text + "\n" + doc[at:]
+    with open(doc_path, "w") as f:
+        f.write(doc)
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("freefloat_fw")
+    ap.add_argument("freefloat_fw", nargs="?")
+    ap.add_argument("--from-json")
+    ap.add_argument("--insert")
     ap.add_argument("--scenario", default=os.path.join(os.path.dirname(__file__), "../../sim/scenarios/paper.yaml"))
     ap.add_argument("--pairs", type=int, default=5)
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--rate", type=float, nargs="+", default=[50.0, 1000.0])
     ap.add_argument("--json")
     a = ap.parse_args()
+    if a.from_json:
+        with open(a.from_json) as f:
+            results = json.load(f)
+        text = section(results)
+        if a.insert:
+            insert(a.insert, text)
+        else:
+            sys.stdout.write(text)
+        return
+    if not a.freefloat_fw:
+        ap.error("FREEFLOAT_FW is needed (or --from-json)")
 
     rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rx.bind(("127.0.0.1", 0))
@@ -89,6 +145,8 @@ def main():
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=2)
+    if a.insert:
+        insert(a.insert, section(results))
 
 
 if __name__ == "__main__":

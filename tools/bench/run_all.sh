@@ -9,7 +9,10 @@
 #               natively if this kernel has CAN, else inside user-mode Linux (paper_vcan_tests);
 #   jitter      freefloat-jitter --duration JITTER_S beside cyclictest, if that program is built, and
 #               again with --plant inline (the simulator on the real-time thread) unless JITTER_INLINE=0;
-#   report      docs/benchmarks.md from all of the above (tools/bench/report.py).
+#   ground      the ground link's cost on the loop (ground_link_bench.py: runs without and with
+#               --ground side by side, GROUND_PAIRS pairs of GROUND_S s);
+#   report      docs/benchmarks.md from all of the above (tools/bench/report.py, pil_section.py,
+#               ground_link_bench.py --insert).
 # A user command, not CI: it takes about 4-6 minutes with JITTER_S=30. Prints how long each stage took.
 #
 # Environment: FF_BUILD (default build/host), FF_BENCH_OUT (default out/bench), JITTER_S (30), JITTER_INLINE (1),
@@ -143,6 +146,11 @@ else
   echo "freefloat-jitter is not built yet: no jitter benchmark" | tee "$out/jitter.missing"
 fi
 
+stage ground
+# The ground link's cost on the real-time loop: runs without and with --ground, side by side.
+python3 "$here/ground_link_bench.py" "$FF_BUILD/tools/freefloat/freefloat-fw" --pairs "${GROUND_PAIRS:-5}" \
+  --duration "${GROUND_S:-10}" --json "$out/ground_link.json"
+
 stage report
 { date -u +%Y-%m-%dT%H:%M:%SZ; cat /proc/loadavg; } >"$out/end.txt"
 python3 "$here/report.py" --out "$out" --doc "$doc" --jitter-seconds "$jitter_s" --repetitions "$reps" \
@@ -155,5 +163,6 @@ if [ -f "$pil/pil-torque/pil.json" ] && [ -f "$pil/pil-velocity/pil.json" ]; the
 else
   echo "no processor-in-the-loop runs in $pil (run tools/targets/ci_targets.sh first): section 6 not written"
 fi
+python3 "$here/ground_link_bench.py" --from-json "$out/ground_link.json" --insert "$doc"
 stage
 echo "wrote $doc"
