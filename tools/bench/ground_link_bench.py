@@ -22,6 +22,10 @@ import sys
 import tempfile
 import threading
 
+from doc_sections import insert_section
+
+SECTION_HEAD = "## 7. The ground link"
+
 
 def run(fw, scenario, duration, out, ground=None, rate=None):
     cmd = [fw, scenario, "--bus", "direct", "--realtime", "--duration", str(duration), "--out", out]
@@ -61,21 +65,6 @@ def section(results):
     return "\n".join(lines) + "\n"
 
 
-def insert(doc_path, text):
-    with open(doc_path) as f:
-        doc = f.read()
-    head = "## 7. The ground link"
-    tail = "## How long each stage took"
-    if head in doc:
-        start = doc.index(head)
-        end = doc.index("\n## ", start + 1) + 1 if "\n## " in doc[start + 1:] else len(doc)
-        doc = doc[:start] + doc[end:]
-    at = doc.index(tail) if tail in doc else len(doc)
-    doc = doc[:at] + text + "\n" + doc[at:]
-    with open(doc_path, "w") as f:
-        f.write(doc)
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("freefloat_fw", nargs="?")
@@ -92,7 +81,7 @@ def main():
             results = json.load(f)
         text = section(results)
         if a.insert:
-            insert(a.insert, text)
+            insert_section(a.insert, SECTION_HEAD, text)
         else:
             sys.stdout.write(text)
         return
@@ -146,7 +135,7 @@ def main():
         with open(a.json, "w") as f:
             json.dump(results, f, indent=2)
     if a.insert:
-        insert(a.insert, section(results))
+        insert_section(a.insert, SECTION_HEAD, section(results))
 
 
 if __name__ == "__main__":

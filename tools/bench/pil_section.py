@@ -7,12 +7,14 @@ tools/targets/pil.sh writes for each input mode.
   pil_section.py TORQUE_DIR VELOCITY_DIR [--out FILE | --insert DOC]     (each DIR holds pil.json)
 
 --insert DOC puts the section into DOC (docs/benchmarks.md) in place of an earlier one, before
-"## How long each stage took".
+section 7 or "## How long each stage took".
 """
 import argparse
 import json
 import os
 import sys
+
+from doc_sections import insert_section
 
 ROWS = [("step outer", "compute (Executive step + RPDOs out), outer-law frame"),
         ("step inner", "compute, inner frame"),
@@ -71,18 +73,8 @@ def main():
                      f"{r['wall_time_s']['pil_run']:.0f} s.")
     text = "\n".join(lines) + "\n"
     if a.insert:
-        with open(a.insert) as f:
-            doc = f.read()
-        head = "## 6. The controller application"
-        tail = "## How long each stage took"
-        if head in doc:
-            start = doc.index(head)
-            end = doc.index("\n## ", start + 1) + 1 if "\n## " in doc[start + 1:] else len(doc)
-            doc = doc[:start] + doc[end:]
-        at = doc.index(tail) if tail in doc else len(doc)
-        doc = doc[:at] + text + "\n" + doc[at:]
-        with open(a.insert, "w") as f:
-            f.write(doc)
+        insert_section(a.insert, "## 6. The controller application", text,
+                       before=("## 7. ", "## How long each stage took"))
     elif a.out:
         with open(a.out, "w") as f:
             f.write(text)
