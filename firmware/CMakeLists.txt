@@ -22,6 +22,7 @@ add_library(ff_firmware STATIC
   fault/fault_monitor.cpp
   canopen/master.cpp
   app/controller.cpp
+  app/bus_node.cpp
   app/commands.cpp
   app/ground_protocol.cpp
   app/stored_config.cpp

@@ -52,6 +52,7 @@ Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerC
       model_(params),
       master_(std::in_place, bus, master_config(config)),
       executive_(model_, config_.executive, bus_ports(observer), config_.faults),
+      node_port_(config.node.bus == 0 ? &bus : nullptr),
       reach_(arm_reach(params)) {}
 
 template <int N>
@@ -61,6 +62,7 @@ Controller<N>::Controller(const model::ModelParams<N>& params, const ControllerC
       model_(params),
       master_(std::in_place, buses, master_config(config)),
       executive_(model_, config_.executive, bus_ports(observer), config_.faults),
+      node_port_(config.node.bus < buses.size() ? buses[config.node.bus] : nullptr),
       reach_(arm_reach(params)) {}
 
 template <int N>
@@ -95,7 +97,12 @@ executive::ExecutiveStatus Controller<N>::init() {
   seen_sequence_ = {};
   submitted_this_cycle_ = 0;
   next_timed_ = 0;
-  const executive::ExecutiveStatus status = executive_.init();
+  executive::ExecutiveStatus status = executive_.init();
+  // The node: only on a bus, on one of the controller's buses, with a valid node-id and rate.
+  if (config_.node.node_id != 0) {
+    if (!master_ || !node_.init(config_.node, node_port_)) status = executive::ExecutiveStatus::kBadConfig;
+    if (master_) master_->set_listener(&node_);
+  }
   // The scenario's path is command 0 of the scenario's link: the loader has checked it, and it
   // starts at frame 0 as the executive's first path.
   Command path;
@@ -121,6 +128,11 @@ void Controller<N>::startup_tick(std::uint64_t now_ns) {
   now_ns_ = now_ns;
   master_->poll(now_ns);
   ++startup_ticks_;
+  if (node_.enabled()) {
+    node_.boot(now_ns);
+    if (operational()) node_.master_operational();
+    serve_node();
+  }
 }
 
 template <int N>
@@ -153,14 +165,42 @@ void Controller<N>::begin_cycle(std::uint64_t now_ns) {
   clock_.set(now_ns);
   now_ns_ = now_ns;
   submitted_this_cycle_ = 0;
-  if (master_ && operational()) master_->begin_cycle(now_ns);
+  if (master_ && operational()) {
+    master_->begin_cycle(now_ns);
+    if (node_.enabled()) node_.begin_cycle(master_->sync_counter(), now_ns);
+  }
 }
 
 template <int N>
 bool Controller<N>::receive() {
   if (!master_) return true;
   master_->poll(now_ns_);
+  if (node_.enabled()) serve_node();
   return master_->cycle_complete();
+}
+
+template <int N>
+void Controller<N>::serve_node() {
+  Command c;
+  while (node_.next_command(now_ns_, c)) node_.command_result(submit(c), c);
+}
+
+template <int N>
+void Controller<N>::publish_node() {
+  const executive::CycleRecord<N>& r = executive_.last_record();
+  NodeSample s;
+  s.mode = static_cast<std::uint8_t>(executive_.mode());
+  s.faults = r.faults;
+  s.queued = static_cast<std::uint8_t>(queue_.size());
+  s.active_source = active_ ? static_cast<std::uint8_t>(static_cast<int>(active_goto_.source) + 1) : 0;
+  s.active_sequence = active_ ? active_goto_.sequence : 0;
+  const model::Data<N>& d = executive_.data();
+  const Eigen::Quaterniond q(d.ee_rotation);
+  for (int i = 0; i < 3; ++i) s.ee_position[static_cast<std::size_t>(i)] = d.ee_position(i);
+  s.ee_quaternion = {q.w(), q.x(), q.y(), q.z()};
+  s.position_error = r.position_error;
+  s.orientation_error = r.orientation_error;
+  node_.publish(s);
 }
 
 template <int N>
@@ -178,6 +218,7 @@ CycleOutcome Controller<N>::compute() {
     ++warmup_cycles_;
     running_ = master_->measurements_ready() && master_->sync_counter() == hal::canopen::kSyncCounterOverflow;
     if (!running_ && warmup_cycles_ > config_.warmup_cycle_limit) return CycleOutcome::kWarmupFailed;
+    if (node_.enabled()) publish_node();
     return CycleOutcome::kWarmingUp;
   }
   executive_.report_slips(slip_run_);
@@ -185,6 +226,7 @@ CycleOutcome Controller<N>::compute() {
   dispatch_commands();
   executive_.step();
   track_commands();
+  if (node_.enabled()) publish_node();
   return CycleOutcome::kStepped;
 }
 

@@ -196,7 +196,7 @@ void CanopenMaster<N>::poll(std::uint64_t now_ns) {
   hal::CanFrame f;
   // Bounded: a babbling node cannot keep the master in this loop for more than a cycle's worth.
   for (int b = 0; b < bus_count_; ++b)
-    for (int i = 0; i < 256 && ports_[static_cast<std::size_t>(b)]->receive(f); ++i) handle(f, now_ns);
+    for (int i = 0; i < 256 && ports_[static_cast<std::size_t>(b)]->receive(f); ++i) handle(f, now_ns, b);
   if (phase_ != MasterPhase::kOperational && phase_ != MasterPhase::kFailed) run_startup(now_ns);
 }
 
@@ -357,9 +357,14 @@ void CanopenMaster<N>::handle_sdo_reply(const hal::CanFrame& f, std::uint64_t no
 }
 
 template <int N>
-void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns) {
+void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns, int bus) {
   const co::CobId c = co::classify(f.can_id());
   switch (c.service) {
+    case co::Service::kNmt:
+    case co::Service::kSdoRx:
+    case co::Service::kRpdo:
+      if (listener_ != nullptr) listener_->on_frame(f, bus);
+      return;
     case co::Service::kHeartbeat: {
       std::uint8_t node = 0;
       co::NmtState state{};

@@ -1,5 +1,5 @@
 ff_add_test(NAME firmware_tests LABELS unit
-  SOURCES model_test.cpp control_test.cpp executive_test.cpp executive_status_test.cpp fault_test.cpp controller_test.cpp command_test.cpp ground_protocol_test.cpp
+  SOURCES model_test.cpp control_test.cpp executive_test.cpp executive_status_test.cpp fault_test.cpp controller_test.cpp command_test.cpp bus_node_test.cpp ground_protocol_test.cpp
   LIBS ff_firmware ff_hal_sim)
 target_include_directories(firmware_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 

@@ -9,7 +9,9 @@
 #include <cstdlib>
 #include <new>
 
+#include "ff/firmware/app/bus_node.hpp"
 #include "ff/firmware/app/controller.hpp"
+#include "ff/hal/canopen/protocol.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/hal/sim/lockstep_port.hpp"
 #include "test_robots.hpp"
@@ -128,6 +130,63 @@ TEST(NoHeap, CommandsSubmittedAndRunWhileCycling) {
   EXPECT_EQ(controller.executive().counters().measurement_missing, 0u);
   EXPECT_EQ(controller.executive().counters().outer_steps, 291u);  // frames 0, 10, ..., 2900: none in the hold
   EXPECT_EQ(controller.executive().mode(), fault::SafetyMode::kDisabled);  // 50 frames at rest after the stop
+}
+
+// The controller's CANopen node: SDO reads and writes, executes, RPDO gotos, NMT, TPDOs and EMCYs
+// for 10⁴ cycles, its frames going to a fixed ring.
+class RingPort final : public hal::CanPort {
+ public:
+  hal::Status send(const hal::CanFrame& f) override {
+    ring_[sent_ % ring_.size()] = f;
+    ++sent_;
+    return hal::Status::kOk;
+  }
+  bool receive(hal::CanFrame&) override { return false; }
+  [[nodiscard]] hal::BusState state() const override { return hal::BusState::kErrorActive; }
+  [[nodiscard]] const hal::CanCounters& counters() const override { return counters_; }
+  [[nodiscard]] std::size_t sent() const { return sent_; }
+
+ private:
+  std::array<hal::CanFrame, 64> ring_{};
+  std::size_t sent_ = 0;
+  hal::CanCounters counters_{};
+};
+
+TEST(NoHeap, TheBusNodeServesAndPublishesForTenThousandCycles) {
+  namespace co = hal::canopen;
+  RingPort port;
+  app::BusNode node;
+  app::BusNodeConfig config;
+  config.node_id = 40;
+  ASSERT_TRUE(node.init(config, &port));
+  hal::CanFrame rpdo2;
+  rpdo2.id = co::rpdo_id(2, 40);
+  rpdo2.len = 8;
+  app::NodeSample s;
+  g_allocations = 0;
+  g_counting = true;
+  node.boot(0);
+  node.master_operational();
+  for (int k = 0; k < 10000; ++k) {
+    const std::uint64_t t = static_cast<std::uint64_t>(k) * 1'000'000u;
+    node.begin_cycle(static_cast<std::uint8_t>(k % 10 + 1), t);
+    node.on_frame(co::encode_sdo_upload_request(40, 0x2100, static_cast<std::uint8_t>(k % 6)), 0);
+    node.on_frame(co::encode_sdo_download(40, 0x2000, 1, static_cast<std::uint32_t>(k), 2), 0);
+    node.on_frame(co::encode_sdo_download(40, 0x2000, 2, k % 2 == 0 ? 1u : 4u, 1), 0);
+    co::put_u16(&rpdo2.data[6], static_cast<std::uint16_t>(k));
+    node.on_frame(rpdo2, 0);
+    if (k % 1000 == 500) node.on_frame(co::encode_nmt(co::NmtCommand::kStart, 0), 0);
+    app::Command c;
+    while (node.next_command(t, c)) node.command_result(app::CommandResult{app::Refusal::kAccepted, c.sequence}, c);
+    s.mode = static_cast<std::uint8_t>(k / 100 % 2);
+    s.faults = s.mode == 0 ? 0u : 1u << (k % 18);
+    node.publish(s);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(node.counters().accepted, 20000u);
+  EXPECT_GT(node.counters().emcy_sent, 100u);
+  EXPECT_GT(port.sent(), 4u * 1000u + 2u * 10000u);  // TPDOs and SDO replies
 }
 
 }  // namespace

@@ -63,17 +63,26 @@
 // controller's master is operational, as CiA 302's self-starting NMT master. NMT commands from the
 // bus to its node-id (or to all) are obeyed: start, stop (only NMT and the heartbeat), enter
 // pre-operational (SDO, no PDO), reset node / reset communication (the communication objects back
-// to their defaults, a boot-up message, pre-operational; the controller itself is not reset).
+// to their defaults, a boot-up message, pre-operational until the bus starts it again; the
+// controller itself is not reset).
 //
-// EMCY 0x80+n: once per fault kind that appears while the controller is out of nominal mode (error
-// code 0xFF00 + the fault's index in FF_FAULTS, error register 0x01, manufacturer bytes: fault
-// index, safety mode, the fault's source); when the controller is back in nominal mode, one
-// error-reset EMCY (0x0000). At most one EMCY per cycle; the rest wait their turn.
+// A refused SDO execute is aborted with 0x06090030 (value range: malformed, not finite, out of the
+// workspace, over the drive limits, unknown command), 0x08000022 (device state: wrong mode, fault
+// present, not running, no drive control) or 0x08000020 (cannot be stored: queue full, replayed,
+// flood); the reason itself is in 0x2004:02 and TPDO1.
+//
+// EMCY 0x80+n: once per fault kind that appears while the controller is degraded or in safe hold
+// (error code 0xFF00 + the fault's index in FF_FAULTS, error register 0x01, manufacturer bytes:
+// fault index, safety mode); when the controller is back in nominal mode, one error-reset EMCY
+// (0x0000). Faults that appear once the drives are disabled are not announced: the drives are off
+// on purpose, and on recover they report "not operational" until the walk back has enabled them;
+// TPDO1's fault mask shows every frame's faults. At most one EMCY per cycle; the rest wait.
 #include <array>
 #include <cstddef>
 #include <cstdint>
 
 #include "ff/firmware/app/commands.hpp"
+#include "ff/firmware/canopen/frame_listener.hpp"
 #include "ff/hal/can_port.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 
@@ -98,7 +107,6 @@ struct BusNodeConfig {
 struct NodeSample {
   std::uint8_t mode = 0;           // fault::SafetyMode
   std::uint32_t faults = 0;        // the frame's fault mask
-  std::array<std::int8_t, 32> fault_source{};  // per fault bit: the source of its last raise
   std::uint8_t queued = 0;
   std::uint8_t active_source = 0;  // 0 none, else CommandSource + 1
   std::uint32_t active_sequence = 0;
@@ -118,7 +126,10 @@ struct BusNodeCounters {
   std::uint32_t send_failures = 0;
 };
 
-class BusNode {
+// The SDO abort code a refused execute is answered with.
+[[nodiscard]] std::uint32_t sdo_abort_of(Refusal r);
+
+class BusNode final : public canopen::FrameListener {
  public:
   // Checks the configuration; false (and the node stays off) for a node-id outside 1..127, a
   // telemetry_every outside 1..240.
@@ -132,8 +143,9 @@ class BusNode {
   void boot(std::uint64_t now_ns);
   // The controller's master is operational: start (once after each boot).
   void master_operational();
-  // A frame the master does not take: NMT, and this node's SDO requests and RPDOs, are kept.
-  void on_frame(const hal::CanFrame& f);
+  // A frame the master does not take: NMT, and this node's SDO requests and RPDOs on its bus, are
+  // kept for next_command(); the rest is ignored.
+  void on_frame(const hal::CanFrame& f, int bus) override;
   // The next buffered frame that is a command (SDO write of 0x2000:02, RPDO2); every other frame
   // buffered before it is served on the way (SDO reads and writes, NMT, RPDO1). False when none is
   // left. After a true return, command_result() must follow before the next call.
@@ -151,16 +163,23 @@ class BusNode {
  private:
   static constexpr std::size_t kRing = 16;
   struct Pending {
-    bool sdo = false;              // an SDO execute is waiting for command_result()
-    bool rpdo = false;
+    bool sdo = false;  // an SDO execute is waiting for command_result()
+  };
+  // The published sample in its wire units (TPDOs and SDO reads of 0x2101..0x2103).
+  struct Wire {
+    std::array<std::int32_t, 3> position_um{};
+    std::array<std::int16_t, 3> attitude{};
+    std::uint16_t position_error = 0;     // 10 µm
+    std::uint16_t orientation_error = 0;  // 1e-4 rad
   };
   void reset_communication();
   void serve(const hal::CanFrame& f, std::uint64_t now_ns, bool& is_command, Command& out);
   void serve_nmt(const hal::CanFrame& f, std::uint64_t now_ns);
   void serve_sdo(const hal::CanFrame& f, bool& is_command, Command& out);
-  void serve_rpdo(const hal::CanFrame& f, bool& is_command, Command& out);
-  Command goto_from_objects() const;
-  std::uint32_t unwrap(std::uint16_t sequence) const;
+  void serve_rpdo(const hal::CanFrame& f, int pdo, bool& is_command, Command& out);
+  [[nodiscard]] GotoArgs goto_args() const;
+  [[nodiscard]] std::uint32_t unwrap(std::uint16_t sequence) const;
+  [[nodiscard]] std::uint32_t object_value(std::uint16_t index, std::uint8_t sub) const;
   void send_tpdo(int k);
   void send_emcy();
   bool send(const hal::CanFrame& f);
@@ -175,7 +194,6 @@ class BusNode {
   std::array<hal::CanFrame, kRing> ring_{};
   std::size_t ring_head_ = 0, ring_size_ = 0;
   Pending pending_{};
-  std::uint16_t pending_sdo_sub_ = 0;
 
   // Communication objects.
   std::uint16_t heartbeat_ms_ = 100;
@@ -202,6 +220,7 @@ class BusNode {
 
   // Published state.
   NodeSample sample_{};
+  Wire wire_{};
   std::uint32_t reported_faults_ = 0;  // faults an EMCY has announced since nominal mode
   std::uint32_t emcy_pending_ = 0;     // faults still to announce
   bool reset_pending_ = false;         // the error-reset EMCY is still to be sent

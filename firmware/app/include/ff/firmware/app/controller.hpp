@@ -133,6 +133,8 @@ class Controller {
   void telemetry(ground::Telemetry& out) const;
   // The arm's reach from its first joint (the workspace bound of a goto), m.
   [[nodiscard]] double reach() const { return reach_; }
+  // The controller's own CANopen node (bus_node.hpp); enabled() only with config.node.node_id set.
+  [[nodiscard]] const BusNode& node() const { return node_; }
 
   // ---- end of a run ----
   // NMT stop to every node (PDOs stop, heartbeats go on). False if a frame could not be sent.
@@ -156,6 +158,9 @@ class Controller {
   void track_commands();
   void log_command(CommandEventKind kind, const Command& c, Refusal reason = Refusal::kAccepted);
   void drop_queue();
+  // The commands the node has buffered, submitted, and their outcomes handed back.
+  void serve_node();
+  void publish_node();
   // The pose the next goto to be queued would start from: the last queued goto's target, else the
   // current path's end, else where Σ_E is.
   void planned_start(Eigen::Vector3d& p, Eigen::Matrix3d& r) const;
@@ -167,6 +172,8 @@ class Controller {
   CycleClock clock_;
   std::optional<canopen::CanopenMaster<N>> master_;
   executive::Executive<N> executive_;
+  BusNode node_;
+  hal::CanPort* node_port_ = nullptr;  // the bus of config.node.bus, if the controller has a bus
   std::uint64_t now_ns_ = 0;
   std::uint64_t startup_ticks_ = 0;
   double reach_ = 0.0;

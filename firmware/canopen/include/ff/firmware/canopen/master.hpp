@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <span>
 
+#include "ff/firmware/canopen/frame_listener.hpp"
 #include "ff/hal/can_port.hpp"
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/canopen/protocol.hpp"
@@ -120,6 +121,9 @@ class CanopenMaster final : public hal::JointIo,
 
   // Start-up state machine and receive processing; call once per cycle. Never blocks.
   void poll(std::uint64_t now_ns);
+  // Where NMT commands, SDO requests and RPDOs read from the ports go (nullptr: dropped, as
+  // before): the frames of a node on the bus that is not one of the master's.
+  void set_listener(FrameListener* listener) { listener_ = listener; }
   // Sends this cycle's SYNC on every bus, in bus order, at the same tick (operational only).
   void begin_cycle(std::uint64_t now_ns);
   // Takes every drive out of Operation Enabled (RPDO2 controlword: shutdown, so the drives go to
@@ -202,7 +206,7 @@ class CanopenMaster final : public hal::JointIo,
                 std::uint32_t mask = 0);
   void add_pdo_steps(NodeState& n, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id, std::uint8_t type,
                      std::uint8_t sync_start, std::span<const std::uint32_t> entries);
-  void handle(const hal::CanFrame& f, std::uint64_t now_ns);
+  void handle(const hal::CanFrame& f, std::uint64_t now_ns, int bus);
   void handle_tpdo(int joint, int pdo, const hal::CanFrame& f);
   void handle_nav(int frame, const hal::CanFrame& f);
   void handle_sdo_reply(const hal::CanFrame& f, std::uint64_t now_ns);
@@ -226,6 +230,7 @@ class CanopenMaster final : public hal::JointIo,
   void reenable_step();
 
   std::array<hal::CanPort*, hal::canopen::kMaxBuses> ports_{};
+  FrameListener* listener_ = nullptr;
   std::array<std::uint64_t, hal::canopen::kMaxBuses> bus_send_failures_{};
   int bus_count_ = 1;
   MasterConfig config_;

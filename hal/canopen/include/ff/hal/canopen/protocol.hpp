@@ -121,6 +121,7 @@ inline constexpr std::uint32_t kAbortValueRange = 0x06090030;
 inline constexpr std::uint32_t kAbortValueTooHigh = 0x06090031;
 inline constexpr std::uint32_t kAbortValueTooLow = 0x06090032;
 inline constexpr std::uint32_t kAbortGeneral = 0x08000000;
+inline constexpr std::uint32_t kAbortCannotStore = 0x08000020;  // data cannot be transferred or stored to the application
 inline constexpr std::uint32_t kAbortLocalControl = 0x08000021;
 inline constexpr std::uint32_t kAbortDeviceState = 0x08000022;
 }  // namespace sdo
