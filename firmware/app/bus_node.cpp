@@ -191,7 +191,9 @@ void BusNode::master_operational() {
 }
 
 void BusNode::on_frame(const hal::CanFrame& f, int bus) {
-  if (!enabled() || bus != config_.bus || (f.id & (hal::CanFrame::kExtendedFlag | hal::CanFrame::kRemoteFlag)) != 0) return;
+  if (!enabled() || bus != config_.bus || f.is_fd() ||
+      (f.id & (hal::CanFrame::kExtendedFlag | hal::CanFrame::kRemoteFlag | hal::CanFrame::kErrorFlag)) != 0)
+    return;
   const co::CobId c = co::classify(f.can_id());
   const bool mine = c.service == co::Service::kNmt ||
                     (c.node == config_.node_id &&
@@ -232,7 +234,7 @@ void BusNode::serve(const hal::CanFrame& f, std::uint64_t now_ns, bool& is_comma
 void BusNode::serve_nmt(const hal::CanFrame& f, std::uint64_t now_ns) {
   co::NmtCommand cs{};
   std::uint8_t node = 0;
-  if (!co::decode_nmt(f, cs, node) || (node != 0 && node != config_.node_id)) return;
+  if (!booted_ || !co::decode_nmt(f, cs, node) || (node != 0 && node != config_.node_id)) return;
   switch (cs) {
     case co::NmtCommand::kStart: nmt_ = co::NmtState::kOperational; return;
     case co::NmtCommand::kStop: nmt_ = co::NmtState::kStopped; return;
@@ -251,8 +253,12 @@ void BusNode::serve_nmt(const hal::CanFrame& f, std::uint64_t now_ns) {
 
 void BusNode::serve_sdo(const hal::CanFrame& f, bool& is_command, Command& out) {
   if (nmt_ == co::NmtState::kStopped || nmt_ == co::NmtState::kBootUp) return;
+  if (f.len != 8) {  // an SDO frame is 8 bytes long (CiA 301): this one is no request to answer
+    ++counters_.bad_frames;
+    return;
+  }
   const std::uint8_t id = config_.node_id;
-  const co::SdoMessage m = f.len == 8 ? co::decode_sdo(f) : co::SdoMessage{};
+  const co::SdoMessage m = co::decode_sdo(f);
   if (m.kind == co::SdoKind::kAbort) return;  // the client gave up a transfer: nothing to answer
   if (m.kind == co::SdoKind::kUploadRequest) {
     std::uint32_t value = 0;
@@ -290,7 +296,7 @@ void BusNode::serve_sdo(const hal::CanFrame& f, bool& is_command, Command& out) 
 
 void BusNode::serve_rpdo(const hal::CanFrame& f, int pdo, bool& is_command, Command& out) {
   if (nmt_ != co::NmtState::kOperational) return;
-  if (f.len != 8 || f.is_fd()) {
+  if (f.len != 8) {
     ++counters_.bad_frames;
     return;
   }

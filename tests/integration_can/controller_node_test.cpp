@@ -166,6 +166,7 @@ class Rig {
   sim::BusPlant& plant() { return *plant_; }
   Telemetry tm;
   std::vector<hal::CanFrame> emcys;
+  std::vector<co::SdoMessage> sdo_replies;
   std::vector<std::pair<std::uint64_t, std::uint32_t>> node_frames;  // (time, COB-ID) the node sent in the run
 
  private:
@@ -182,7 +183,10 @@ class Rig {
       if (c.node != kNode) continue;
       if (c.service != co::Service::kSdoTx) node_frames.emplace_back(t_, f.can_id());
       switch (c.service) {
-        case co::Service::kSdoTx: sdo_reply_ = co::decode_sdo(f); break;
+        case co::Service::kSdoTx:
+          sdo_reply_ = co::decode_sdo(f);
+          sdo_replies.push_back(*sdo_reply_);
+          break;
         case co::Service::kHeartbeat:
           if (f.data[0] == 0) tm.boot_up = true;
           ++tm.heartbeats;
@@ -292,6 +296,35 @@ void commanded_run(executive::InputMode mode) {
 
 TEST(ControllerNode, AnOnBoardComputerCommandsItOverTheBusInVelocityInput) { commanded_run(executive::InputMode::kVelocity); }
 TEST(ControllerNode, AnOnBoardComputerCommandsItOverTheBusInTorqueInput) { commanded_run(executive::InputMode::kTorque); }
+
+// More commands in one cycle than the controller takes (4): the rest are refused as a flood, each
+// with its abort, and nothing is lost of the ones before.
+TEST(ControllerNode, AFloodOfExecutesInOneCycleIsRefusedBeyondThePerCycleIntake) {
+  Rig rig(executive::InputMode::kVelocity);
+  ASSERT_TRUE(rig.start());
+  ASSERT_TRUE(rig.run_until([&] { return rig.controller().running(); }, 200));
+  rig.run_ms(20);
+  rig.sdo_replies.clear();
+  for (std::uint16_t seq = 1; seq <= 6; ++seq) {  // six aborts (id 6), each with its own sequence
+    rig.send(co::encode_sdo_download(kNode, 0x2000, 1, seq, 2));
+    rig.send(co::encode_sdo_download(kNode, 0x2000, 2, 6, 1));
+  }
+  rig.run_ms(2);
+  ASSERT_EQ(rig.sdo_replies.size(), 12u);
+  int taken = 0, floods = 0;
+  for (const co::SdoMessage& m : rig.sdo_replies) {
+    if (m.index != 0x2000 || m.sub != 2) continue;
+    if (m.kind == co::SdoKind::kDownloadReply) ++taken;
+    if (m.kind == co::SdoKind::kAbort && m.value == co::sdo::kAbortCannotStore) ++floods;
+  }
+  EXPECT_EQ(taken, 4);
+  EXPECT_EQ(floods, 2);
+  EXPECT_EQ(rig.read(0x2004, 2), static_cast<std::uint32_t>(app::Refusal::kFlood));
+  EXPECT_EQ(rig.read(0x2004, 1), 6u);
+  EXPECT_EQ(rig.controller().command_counters().refused[static_cast<std::size_t>(app::Refusal::kFlood)], 2u);
+  // The next cycle takes commands again.
+  EXPECT_EQ(rig.command(6, 7), 0u);
+}
 
 TEST(ControllerNode, ADriveFaultIsAnnouncedByEmcyAndClearedByRecover) {
   sim::FaultSpec f;

@@ -188,12 +188,12 @@ TEST_F(NodeTest, AnswersItsIdentityAndRefusesWhatItDoesNotHave) {
   EXPECT_TRUE(port.take().empty());
 }
 
-TEST_F(NodeTest, ASegmentedOrShortSdoRequestIsAbortedAndCounted) {
+TEST_F(NodeTest, ASegmentedSdoRequestIsAbortedAndAShortOneIgnoredBothCounted) {
   hal::CanFrame seg = frame(co::sdo_rx_id(kId), {0x21, 0x01, 0x20, 0x01, 8, 0, 0, 0});  // segmented download
   EXPECT_EQ(sdo(seg), co::sdo::kAbortUnknownCommand);
   hal::CanFrame shorter = co::encode_sdo_upload_request(kId, 0x1000, 0);
   shorter.len = 4;
-  EXPECT_EQ(sdo(shorter), co::sdo::kAbortUnknownCommand);
+  EXPECT_EQ(sdo(shorter), 0xFFFFFFFFu) << "no answer";
   EXPECT_EQ(node.counters().bad_frames, 2u);
   EXPECT_EQ(read(0x2005, 4), 2u);
 }
