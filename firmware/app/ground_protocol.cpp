@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "ff/firmware/app/byte_reader.hpp"
+
 namespace ff::app::ground {
 namespace {
 
@@ -61,52 +63,17 @@ class Writer {
   bool ok_ = true;
 };
 
-// Little-endian out of a span; reading past its end marks it failed and yields zeros.
-class Cursor {
- public:
-  Cursor(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
-  std::uint8_t u8() {
-    std::uint8_t b = 0;
-    get(&b, 1);
-    return b;
-  }
-  std::uint16_t u16() {
-    std::uint8_t b[2] = {};
-    get(b, 2);
-    return static_cast<std::uint16_t>(b[0] | (b[1] << 8));
-  }
-  std::uint32_t u32() {
-    std::uint8_t b[4] = {};
-    get(b, 4);
-    return static_cast<std::uint32_t>(b[0]) | (static_cast<std::uint32_t>(b[1]) << 8) |
-           (static_cast<std::uint32_t>(b[2]) << 16) | (static_cast<std::uint32_t>(b[3]) << 24);
-  }
-  std::uint64_t u64() {
-    const std::uint64_t lo = u32();
-    return lo | (static_cast<std::uint64_t>(u32()) << 32);
-  }
-  double f64() {
-    const std::uint64_t bits = u64();
-    double d = 0.0;
-    std::memcpy(&d, &bits, sizeof d);
-    return d;
-  }
-  [[nodiscard]] bool ok() const { return ok_; }
-  [[nodiscard]] std::size_t remaining() const { return size_ - pos_; }
-
- private:
-  void get(std::uint8_t* out, std::size_t n) {
-    if (!ok_ || n > size_ - pos_) {
-      ok_ = false;
-      return;
-    }
-    std::memcpy(out, data_ + pos_, n);
-    pos_ += n;
-  }
-  const std::uint8_t* data_;
-  std::size_t size_;
-  std::size_t pos_ = 0;
-  bool ok_ = true;
+// A datagram's bytes through the stored configuration's reader (byte_reader.hpp): little-endian,
+// and reading past the end marks it failed and yields zeros.
+struct Span {
+  Span(const std::uint8_t* data, std::size_t size) : source(data, size), in(source) {}
+  Span(const Span&) = delete;
+  Span& operator=(const Span&) = delete;
+  Span(Span&&) = delete;
+  Span& operator=(Span&&) = delete;
+  ~Span() = default;
+  MemorySource source;
+  Reader in;
 };
 
 void put_channel(Writer& w, Channel c, const Telemetry& t) {
@@ -140,7 +107,7 @@ void put_channel(Writer& w, Channel c, const Telemetry& t) {
   }
 }
 
-void get_channel(Cursor& r, Channel c, Telemetry& t) {
+void get_channel(Reader& r, Channel c, Telemetry& t) {
   const auto n = static_cast<std::size_t>(t.joints);
   switch (c) {
     case Channel::kFrame: t.frame = r.u64(); return;
@@ -188,12 +155,13 @@ bool decode_telemetry(const std::uint8_t* data, std::size_t size, Telemetry& out
   Header h;
   if (!decode_header(data, size, h) || h.magic != kMagic || h.version != kVersion || h.kind != Kind::kTelemetry)
     return false;
-  Cursor r(data + kHeaderSize, size - kHeaderSize);
+  Span span(data + kHeaderSize, size - kHeaderSize);
+  Reader& r = span.in;
   out = Telemetry{};
   out.joints = r.u8();
   if (out.joints < 1 || out.joints > Telemetry::kMaxJoints) return false;
   for (const Channel c : kChannels) get_channel(r, c, out);
-  return r.ok() && r.remaining() == 0;
+  return r.ok() && span.source.remaining() == 0;
 }
 
 bool encode_fault_event(const fault::FaultEvent& e, std::uint32_t sequence, Datagram& out) {
@@ -251,7 +219,8 @@ bool encode_command(const Command& c, Datagram& out) {
 
 bool decode_header(const std::uint8_t* data, std::size_t size, Header& out) {
   if (data == nullptr || size < kHeaderSize) return false;
-  Cursor r(data, size);
+  Span span(data, size);
+  Reader& r = span.in;
   out.magic = r.u16();
   out.version = r.u8();
   out.kind = static_cast<Kind>(r.u8());
@@ -265,7 +234,8 @@ DecodeError decode_command(const std::uint8_t* data, std::size_t size, Command& 
   if (h.magic != kMagic || h.version != kVersion) return DecodeError::kNotOurs;
   sequence = h.sequence;
   if (h.kind != Kind::kCommand) return DecodeError::kNotACommand;
-  Cursor r(data + kHeaderSize, size - kHeaderSize);
+  Span span(data + kHeaderSize, size - kHeaderSize);
+  Reader& r = span.in;
   out = Command{};
   out.source = CommandSource::kGround;
   out.sequence = h.sequence;
@@ -274,7 +244,7 @@ DecodeError decode_command(const std::uint8_t* data, std::size_t size, Command& 
   if (id < 1 || id > kCommandIdMax) return DecodeError::kUnknownCommand;
   out.id = static_cast<CommandId>(id);
   const std::size_t want = out.id == CommandId::kGoto ? kGotoPayload : 0;
-  if (r.remaining() != want) return DecodeError::kTruncated;
+  if (span.source.remaining() != want) return DecodeError::kTruncated;
   if (out.id != CommandId::kGoto) return DecodeError::kOk;
   GotoArgs& g = out.go;
   // An unknown frame value is kept as it is: the controller's check refuses it as malformed.

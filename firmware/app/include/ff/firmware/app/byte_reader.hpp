@@ -77,6 +77,7 @@ class MemorySource final : public ByteSource {
     return true;
   }
   [[nodiscard]] std::size_t position() const { return pos_; }
+  [[nodiscard]] std::size_t remaining() const { return size_ - pos_; }
 
  private:
   const std::uint8_t* data_;
