@@ -36,34 +36,43 @@ void GroundLink::stop() {
   port_.close();
 }
 
-void GroundLink::queue_telemetry() {
-  scratch_.reply = false;
-  if (!ground::encode_telemetry(telemetry_, telemetry_sequence_, scratch_.datagram)) return;
-  ++telemetry_sequence_;
-  if (out_->try_push(scratch_)) {
-    counters_.telemetry_queued.fetch_add(1, std::memory_order_relaxed);
-  } else {
-    counters_.telemetry_dropped.fetch_add(1, std::memory_order_relaxed);
+// Encodes straight into the ring's next slot and publishes it. The sequence number is spent either
+// way, so that the ground counts a drop as a loss; a datagram that cannot be encoded spends none.
+template <typename Encode>
+GroundLink::Queued GroundLink::queue(bool reply, std::uint32_t& sequence, const Encode& encode) {
+  Outgoing* o = out_->claim();
+  if (o == nullptr) {
+    ++sequence;
+    return Queued::kDropped;
   }
+  o->reply = reply;
+  if (!encode(sequence, o->datagram)) return Queued::kNotEncoded;
+  ++sequence;
+  out_->commit();
+  return Queued::kQueued;
+}
+
+void GroundLink::count(Queued q, std::atomic<std::uint64_t>& queued, std::atomic<std::uint64_t>& dropped) {
+  if (q == Queued::kQueued) queued.fetch_add(1, std::memory_order_relaxed);
+  if (q == Queued::kDropped) dropped.fetch_add(1, std::memory_order_relaxed);
+}
+
+void GroundLink::queue_telemetry() {
+  count(queue(false, telemetry_sequence_,
+              [this](std::uint32_t seq, ground::Datagram& d) { return ground::encode_telemetry(telemetry_, seq, d); }),
+        counters_.telemetry_queued, counters_.telemetry_dropped);
 }
 
 void GroundLink::queue_events(const fault::FaultLog& faults, const app::CommandLog& commands) {
-  scratch_.reply = false;
-  const auto push = [this] {
-    ++event_sequence_;
-    if (out_->try_push(scratch_)) {
-      counters_.events_queued.fetch_add(1, std::memory_order_relaxed);
-    } else {
-      counters_.events_dropped.fetch_add(1, std::memory_order_relaxed);
-    }
-  };
   for (; next_fault_event_ < faults.total(); ++next_fault_event_) {
     const fault::FaultEvent* e = faults.find(next_fault_event_);
     if (e == nullptr) {
       counters_.events_lost.fetch_add(1, std::memory_order_relaxed);
       continue;
     }
-    if (ground::encode_fault_event(*e, event_sequence_, scratch_.datagram)) push();
+    count(queue(false, event_sequence_,
+                [e](std::uint32_t seq, ground::Datagram& d) { return ground::encode_fault_event(*e, seq, d); }),
+          counters_.events_queued, counters_.events_dropped);
   }
   for (; next_command_event_ < commands.total(); ++next_command_event_) {
     const app::CommandEvent* e = commands.find(next_command_event_);
@@ -71,20 +80,16 @@ void GroundLink::queue_events(const fault::FaultLog& faults, const app::CommandL
       counters_.events_lost.fetch_add(1, std::memory_order_relaxed);
       continue;
     }
-    if (ground::encode_command_event(*e, event_sequence_, scratch_.datagram)) push();
+    count(queue(false, event_sequence_,
+                [e](std::uint32_t seq, ground::Datagram& d) { return ground::encode_command_event(*e, seq, d); }),
+          counters_.events_queued, counters_.events_dropped);
   }
 }
 
 void GroundLink::queue_ack(const app::CommandResult& r, app::CommandId id) {
-  Outgoing& o = scratch_;
-  o.reply = true;
-  if (!ground::encode_ack(r, id, ack_sequence_, o.datagram)) return;
-  ++ack_sequence_;
-  if (out_->try_push(o)) {
-    counters_.acks_queued.fetch_add(1, std::memory_order_relaxed);
-  } else {
-    counters_.acks_dropped.fetch_add(1, std::memory_order_relaxed);
-  }
+  count(queue(true, ack_sequence_,
+              [&r, id](std::uint32_t seq, ground::Datagram& d) { return ground::encode_ack(r, id, seq, d); }),
+        counters_.acks_queued, counters_.acks_dropped);
 }
 
 void GroundLink::receive_one() {

@@ -79,9 +79,10 @@ struct Telemetry {
   double bus_load = 0.0;
 };
 
+// The size first: a short datagram then lies in the first cache lines of the struct.
 struct Datagram {
-  std::array<std::uint8_t, kMaxDatagram> bytes{};
   std::size_t size = 0;
+  std::array<std::uint8_t, kMaxDatagram> bytes{};
 };
 
 // Encoders: false only if the content does not fit (joints out of 1..kMaxJoints).

@@ -85,9 +85,10 @@ class GroundLink {
 
  private:
   struct Outgoing {
-    app::ground::Datagram datagram;
     bool reply = false;  // to the last sender (an acknowledgement), else to send_to
+    app::ground::Datagram datagram;
   };
+  enum class Queued : std::uint8_t { kQueued, kDropped, kNotEncoded };
   // A datagram from the ground as the link thread decoded it: a command, or the refusal of one.
   struct Incoming {
     app::Command command;
@@ -104,6 +105,9 @@ class GroundLink {
       }
     }
   }
+  template <typename Encode>
+  Queued queue(bool reply, std::uint32_t& sequence, const Encode& encode);
+  static void count(Queued q, std::atomic<std::uint64_t>& queued, std::atomic<std::uint64_t>& dropped);
   void queue_telemetry();
   void queue_events(const fault::FaultLog& faults, const app::CommandLog& commands);
   void queue_ack(const app::CommandResult& r, app::CommandId id);
@@ -121,7 +125,6 @@ class GroundLink {
   GroundLinkCounters counters_;
   // The loop's side.
   app::ground::Telemetry telemetry_{};
-  Outgoing scratch_{};
   std::uint64_t frame_ = 0;
   std::uint64_t decimation_ = 1;
   std::uint32_t telemetry_sequence_ = 0, event_sequence_ = 0, ack_sequence_ = 0;

@@ -27,6 +27,19 @@ class SpscRing {  // NOLINT(clang-analyzer-optin.performance.Padding): the paddi
     head_.store(head + 1, std::memory_order_release);
     return true;
   }
+  // Producer side, in place: the slot the next push fills, or nullptr when the ring is full (the
+  // drop is counted). The producer writes only what it needs of the slot (no copy of a whole T, so
+  // fewer cache lines go back and forth between the threads) and then publishes it with commit();
+  // a slot it does not commit is simply claimed again by the next claim().
+  T* claim() {
+    const std::size_t head = head_.load(std::memory_order_relaxed);
+    if (head - tail_.load(std::memory_order_acquire) > mask_) {
+      dropped_.fetch_add(1, std::memory_order_relaxed);
+      return nullptr;
+    }
+    return &items_[head & mask_];
+  }
+  void commit() { head_.store(head_.load(std::memory_order_relaxed) + 1, std::memory_order_release); }
   // Consumer side.
   bool try_pop(T& out) {
     const std::size_t tail = tail_.load(std::memory_order_relaxed);
