@@ -406,7 +406,8 @@ void BusNode::publish(const NodeSample& s) {
   for (std::size_t k = 0; k < kNodeTpdos; ++k) {
     if (!tpdo_due_[k]) continue;
     tpdo_due_[k] = false;
-    send_tpdo(static_cast<int>(k));
+    // An NMT stop or a cleared valid bit served since the SYNC holds back the TPDO it was due.
+    if (nmt_ == co::NmtState::kOperational && tpdo_valid_[k]) send_tpdo(static_cast<int>(k));
   }
   // EMCY: each fault kind once while out of nominal mode, the error reset once back in it.
   if (s.mode == 0) {

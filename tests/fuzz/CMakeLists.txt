@@ -1,7 +1,8 @@
 # libFuzzer harnesses for every decoder and parser of hostile input: CAN frames into the
 # CANopen master and into a drive emulator's NMT slave and SDO server, the CANopen codec, the
 # slcan (serial-line CAN) codec, the candump log reader, the scenario YAML, URDF and EDS loaders, and
-# the ground link's datagrams into the controller's command intake. Each
+# the ground link's datagrams into the controller's command intake, and CAN frames into the
+# controller's own CANopen node (its SDO server, RPDOs and NMT). Each
 # harness checks properties, not only that it does not crash (see the comment at the top of each
 # file).
 #
@@ -36,6 +37,7 @@ ff_add_fuzzer(fuzz_urdf_loader SOURCES fuzz_urdf_loader.cpp LIBS ff_description 
 ff_add_fuzzer(fuzz_eds_loader SOURCES fuzz_eds_loader.cpp LIBS ff_description ff_hal)
 ff_add_fuzzer(fuzz_ground_command SOURCES fuzz_ground_command.cpp LIBS ff_firmware ff_hal_sim)
 target_include_directories(fuzz_ground_command PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+ff_add_fuzzer(fuzz_bus_node SOURCES fuzz_bus_node.cpp LIBS ff_firmware)
 add_test(NAME fuzz_urdf_loader.deep_nesting
   COMMAND ${CMAKE_COMMAND} -DHARNESS=$<TARGET_FILE:fuzz_urdf_loader> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/deep.urdf
           -P ${CMAKE_CURRENT_SOURCE_DIR}/deep_xml.cmake)

@@ -11,7 +11,7 @@ harnesses' readers: tests/fuzz/fuzz_common.hpp read_frame(), and the op codes at
 harness); its first lines are a seed of the candump reader. The slcan seeds are lines of every kind
 written here (and, for its encoder, a few frames in fuzz_slcan.cpp's binary form). The scenario and
 URDF seeds are copies of sim/scenarios, sim/robots and the description tests' data, the EDS seeds
-of sim/eds. Inputs of fixed
+of sim/eds, the bus node's a scripted OBC session. Inputs of fixed
 findings (corpus/<harness>/regression-*) are not touched.
 """
 import pathlib
@@ -185,6 +185,36 @@ def slcan_seeds():
     write(h, "seed-encoder-frames", enc)
 
 
+def bus_node_seeds():
+    """fuzz_bus_node.cpp: head (heartbeat ms, telemetry_every - 1), then ops: 0 frame, 1 serve,
+    2 SYNC (counter), 3 publish (a sample), 4 time jump, 5 master operational, 6 boot."""
+    node = 40
+
+    def sdo(cs, index, sub, value=0):
+        return b"\x00" + frame_bytes(0x600 + node, struct.pack("<BHBI", cs, index, sub, value))
+
+    def cycles(n):
+        out = b""
+        for k in range(n):
+            out += b"\x02" + bytes([k % 10 + 1]) + b"\x03" + bytes([1]) + struct.pack("<IBBI", 0x11, 2, 3, 7) + \
+                struct.pack("<9H", 1000, 65000, 5, 10000, 0, 0, 0, 120, 30)
+        return out
+
+    start = bytes([100, 9]) + b"\x06\x05"
+    reads = b"".join(sdo(0x40, i, s_) for i, s_ in [(0x1000, 0), (0x1018, 1), (0x1800, 2), (0x1A00, 1), (0x2100, 3),
+                                                    (0x2003, 10), (0x6040, 0), (0x1018, 9), (0x2000, 2)])
+    write("fuzz_bus_node", "seed-sdo-reads", start + reads + b"\x01" + cycles(12))
+    goto = (sdo(0x23, 0x2001, 1, 0xFFFF0000) + sdo(0x23, 0x2001, 2, 1500000) + sdo(0x2B, 0x2002, 0, 250) +
+            sdo(0x2B, 0x2000, 1, 7) + sdo(0x2F, 0x2000, 2, 1) + b"\x01\x00" + sdo(0x2F, 0x2000, 2, 4) + b"\x01\x03")
+    rpdo = (b"\x00" + frame_bytes(0x200 + node, struct.pack("<ii", 1000, -2000)) + b"\x00" +
+            frame_bytes(0x300 + node, struct.pack("<iHH", 3, 100, 8)) + b"\x01\x00")
+    write("fuzz_bus_node", "seed-commands", start + goto + rpdo + cycles(20))
+    nmt = b"".join(b"\x00" + frame_bytes(0, bytes([cs, n])) + b"\x01" + cycles(3)
+                   for cs, n in [(0x02, node), (0x01, 0), (0x80, node), (0x82, node), (0x01, node), (0x81, 0)])
+    flood = sdo(0x40, 0x1000, 0) * 20 + b"\x01"
+    write("fuzz_bus_node", "seed-nmt-and-flood", start + nmt + flood + b"\x04\xFF\x00" + cycles(3))
+
+
 def copy_files(harness, paths):
     for p in paths:
         shutil.copyfile(p, CORPUS / harness / f"seed-{p.parent.name}-{p.name}")
@@ -204,6 +234,7 @@ def main():
     slave_seeds(frames)
     candump_seeds(log)
     slcan_seeds()
+    bus_node_seeds()
     (CORPUS / "fuzz_scenario_loader").mkdir(parents=True, exist_ok=True)
     copy_files("fuzz_scenario_loader", sorted((ROOT / "sim" / "scenarios").glob("*.yaml")))
     (CORPUS / "fuzz_urdf_loader").mkdir(parents=True, exist_ok=True)

@@ -17,7 +17,7 @@ FF_PACKAGES+=(clang-14 libclang-rt-14-dev llvm-14)
 build=${FF_FUZZ_BUILD:-$FF_ROOT/build/fuzz}
 seconds=${FF_FUZZ_SECONDS:-5}
 jobs=${FF_JOBS:-$(nproc)}
-all=(fuzz_canopen_codec fuzz_canopen_master fuzz_drive_slave fuzz_candump fuzz_slcan fuzz_scenario_loader fuzz_urdf_loader fuzz_eds_loader fuzz_ground_command)
+all=(fuzz_canopen_codec fuzz_canopen_master fuzz_drive_slave fuzz_candump fuzz_slcan fuzz_scenario_loader fuzz_urdf_loader fuzz_eds_loader fuzz_ground_command fuzz_bus_node)
 harnesses=("$@")
 [ ${#harnesses[@]} -gt 0 ] || harnesses=("${all[@]}")
 

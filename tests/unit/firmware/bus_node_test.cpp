@@ -385,6 +385,16 @@ TEST_F(NodeTest, TheTransmissionTypeAndTheValidBitSetTheRateAndStopATpdo) {
   EXPECT_EQ(read(0x1802, 1), co::tpdo_id(3, kId) | co::kPdoInvalidBit);
 }
 
+// An NMT stop served between the SYNC and publish() holds back the TPDO due in that cycle.
+TEST_F(NodeTest, AStopBetweenTheSyncAndThePublishHoldsBackTheDueTpdo) {
+  port.take();
+  node.begin_cycle(3, t);  // TPDO1 is due
+  node.on_frame(co::encode_nmt(co::NmtCommand::kStop, kId), 0);
+  EXPECT_TRUE(serve().empty());
+  node.publish(NodeSample{});
+  EXPECT_TRUE(with_id(port.take(), co::tpdo_id(1, kId)).empty());
+}
+
 TEST_F(NodeTest, NmtStopSilencesAllButTheHeartbeatAndResetRestoresTheDefaults) {
   ASSERT_EQ(write(0x1800, 2, 1, 1), 0u);
   node.on_frame(co::encode_nmt(co::NmtCommand::kStop, kId), 0);
