@@ -290,6 +290,29 @@ bool check_commands(const CommandLimits& c, const char*& error) {
   return true;
 }
 
+void read_node(Reader& in, BusNodeConfig& n) {
+  n.node_id = in.u8();
+  n.bus = in.u8();
+  n.heartbeat_ms = in.u16();
+  n.telemetry_every = in.u8();
+  n.serial = in.u32();
+}
+
+// Node-id 0 (no node) or 1..127 and free (neither a joint's nor the navigation node's two), on a
+// bus there is, its TPDOs a transmission type CiA 301 allows (every 1..240 SYNCs).
+template <int N>
+bool check_node(const BusNodeConfig& n, const canopen::MasterConfig& m, const char*& error) {
+  if (n.node_id == 0) return true;
+  if (n.node_id > hal::canopen::kMaxNodeId) return fail(error, "node.node_id: must be in [0, 127]");
+  const canopen::BusAssignment& b = m.buses;
+  bool taken = m.navigation_node && (n.node_id == b.nav_node || n.node_id == b.nav_node + 1);
+  for (std::size_t j = 0; j < static_cast<std::size_t>(N); ++j) taken = taken || n.node_id == b.joint_node[j];
+  if (taken) return fail(error, "node.node_id: taken by a joint or the navigation node");
+  if (n.bus >= b.bus_count) return fail(error, "node.bus: must be below bus_count");
+  if (n.telemetry_every < 1 || n.telemetry_every > 240) return fail(error, "node.telemetry_every: must be in [1, 240]");
+  return true;
+}
+
 }  // namespace
 
 template <int N>
@@ -310,6 +333,7 @@ bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& c
   read_executive(in, config.executive);
   config.warmup_cycle_limit = in.u32();
   read_commands(in, config.commands);
+  read_node(in, config.node);
   read_faults<N>(in, config.faults);
   read_model<N>(in, params);
   char end[sizeof kConfigEndMagic] = {};
@@ -321,6 +345,7 @@ bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& c
   if (!check_executive(config.executive, config.master, error)) return false;
   if (config.warmup_cycle_limit == 0) return fail(error, "warmup_cycle_limit: must be > 0");
   if (!check_commands(config.commands, error)) return false;
+  if (!check_node<N>(config.node, config.master, error)) return false;
   if (!check_faults<N>(config.faults, error)) return false;
   return check_model<N>(params, error);
 }

@@ -87,7 +87,7 @@ void plan_navigation(NodePlan& p, const BusLayout& layout) {
 const BusNode* find_node(const BusLayout& layout, NodeRole role, int joint, int& bus) {
   for (std::size_t b = 0; b < layout.buses.size(); ++b) {
     for (const BusNode& n : layout.buses[b].nodes) {
-      if (n.role == role && (role == NodeRole::kNavigation || n.joint == joint)) {
+      if (n.role == role && (role != NodeRole::kJoint || n.joint == joint)) {
         bus = static_cast<int>(b);
         return &n;
       }
@@ -207,10 +207,16 @@ void check_ids(const BusLayout& layout, std::vector<std::string>& out) {
 void check_roles(const BusLayout& layout, int joints, std::vector<std::string>& out) {
   std::map<int, int> seen;
   int navigation = 0;
+  int controller = 0;
   for (const BusSpec& b : layout.buses) {
     for (const BusNode& n : b.nodes) {
       if (n.role == NodeRole::kNavigation) {
         ++navigation;
+      } else if (n.role == NodeRole::kController) {
+        ++controller;
+        if (n.telemetry_every < 1 || n.telemetry_every > 240)
+          out.push_back(b.name + ": node " + std::to_string(n.id) + " (controller): telemetry_every " +
+                        std::to_string(n.telemetry_every) + " cannot be a TPDO transmission type (1..240)");
       } else if (n.joint < 0 || n.joint >= joints) {
         out.push_back(b.name + ": node " + std::to_string(n.id) + " is joint " + std::to_string(n.joint + 1) +
                       ", but the robot has joints 1.." + std::to_string(joints));
@@ -224,16 +230,66 @@ void check_roles(const BusLayout& layout, int joints, std::vector<std::string>& 
       out.push_back("joint" + std::to_string(j + 1) + " is on " + std::to_string(seen[j]) + " nodes, must be on exactly one");
   }
   if (navigation > 1) out.push_back("there are " + std::to_string(navigation) + " navigation nodes, at most one is allowed");
+  if (controller > 1) out.push_back("there are " + std::to_string(controller) + " controller nodes, at most one is allowed");
   if (layout.outer_ratio < 1 || layout.outer_ratio > 240)
     out.push_back("outer_ratio " + std::to_string(layout.outer_ratio) + " cannot be a TPDO transmission type (1..240)");
   if (layout.timeouts.heartbeat_ms > 0xFFFF)
     out.push_back("timeouts.heartbeat " + std::to_string(layout.timeouts.heartbeat_ms) + " ms does not fit 0x1017 (UNSIGNED16)");
 }
 
+// The controller's own node is no node the master configures (it has no start-up plan): its EDS
+// must load and declare the four TPDO mappings of bus_node.hpp, 0x1A00..0x1A03, each 8 bytes of
+// readable, PDO-mappable objects of the EDS.
+void check_controller(const BusLayout& layout, std::vector<std::string>& out) {
+  int bus = -1;
+  const BusNode* n = find_node(layout, NodeRole::kController, -1, bus);
+  if (n == nullptr) return;
+  NodePlan p = make_plan(layout, *n, bus);
+  p.fd = false;  // the node's PDOs are classic 8-byte frames on every bus
+  if (n->eds.empty()) {
+    out.push_back(who(p) + ": names no EDS file");
+    return;
+  }
+  Eds eds;
+  std::string error;
+  if (!load_eds(n->eds, eds, error)) {
+    out.push_back(who(p) + ": its EDS does not load: " + error);
+    return;
+  }
+  for (int k = 0; k < 4; ++k) {
+    const auto map = static_cast<std::uint16_t>(obj::kTpdoMapping + k);
+    const std::string name = "TPDO" + std::to_string(k + 1);
+    const EdsObject* count = eds.find(map, 0);
+    if (count == nullptr || !count->default_value) {
+      out.push_back(who(p) + ": " + name + ": " + object_name(map, 0) + " is not in " + eds.source + " with a DefaultValue");
+      continue;
+    }
+    PdoPlan pdo{name, true, {}};
+    const std::int64_t entries = count->default_value->for_node(n->id);
+    for (std::int64_t i = 1; i <= entries && i <= 0xFF; ++i) {
+      const EdsObject* e = eds.find(map, static_cast<std::uint8_t>(i));
+      if (e == nullptr || !e->default_value) {
+        out.push_back(who(p) + ": " + name + ": " + object_name(map, static_cast<std::uint8_t>(i)) + " is not in " +
+                      eds.source + " with a DefaultValue");
+        continue;
+      }
+      pdo.entries.push_back(static_cast<std::uint32_t>(e->default_value->for_node(n->id)));
+    }
+    unsigned bits = 0;
+    for (const std::uint32_t e : pdo.entries) bits += e & 0xFFu;
+    if (bits != 64)
+      out.push_back(who(p) + ": " + name + " (" + object_name(map, 0) + ") maps " + std::to_string(bits) +
+                    " bits, the controller node's TPDOs are 8 bytes (64 bits)");
+    check_pdo(p, pdo, eds, out);
+  }
+}
+
 }  // namespace
 
 std::string role_name(const BusNode& node) {
-  return node.role == NodeRole::kNavigation ? std::string("navigation") : "joint" + std::to_string(node.joint + 1);
+  if (node.role == NodeRole::kNavigation) return "navigation";
+  if (node.role == NodeRole::kController) return "controller";
+  return "joint" + std::to_string(node.joint + 1);
 }
 
 std::vector<NodePlan> plan_startup(const BusLayout& layout, int joints, const StartupOptions& options) {
@@ -277,6 +333,7 @@ bool check_bus_layout(const BusLayout& layout, int joints, const StartupOptions&
     }
     check_node(p, eds, problems);
   }
+  check_controller(layout, problems);
   return problems.size() == before;
 }
 

@@ -19,32 +19,53 @@ namespace co = hal::canopen;
 using detail::LoadError;
 using detail::Reader;
 
+namespace {
+
+// The bus index and the node of the first node of `role` (and, for a joint, of joint `joint`).
+const BusNode* find_role(const BusLayout& l, NodeRole role, int joint, int& bus) {
+  for (std::size_t b = 0; b < l.buses.size(); ++b)
+    for (const BusNode& n : l.buses[b].nodes)
+      if (n.role == role && (role != NodeRole::kJoint || n.joint == joint)) {
+        bus = static_cast<int>(b);
+        return &n;
+      }
+  bus = -1;
+  return nullptr;
+}
+
+}  // namespace
+
 int BusLayout::bus_of_joint(int joint) const {
-  for (std::size_t b = 0; b < buses.size(); ++b)
-    for (const BusNode& n : buses[b].nodes)
-      if (n.role == NodeRole::kJoint && n.joint == joint) return static_cast<int>(b);
-  return -1;
+  int bus = -1;
+  find_role(*this, NodeRole::kJoint, joint, bus);
+  return bus;
 }
 
 int BusLayout::bus_of_navigation() const {
-  for (std::size_t b = 0; b < buses.size(); ++b)
-    for (const BusNode& n : buses[b].nodes)
-      if (n.role == NodeRole::kNavigation) return static_cast<int>(b);
-  return -1;
+  int bus = -1;
+  find_role(*this, NodeRole::kNavigation, -1, bus);
+  return bus;
+}
+
+int BusLayout::bus_of_controller() const {
+  int bus = -1;
+  find_role(*this, NodeRole::kController, -1, bus);
+  return bus;
 }
 
 const BusNode* BusLayout::joint_node(int joint) const {
-  for (const BusSpec& b : buses)
-    for (const BusNode& n : b.nodes)
-      if (n.role == NodeRole::kJoint && n.joint == joint) return &n;
-  return nullptr;
+  int bus = -1;
+  return find_role(*this, NodeRole::kJoint, joint, bus);
 }
 
 const BusNode* BusLayout::navigation_node() const {
-  for (const BusSpec& b : buses)
-    for (const BusNode& n : b.nodes)
-      if (n.role == NodeRole::kNavigation) return &n;
-  return nullptr;
+  int bus = -1;
+  return find_role(*this, NodeRole::kNavigation, -1, bus);
+}
+
+const BusNode* BusLayout::controller_node() const {
+  int bus = -1;
+  return find_role(*this, NodeRole::kController, -1, bus);
 }
 
 BusLayout default_bus_layout(int joints, double sync_period_s, int outer_ratio) {
@@ -55,8 +76,8 @@ BusLayout default_bus_layout(int joints, double sync_period_s, int outer_ratio) 
   BusSpec bus;
   bus.name = "can0";
   for (int j = 0; j < joints; ++j)
-    bus.nodes.push_back(BusNode{static_cast<std::uint8_t>(co::kFirstJointNode + j), NodeRole::kJoint, j, {}});
-  bus.nodes.push_back(BusNode{co::kNavNode, NodeRole::kNavigation, -1, {}});
+    bus.nodes.push_back(BusNode{static_cast<std::uint8_t>(co::kFirstJointNode + j), NodeRole::kJoint, j, {}, kDefaultTelemetryEvery});
+  bus.nodes.push_back(BusNode{co::kNavNode, NodeRole::kNavigation, -1, {}, kDefaultTelemetryEvery});
   l.buses.push_back(std::move(bus));
   return l;
 }
@@ -96,11 +117,15 @@ void parse_timeouts(const Reader& rd, const YAML::Node& n, BusTimeouts& t) {
             " ms) must be longer than 'timeouts.heartbeat' (" + std::to_string(t.heartbeat_ms) + " ms)");
 }
 
-// "joint3" → joint 2 (0-based), "navigation" → navigation.
+// "joint3" → joint 2 (0-based), "navigation" → navigation, "controller" → the controller's node.
 void parse_role(const Reader& rd, const YAML::Node& n, const std::string& field, int joints, BusNode& node) {
   const std::string role = rd.text(n, field);
   if (role == "navigation") {
     node.role = NodeRole::kNavigation;
+    return;
+  }
+  if (role == "controller") {
+    node.role = NodeRole::kController;
     return;
   }
   const std::string digits = role.rfind("joint", 0) == 0 ? role.substr(5) : std::string();
@@ -109,17 +134,24 @@ void parse_role(const Reader& rd, const YAML::Node& n, const std::string& field,
   const int k = number ? std::stoi(digits) : 0;
   if (k < 1 || k > joints)
     rd.fail("field '" + field + "' is '" + role + "', must be joint1..joint" + std::to_string(joints) +
-            " or navigation" + Reader::line_of(n));
+            ", navigation or controller" + Reader::line_of(n));
   node.role = NodeRole::kJoint;
   node.joint = k - 1;
 }
 
 BusNode parse_node(const Reader& rd, const YAML::Node& n, const std::string& item, int joints,
                    const std::filesystem::path& dir) {
-  rd.expect_map(n, item, {"id", "role", "eds"});
+  rd.expect_map(n, item, {"id", "role", "eds", "telemetry_every"});
   BusNode node;
   node.id = static_cast<std::uint8_t>(integer(rd, rd.need(n, item, "id"), item + ".id", 1, co::kMaxNodeId));
   parse_role(rd, rd.need(n, item, "role"), item + ".role", joints, node);
+  // The controller node's TPDO transmission type (CiA 301: 1..240 SYNCs); no other node has one
+  // the layout sets.
+  if (const YAML::Node every = Reader::child(n, "telemetry_every"); Reader::present(every)) {
+    if (node.role != NodeRole::kController)
+      rd.fail("field '" + item + ".telemetry_every' is only allowed on the controller role" + Reader::line_of(every));
+    node.telemetry_every = static_cast<int>(integer(rd, every, item + ".telemetry_every", 1, 240));
+  }
   const YAML::Node eds = rd.need(n, item, "eds");
   const std::filesystem::path path = dir / rd.text(eds, item + ".eds");
   if (!std::filesystem::is_regular_file(path))
@@ -161,17 +193,20 @@ BusSpec parse_bus(const Reader& rd, const YAML::Node& n, const std::string& item
 }
 
 // Over all buses: names unique, node-ids unique (the navigation node also takes id + 1), every
-// joint exactly once, the navigation node at most once.
+// joint exactly once, the navigation node and the controller node at most once each.
 void check_nodes(const Reader& rd, const BusLayout& l, int joints) {
   std::set<std::string> names;
   std::map<int, std::string> ids;  // node-id → who takes it
   std::vector<int> seen(static_cast<std::size_t>(joints), 0);
   int navigation = 0;
+  int controller = 0;
   for (std::size_t b = 0; b < l.buses.size(); ++b) {
     const BusSpec& bus = l.buses[b];
     if (!names.insert(bus.name).second) rd.fail("buses[" + std::to_string(b) + "]: bus name '" + bus.name + "' is used twice");
     for (const BusNode& n : bus.nodes) {
-      const std::string who = n.role == NodeRole::kNavigation ? "navigation" : "joint" + std::to_string(n.joint + 1);
+      const std::string who = n.role == NodeRole::kNavigation   ? std::string("navigation")
+                              : n.role == NodeRole::kController ? std::string("controller")
+                                                                : "joint" + std::to_string(n.joint + 1);
       const auto take = [&](int id) {
         const auto [it, fresh] = ids.emplace(id, who);
         if (!fresh) rd.fail("bus '" + bus.name + "': node-id " + std::to_string(id) + " of " + who + " is already taken by " + it->second);
@@ -181,6 +216,8 @@ void check_nodes(const Reader& rd, const BusLayout& l, int joints) {
         if (n.id + 1 > co::kMaxNodeId) rd.fail("bus '" + bus.name + "': the navigation node needs node-ids " + std::to_string(n.id) + " and " + std::to_string(n.id + 1) + " (at most 127)");
         take(n.id + 1);
         ++navigation;
+      } else if (n.role == NodeRole::kController) {
+        if (++controller > 1) rd.fail("bus '" + bus.name + "': the controller node appears more than once in the layout");
       } else if (++seen[static_cast<std::size_t>(n.joint)] > 1) {
         rd.fail("bus '" + bus.name + "': " + who + " appears more than once in the layout");
       }

@@ -17,6 +17,7 @@
 
 #include <climits>
 
+#include "ff/hal/canopen/profile.hpp"
 #include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/bus_schedule.hpp"
 #include "ff/tools/run/can_process.hpp"
@@ -205,6 +206,8 @@ struct BusloadArgs {
   ff::tools::ScheduleConfig bus;
   std::string mode = "velocity", stuffing = "worst", bus_file;
   bool no_nav = false;
+  int controller_node = 0;  // 0: none
+  int telemetry_every = 10;
 };
 
 CLI::App* add_busload(CLI::App& app, BusloadArgs& a) {
@@ -227,6 +230,11 @@ CLI::App* add_busload(CLI::App& app, BusloadArgs& a) {
   busload->add_option("--compute-us", bus.compute_us, "firmware time between the last TPDO and the first RPDO, us")
       ->check(CLI::NonNegativeNumber);
   busload->add_flag("--no-nav", a.no_nav, "without the navigation node");
+  busload->add_option("--controller-node", a.controller_node,
+                      "with the controller's own CANopen node at this node-id (its TPDOs, heartbeat and an SDO budget)")
+      ->check(CLI::Range(1, 127));
+  busload->add_option("--telemetry-every", a.telemetry_every, "the controller node's TPDOs every this many SYNCs")
+      ->check(CLI::Range(1, 240));
   busload->add_option("--bus-file", a.bus_file, "a bus layout (sim/buses/*.yaml): every bus's schedule (needs --joints)")
       ->check(CLI::ExistingFile);
   return busload;
@@ -259,6 +267,15 @@ int busload_command(BusloadArgs& a) {
   if (!a.bus_file.empty()) return busload_layout(a);
   bus.velocity_mode = a.mode == "velocity";
   bus.navigation = !a.no_nav;
+  const int nav = ff::hal::canopen::kNavNode;
+  if (a.controller_node != 0 && (a.controller_node <= bus.joints || (bus.navigation && (a.controller_node == nav || a.controller_node == nav + 1)))) {
+    std::fprintf(stderr, "freefloat: error: busload: --controller-node %d is taken by a joint (1..%d) or the navigation node (%d, %d)\n",
+                 a.controller_node, bus.joints, nav, nav + 1);
+    return kExitBadInput;
+  }
+  bus.controller = a.controller_node != 0;
+  bus.controller_node = static_cast<std::uint8_t>(a.controller_node);
+  bus.telemetry_every = a.telemetry_every;
   bus.timing.stuffing = a.stuffing == "exact" ? ff::hal::canopen::StuffingModel::kExact : ff::hal::canopen::StuffingModel::kWorstCase;
   if (bus.fd && bus.timing.data_bit_rate == 0) bus.timing.data_bit_rate = bus.timing.nominal_bit_rate;
   if (!bus.fd && (bus.tpdo1_bytes > 8 || bus.tpdo2_bytes > 8 || bus.rpdo_bytes > 8)) {

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <numeric>
 
+#include "ff/firmware/app/bus_node.hpp"
 #include "ff/hal/canopen/profile.hpp"
 
 namespace ff::tools {
@@ -22,11 +24,35 @@ double duration_us(const ScheduleConfig& c, std::uint32_t id, std::uint8_t bytes
   return static_cast<double>(co::frame_duration_ns(f, c.timing)) * 1e-3;
 }
 
+// The controller node's frames: TPDO k (start value s, period p SYNCs) in the cycles it can fall
+// in, (s - 1) mod gcd(p, major) + multiples of the gcd: exactly cycle s - 1 when p is the major
+// frame; the on-board computer's SDO budget; the heartbeat. All classic frames: the node's PDOs are
+// 8-byte CiA 301 PDOs on every bus.
+void add_controller_frames(const ScheduleConfig& c, std::vector<ScheduledFrame>& out) {
+  const int major = c.cycles_per_major;
+  const std::uint8_t n = c.controller_node;
+  const int every = std::max(1, c.telemetry_every);
+  const int step = std::gcd(every, major);
+  const double weight = static_cast<double>(step) / every;
+  auto add = [&](std::string name, std::uint32_t id, int period, int cycle, bool after_compute, double w) {
+    const std::uint8_t bytes = period == 0 ? 1 : 8;
+    out.push_back(ScheduledFrame{std::move(name), id, bytes, period, cycle, after_compute, duration_us(c, id, bytes, false), w});
+  };
+  for (int k = 0; k < app::kNodeTpdos; ++k) {
+    const int phase = (app::kNodeTpdoSyncStart[k] - 1) % step;
+    for (int cycle = phase; cycle < major; cycle += step)
+      add("controller TPDO" + std::to_string(k + 1), co::tpdo_id(k + 1, n), every, cycle, true, weight);
+  }
+  for (int k = 0; k < major; ++k) add("OBC SDO request", co::sdo_rx_id(n), 1, k, false, 1.0);
+  for (int k = 0; k < major; ++k) add("controller SDO reply", co::sdo_tx_id(n), 1, k, true, 1.0);
+  add("controller heartbeat", co::heartbeat_id(n), 0, -1, false, 1.0);
+}
+
 std::vector<ScheduledFrame> build_frames(const ScheduleConfig& c) {
   std::vector<ScheduledFrame> out;
   auto add = [&](std::string name, std::uint32_t id, std::uint8_t bytes, int every, int cycle, bool master) {
     const bool pdo = every != 0;  // the cyclic frames (SYNC, PDOs) are FD frames on an FD bus; heartbeats classic
-    out.push_back(ScheduledFrame{std::move(name), id, bytes, every, cycle, master, duration_us(c, id, bytes, pdo)});
+    out.push_back(ScheduledFrame{std::move(name), id, bytes, every, cycle, master, duration_us(c, id, bytes, pdo), 1.0});
   };
   const int major = c.cycles_per_major;
   for (int k = 0; k < major; ++k) add("SYNC", co::kSyncId, c.sync_bytes, 1, k, true);
@@ -52,6 +78,7 @@ std::vector<ScheduledFrame> build_frames(const ScheduleConfig& c) {
           (co::kNavFirstCounter - 1 + i) % major, false);
     add("nav heartbeat", co::heartbeat_id(c.nav_node), 1, 0, -1, false);
   }
+  if (c.controller) add_controller_frames(c, out);
   return out;
 }
 
@@ -102,9 +129,12 @@ void analyse_frames(const ScheduleConfig& c, ScheduleReport& r) {
     r.peak_cycle_load = std::max(r.peak_cycle_load, t.busy_us / c.cycle_us);
     r.cycles.push_back(t);
   }
-  // Heartbeats are asynchronous: average them over their period.
-  for (const ScheduledFrame& f : r.frames)
+  // Heartbeats are asynchronous: average them over their period. An entry that stands for a share
+  // of a transmission was counted whole in its cycle's busy time.
+  for (const ScheduledFrame& f : r.frames) {
     if (f.every_cycles == 0) total_us += f.duration_us * major * (c.cycle_us / 1000.0) / c.heartbeat_period_ms;
+    else if (f.weight != 1.0) total_us += (f.weight - 1.0) * f.duration_us;
+  }
   r.average_load = total_us / (major * c.cycle_us);
 }
 
@@ -141,13 +171,21 @@ std::string format_schedule(const ScheduleConfig& c, const ScheduleReport& r) {
   std::string out;
   char line[256];
   std::snprintf(line, sizeof line,
-                "bus%s%s: %s CAN at %u bit/s%s, %s stuffing; %d joint%s in %s mode%s; cycle %.0f us, major frame %d cycles\n",
+                "bus%s%s: %s CAN at %u bit/s%s, %s stuffing; %d joint%s in %s mode%s%s; cycle %.0f us, major frame %d cycles\n",
                 c.name.empty() ? "" : " ", c.name.c_str(), c.fd ? "FD" : "classic", c.timing.nominal_bit_rate,
                 c.fd ? (" (data phase " + std::to_string(c.timing.data_bit_rate) + " bit/s)").c_str() : "",
                 c.timing.stuffing == hal::canopen::StuffingModel::kWorstCase ? "worst-case" : "exact", joints_of(c),
                 joints_of(c) == 1 ? "" : "s", c.velocity_mode ? "velocity (CSV)" : "torque (CST)",
-                c.navigation ? " + navigation node" : "", c.cycle_us, c.cycles_per_major);
+                c.navigation ? " + navigation node" : "",
+                c.controller ? (" + controller node " + std::to_string(c.controller_node) + " (TPDOs every " +
+                                std::to_string(c.telemetry_every) + " SYNCs)").c_str()
+                             : "",
+                c.cycle_us, c.cycles_per_major);
   out += line;
+  if (c.controller)
+    out += "the controller node's TPDOs and SDO replies go after compute, with the RPDOs; the on-board computer's\n"
+           "sporadic traffic is budgeted as the worst case of one SDO request and one SDO reply (8 bytes each) in\n"
+           "every cycle (a goto by RPDO1 + RPDO2 is two 8-byte frames as well); EMCYs are not scheduled\n";
   out += "\nframes (period in cycles; 0 = heartbeat, averaged over its period):\n";
   out += "  name                 COB-ID  bytes  period  cycle   us each\n";
   for (const ScheduledFrame& f : r.frames) {

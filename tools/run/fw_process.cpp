@@ -34,23 +34,6 @@ constexpr std::uint64_t kFaultedLockstepWaitNs = 100'000'000;  // lockstep with 
 
 using hrt::monotonic_ns;
 
-// What the master listens to on bus `bus`: the TPDOs, SDO replies, heartbeats and EMCYs of the
-// joints on it, and the navigation node's frames if it is on it.
-std::vector<hal::CanFilter> master_filters(const canopen::BusAssignment& a, int joints, bool navigation, int bus) {
-  std::vector<hal::CanFilter> filters;
-  for (int j = 0; j < joints; ++j) {
-    if (a.joint_bus[static_cast<std::size_t>(j)] != bus) continue;
-    const std::uint8_t n = a.joint_node[static_cast<std::size_t>(j)];
-    for (const std::uint32_t id : {co::tpdo_id(1, n), co::tpdo_id(2, n), co::sdo_tx_id(n), co::heartbeat_id(n), co::emcy_id(n)})
-      filters.push_back(hal::CanFilter::standard(id));
-  }
-  if (!navigation || a.nav_bus != bus) return filters;
-  for (int i = 0; i < co::kNavFrames; ++i) filters.push_back(hal::CanFilter::standard(co::nav_frame_id(i, a.nav_node)));
-  for (const std::uint32_t id : {co::sdo_tx_id(a.nav_node), co::heartbeat_id(a.nav_node), co::emcy_id(a.nav_node)})
-    filters.push_back(hal::CanFilter::standard(id));
-  return filters;
-}
-
 // The sockets of every bus, and the wait until one of them has a frame.
 class BusSockets {
  public:
@@ -227,7 +210,7 @@ int FirmwareCanRun<N>::open_buses(const app::ControllerConfig<N>& config) {
   for (std::size_t b = 0; b < names.size(); ++b) {
     auto port = std::make_unique<hal::socketcan::SocketCanPort>();
     const bool fd = (a.fd_buses & (1u << b)) != 0;
-    if (!port->open(names[b], master_filters(a, N, config.master.navigation_node, static_cast<int>(b)), fd)) {
+    if (!port->open(names[b], master_filters(a, N, config.master.navigation_node, config.node, static_cast<int>(b)), fd)) {
       std::fprintf(stderr, "freefloat-fw: error: %s\n", port->error().c_str());
       return kExitRunFailed;
     }
@@ -367,6 +350,27 @@ int FirmwareCanRun<N>::report_timing() {
 }
 
 }  // namespace
+
+std::vector<hal::CanFilter> master_filters(const canopen::BusAssignment& a, int joints, bool navigation,
+                                           const app::BusNodeConfig& node, int bus) {
+  std::vector<hal::CanFilter> filters;
+  for (int j = 0; j < joints; ++j) {
+    if (a.joint_bus[static_cast<std::size_t>(j)] != bus) continue;
+    const std::uint8_t n = a.joint_node[static_cast<std::size_t>(j)];
+    for (const std::uint32_t id : {co::tpdo_id(1, n), co::tpdo_id(2, n), co::sdo_tx_id(n), co::heartbeat_id(n), co::emcy_id(n)})
+      filters.push_back(hal::CanFilter::standard(id));
+  }
+  if (navigation && a.nav_bus == bus) {
+    for (int i = 0; i < co::kNavFrames; ++i) filters.push_back(hal::CanFilter::standard(co::nav_frame_id(i, a.nav_node)));
+    for (const std::uint32_t id : {co::sdo_tx_id(a.nav_node), co::heartbeat_id(a.nav_node), co::emcy_id(a.nav_node)})
+      filters.push_back(hal::CanFilter::standard(id));
+  }
+  // The controller's own node answers the on-board computer: NMT, its SDO requests, RPDO1 and RPDO2.
+  if (node.node_id != 0 && node.bus == bus)
+    for (const std::uint32_t id : {co::kNmtId, co::sdo_rx_id(node.node_id), co::rpdo_id(1, node.node_id), co::rpdo_id(2, node.node_id)})
+      filters.push_back(hal::CanFilter::standard(id));
+  return filters;
+}
 
 std::vector<std::string> split_interfaces(const std::string& list) {
   std::vector<std::string> out;

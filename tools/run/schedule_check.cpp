@@ -23,6 +23,10 @@ ScheduleConfig schedule_of_bus(const description::BusLayout& layout, std::size_t
     if (n.role == description::NodeRole::kNavigation) {
       c.navigation = true;
       c.nav_node = n.id;
+    } else if (n.role == description::NodeRole::kController) {
+      c.controller = true;
+      c.controller_node = n.id;
+      c.telemetry_every = n.telemetry_every;
     } else {
       c.joint_indices.push_back(n.joint);
       c.joint_nodes.push_back(n.id);
@@ -62,13 +66,18 @@ bool check_bus_schedule(const description::Scenario& s, description::Mode mode, 
                   "average load %.1f %% (limit 80 %%), peak cycle %.1f %%",
                   s.bus.source.c_str(), spec.name.c_str(), spec.fd ? "CAN FD" : "classic CAN", spec.bit_rate,
                   spec.fd ? (", data " + std::to_string(spec.data_bit_rate) + " bit/s").c_str() : "", c.joints,
-                  c.joints == 1 ? "" : "s", c.navigation ? " and the navigation node" : "", velocity ? "velocity" : "torque",
+                  c.joints == 1 ? "" : "s",
+                  c.navigation ? (c.controller ? ", the navigation node and the controller node" : " and the navigation node")
+                               : (c.controller ? " and the controller node" : ""),
+                  velocity ? "velocity" : "torque",
                   c.cycle_us, 100.0 * r.average_load, 100.0 * r.peak_cycle_load);
     error = head + first_overrun(c, r) + ". At these rates one bus carries at most " +
             std::to_string(r.max_joints_within_80_percent) + " joint" + (r.max_joints_within_80_percent == 1 ? "" : "s") +
-            (c.navigation ? " with the navigation node" : "") +
-            ": spread the joints over more buses (e.g. sim/buses/arm7_three_classic.yaml) or use CAN FD "
-            "(sim/buses/arm7_fd.yaml); `freefloat busload --bus-file` prints every bus's timeline.\n" +
+            (c.navigation ? (c.controller ? " with the navigation node and the controller node" : " with the navigation node")
+                          : (c.controller ? " with the controller node" : "")) +
+            ": spread the joints over more buses (e.g. sim/buses/arm7_three_classic.yaml)" +
+            (c.controller ? ", put the controller node on a bus of its own" : "") +
+            " or use CAN FD (sim/buses/arm7_fd.yaml); `freefloat busload --bus-file` prints every bus's timeline.\n" +
             format_schedule(c, r);
     return false;
   }

@@ -74,6 +74,7 @@ app::ControllerConfig<N> controller_config(const Scenario& s, Mode mode, Velocit
   c.master.heartbeat_period_ms = static_cast<std::uint16_t>(t.heartbeat_ms);
   c.master.navigation_node = s.bus.navigation_node() != nullptr;
   c.master.buses = bus_assignment(s.bus, N);
+  c.node = bus_node_config(s.bus);
   return c;
 }
 
@@ -149,6 +150,17 @@ canopen::BusAssignment bus_assignment(const description::BusLayout& layout, int 
   for (std::size_t b = 0; b < layout.buses.size(); ++b)
     if (layout.buses[b].fd) a.fd_buses = static_cast<std::uint8_t>(a.fd_buses | (1u << b));
   return a;
+}
+
+app::BusNodeConfig bus_node_config(const description::BusLayout& layout) {
+  app::BusNodeConfig n;
+  const description::BusNode* node = layout.controller_node();
+  if (node == nullptr) return n;  // node_id 0: the controller is no node of its own
+  n.node_id = node->id;
+  n.bus = static_cast<std::uint8_t>(layout.bus_of_controller());
+  n.heartbeat_ms = static_cast<std::uint16_t>(layout.timeouts.heartbeat_ms);
+  n.telemetry_every = static_cast<std::uint8_t>(node->telemetry_every);
+  return n;
 }
 
 sim::PlantConfig plant_config(const Scenario& s, Mode mode, VelocityDrive drive) {

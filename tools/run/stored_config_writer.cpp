@@ -120,6 +120,12 @@ void encode_stored_config(const app::ControllerConfig<N>& config, const model::M
   w.f64(cl.reach_margin);
   w.f64(cl.dls_damping);
   w.i32(cl.per_cycle);
+  const app::BusNodeConfig& node = config.node;
+  w.u8(node.node_id);
+  w.u8(node.bus);
+  w.u16(node.heartbeat_ms);
+  w.u8(node.telemetry_every);
+  w.u32(node.serial);
   const fault::FaultConfig<N>& f = config.faults;
   for (int i = 0; i < N; ++i) w.f64(f.position_min(i));
   for (int i = 0; i < N; ++i) w.f64(f.position_max(i));

@@ -22,11 +22,12 @@ ff_add_test(NAME eds_tests LABELS unit
   LIBS ff_description ff_emulators ff_buscheck_cli)
 target_include_directories(eds_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/emulators ${PROJECT_SOURCE_DIR}/tools/run/include)
 target_compile_definitions(eds_tests PRIVATE FF_EDS_DIR="${PROJECT_SOURCE_DIR}/sim/eds"
-  FF_GENERATED_DIR="${PROJECT_SOURCE_DIR}/sim/buses/generated")
+  FF_GENERATED_DIR="${PROJECT_SOURCE_DIR}/sim/buses/generated" FF_TEST_FIXTURE_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 
 # The bus layout: the sim/buses files, the loader's errors, the master's bus assignment from it,
 # and the per-bus schedule check (tools/description/bus_layout.hpp, tools/run/schedule_check.hpp).
 ff_add_test(NAME bus_layout_tests LABELS unit
   SOURCES test_bus_layout.cpp
   LIBS ff_runner ff_description)
-target_compile_definitions(bus_layout_tests PRIVATE FF_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios")
+target_compile_definitions(bus_layout_tests PRIVATE FF_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios"
+  FF_TEST_FIXTURE_DIR="${PROJECT_SOURCE_DIR}/tests/data")

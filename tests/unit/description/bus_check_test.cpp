@@ -217,6 +217,60 @@ TEST_F(BusCheck, EachJointOnceAndTheEdsFiles) {
                                ": cannot open the file");
 }
 
+// The controller's own node: no start-up plan (the master does not configure it), its EDS's TPDO
+// mappings checked, at most one of it, its node-id in the uniqueness rule.
+TEST_F(BusCheck, TheControllerNode) {
+  const std::string fixture = std::string(FF_TEST_FIXTURE_DIR) + "/controller_node/freefloat_controller.eds";
+  fd::BusLayout l = ff::test::paper_bus_layout(3, kEdsDir);
+  l.buses[0].nodes.push_back({40, fd::NodeRole::kController, -1, fixture, 10});
+  std::vector<std::string> problems;
+  EXPECT_TRUE(fd::check_bus_layout(l, 3, {}, problems)) << joined(problems);
+  EXPECT_TRUE(fd::check_bus_layout(l, 3, fd::StartupOptions{CommandMode::kTorque}, problems)) << joined(problems);
+  const std::vector<fd::NodePlan> plans = fd::plan_startup(l, 3, {});
+  ASSERT_EQ(plans.size(), 4u);  // three joints and the navigation node
+  for (const fd::NodePlan& p : plans) EXPECT_NE(p.node.role, fd::NodeRole::kController);
+  EXPECT_EQ(fd::startup_table_header(l, 3, {}, "x"),
+            fd::startup_table_header(ff::test::paper_bus_layout(3, kEdsDir), 3, {}, "x"));
+  EXPECT_EQ(fd::role_name(l.buses[0].nodes.back()), "controller");
+
+  // A TPDO mapping of 7 bytes, a mapped object the EDS lacks, a mapping record missing.
+  std::string text = read(fixture);
+  const auto edit = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  };
+  edit("DefaultValue=0x21000408", "DefaultValue=0x21000400");  // TPDO4's last entry: 0 bits
+  edit("DefaultValue=0x21010120", "DefaultValue=0x21090120");  // TPDO2 maps 0x2109:01
+  const std::string broken = (dir_ / "controller.eds").string();
+  std::ofstream(broken) << text;
+  l.buses[0].nodes.back().eds = broken;
+  problems.clear();
+  EXPECT_FALSE(fd::check_bus_layout(l, 3, {}, problems));
+  EXPECT_PROBLEM(problems, "can0: node 40 (controller): TPDO4 (0x1A03:00) maps 56 bits, the controller node's TPDOs are 8 bytes");
+  EXPECT_PROBLEM(problems, "can0: node 40 (controller): TPDO2 maps 0x2109:01, which is not in");
+  EXPECT_EQ(problems.size(), 3u) << joined(problems);  // and TPDO4's entry of 0 bits is not its DataType's
+  l.buses[0].nodes.back().eds = kEdsDir + "/navigation_node.eds";  // no TPDO mappings at all
+  problems.clear();
+  EXPECT_FALSE(fd::check_bus_layout(l, 3, {}, problems));
+  EXPECT_PROBLEM(problems, "can0: node 40 (controller): TPDO1: 0x1A00:00 is not in");
+  EXPECT_EQ(problems.size(), 4u) << joined(problems);
+  l.buses[0].nodes.back().eds = (dir_ / "missing.eds").string();
+  problems.clear();
+  EXPECT_FALSE(fd::check_bus_layout(l, 3, {}, problems));
+  EXPECT_PROBLEM(problems, "can0: node 40 (controller): its EDS does not load");
+
+  // Twice, a node-id taken, a transmission type out of range.
+  l.buses[0].nodes.back().eds = fixture;
+  l.buses[0].nodes.push_back({33, fd::NodeRole::kController, -1, fixture, 0});
+  problems.clear();
+  EXPECT_FALSE(fd::check_bus_layout(l, 3, {}, problems));
+  EXPECT_PROBLEM(problems, "there are 2 controller nodes, at most one is allowed");
+  EXPECT_PROBLEM(problems, "node-id 33 is used twice: by can0: node 32 (navigation)'s fifth frame (TPDO1 of node-id + 1) and by "
+                           "can0: node 33 (controller)");
+  EXPECT_PROBLEM(problems, "can0: node 33 (controller): telemetry_every 0 cannot be a TPDO transmission type (1..240)");
+}
+
 }  // namespace
 
 namespace {

@@ -107,13 +107,14 @@ static_assert(sizeof(ff::executive::ExecutiveConfig) == 280, "ExecutiveConfig ch
 static_assert(sizeof(ff::fault::FaultConfig<3>) == 216, "FaultConfig changed: store the new field");
 static_assert(sizeof(ff::fault::FaultConfig<7>) == 376, "FaultConfig changed: store the new field");
 static_assert(sizeof(ff::app::CommandLimits) == 40, "CommandLimits changed: store the new field");
-static_assert(sizeof(ff::app::ControllerConfig<3>) == 624, "ControllerConfig changed: store the new field");
+static_assert(sizeof(ff::app::BusNodeConfig) == 12, "BusNodeConfig changed: store the new field");
+static_assert(sizeof(ff::app::ControllerConfig<3>) == 632, "ControllerConfig changed: store the new field");
 
-// The layout's size (stored_config.hpp): header, master, executive, warm-up, commands, faults,
-// model, end.
+// The layout's size (stored_config.hpp): header, master, executive, warm-up, commands, node,
+// faults, model, end.
 constexpr std::size_t layout_size(int n) {
   const auto N = static_cast<std::size_t>(n);
-  return 17 + (29 + 6 + 2 * N) + 268 + 4 + 36 + (40 * N + 88) + (200 + 224 * N) + 4;
+  return 17 + (29 + 6 + 2 * N) + 268 + 4 + 36 + 9 + (40 * N + 88) + (200 + 224 * N) + 4;
 }
 
 // A source over exactly `size` bytes that records every call: a read that would pass the end is
@@ -208,6 +209,12 @@ void round_trip(const std::string& scenario_name, Mode mode, VelocityDrive drive
   EXPECT_SAME(c.commands.reach_margin, cl.reach_margin);
   EXPECT_SAME(c.commands.dls_damping, cl.dls_damping);
   EXPECT_EQ(c.commands.per_cycle, cl.per_cycle);
+  const ff::app::BusNodeConfig node = ff::tools::bus_node_config(s.bus);
+  EXPECT_EQ(c.node.node_id, node.node_id);
+  EXPECT_EQ(c.node.bus, node.bus);
+  EXPECT_EQ(c.node.heartbeat_ms, node.heartbeat_ms);
+  EXPECT_EQ(c.node.telemetry_every, node.telemetry_every);
+  EXPECT_EQ(c.node.serial, node.serial);
 
   // The same through the file helpers' decoder.
   ff::app::ControllerConfig<N> c2;
@@ -384,6 +391,21 @@ TEST(StoredConfig, OutOfRangeValuesRefusedNamingTheField) {
       {"commands.reach_margin", [](auto& c, auto&, double n, double) { c.commands.reach_margin = n; }},
       {"commands.dls_damping", [](auto& c, auto&, double, double) { c.commands.dls_damping = -1.0; }},
       {"commands.per_cycle", [](auto& c, auto&, double, double) { c.commands.per_cycle = 0; }},
+      {"node.node_id", [](auto& c, auto&, double, double) { c.node.node_id = 128; }},
+      {"node.node_id", [](auto& c, auto&, double, double) { c.node.node_id = 2; }},   // joint 2's
+      {"node.node_id", [](auto& c, auto&, double, double) { c.node.node_id = 33; }},  // the navigation node's second
+      {"node.bus", [](auto& c, auto&, double, double) {
+         c.node.node_id = 40;
+         c.node.bus = 1;  // the paper layout has one bus
+       }},
+      {"node.telemetry_every", [](auto& c, auto&, double, double) {
+         c.node.node_id = 40;
+         c.node.telemetry_every = 0;
+       }},
+      {"node.telemetry_every", [](auto& c, auto&, double, double) {
+         c.node.node_id = 40;
+         c.node.telemetry_every = 241;
+       }},
       {"faults.position_min/position_max", [](auto& c, auto&, double, double) { c.faults.position_min(1) = 4.0; }},
       {"faults.position_min/position_max", [](auto& c, auto&, double n, double) { c.faults.position_max(2) = n; }},
       {"faults.velocity_max", [](auto& c, auto&, double, double) { c.faults.velocity_max(0) = 0.0; }},
@@ -429,6 +451,37 @@ TEST(StoredConfig, OutOfRangeValuesRefusedNamingTheField) {
   ff::model::ModelParams<3> back_params;
   const char* what = nullptr;
   EXPECT_TRUE(read_all<3>(bytes, back, back_params, what)) << what;
+}
+
+// The controller's own node survives the block: every field, at the edges of its ranges; node-id 0
+// (no node) takes any other value as it is.
+TEST(StoredConfig, ControllerNodeRoundTrip) {
+  const Scenario s = load("paper.yaml");
+  ff::model::ModelParams<3> params;
+  std::string error;
+  ASSERT_TRUE(ff::description::to_model_params<3>(s.robot, params, error)) << error;
+  ff::app::ControllerConfig<3> good = ff::tools::controller_config<3>(s, Mode::kVelocity, VelocityDrive::kIdeal);
+  EXPECT_EQ(good.node.node_id, 0);  // the paper layout has no controller node
+  const ff::app::BusNodeConfig nodes[] = {
+      {40, 0, 100, 10, 0x12345678u}, {127, 0, 0, 1, 0xFFFFFFFFu}, {4, 0, 65535, 240, 1u}, {0, 9, 7, 0, 3u}};
+  for (const ff::app::BusNodeConfig& n : nodes) {
+    SCOPED_TRACE(static_cast<int>(n.node_id));
+    good.node = n;
+    std::vector<std::uint8_t> bytes;
+    ff::tools::encode_stored_config<3>(good, params, bytes);
+    EXPECT_EQ(bytes.size(), layout_size(3));
+    ff::app::ControllerConfig<3> back;
+    ff::model::ModelParams<3> back_params;
+    const char* what = nullptr;
+    ASSERT_TRUE(read_all<3>(bytes, back, back_params, what)) << what;
+    EXPECT_EQ(back.node.node_id, n.node_id);
+    EXPECT_EQ(back.node.bus, n.bus);
+    EXPECT_EQ(back.node.heartbeat_ms, n.heartbeat_ms);
+    EXPECT_EQ(back.node.telemetry_every, n.telemetry_every);
+    EXPECT_EQ(back.node.serial, n.serial);
+    EXPECT_EQ(back.commands.per_cycle, good.commands.per_cycle);  // the fields around it are in place
+    EXPECT_SAME(back.faults.position_min(0), good.faults.position_min(0));
+  }
 }
 
 // The writer refuses what the firmware would refuse, naming the scenario's file.

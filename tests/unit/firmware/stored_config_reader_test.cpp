@@ -26,7 +26,7 @@ std::vector<std::uint8_t> golden() {
 
 TEST(StoredConfigReader, DecodesThePaperScenarioOnThisCpu) {
   const std::vector<std::uint8_t> bytes = golden();
-  ASSERT_EQ(bytes.size(), 1450u) << FF_STORED_CONFIG_GOLDEN;
+  ASSERT_EQ(bytes.size(), 1459u) << FF_STORED_CONFIG_GOLDEN;
   ff::app::MemorySource src(bytes.data(), bytes.size());
   ff::app::Reader in(src);
   ff::app::StoredConfigHeader h;
@@ -63,6 +63,9 @@ TEST(StoredConfigReader, DecodesThePaperScenarioOnThisCpu) {
     EXPECT_EQ(c.faults.command_max(i), 2.0);  // velocity input: the URDF velocity limit
     EXPECT_TRUE(std::isinf(c.faults.torque_max(i)));  // the ideal drive's torque is not checked
   }
+  EXPECT_EQ(c.node.node_id, 0);  // the paper bus has no controller node
+  EXPECT_EQ(c.node.heartbeat_ms, 100);
+  EXPECT_EQ(c.node.telemetry_every, 10);
   EXPECT_EQ(c.faults.nav_stale_ns, 25'000'000u);
   EXPECT_EQ(c.faults.hold_damping, 0.05);
   EXPECT_EQ(c.faults.safety.rest_frames, 50);

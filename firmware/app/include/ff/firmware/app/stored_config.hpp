@@ -8,7 +8,7 @@
 //
 // All integers little-endian, doubles as their IEEE-754 bits in a little-endian u64
 // (byte_reader.hpp), matrices row by row, N = the number of joints:
-//   header:     magic "FFCONFIG", u32 version (3), u32 joints N, u8 mode (0 torque, 1 velocity)
+//   header:     magic "FFCONFIG", u32 version (4), u32 joints N, u8 mode (0 torque, 1 velocity)
 //   master:     u32 rated_torque_mnm, u8 navigation_node (0 or 1), u32 boot_timeout_ms,
 //               u32 sdo_timeout_ms, u32 enable_timeout_ms, u32 heartbeat_consumer_ms,
 //               f64 cycle_period_s, u16 heartbeat_period_ms,
@@ -19,6 +19,8 @@
 //               f64 displacement[3], duration, rotation_axis[3], rotation_angle
 //   controller: u32 warmup_cycle_limit
 //   commands:   f64 max_duration_s, quaternion_tolerance, reach_margin, dls_damping, i32 per_cycle
+//   node:       u8 node_id (0: the controller is no node of its own), u8 bus, u16 heartbeat_ms,
+//               u8 telemetry_every, u32 serial (BusNodeConfig, bus_node.hpp)
 //   faults:     f64 position_min[N], position_max[N], velocity_max[N], torque_max[N], command_max[N],
 //               u64 joint_stale_ns, u64 nav_stale_ns, f64 encoder_tolerance_rad,
 //               f64 implausible_joint_rate, nav_position_limit_m, implausible_base_speed,
@@ -34,7 +36,9 @@
 // The reader checks every value against the range the firmware accepts, so a configuration it
 // returns passes Executive::init(): it refuses a truncated block, another joint count, a value
 // that is NaN or infinite where it may not be, and one out of its range (a non-positive period,
-// mass or timeout, gains that are not positive definite, a rotation that is not orthonormal, ...),
+// mass or timeout, gains that are not positive definite, a rotation that is not orthonormal, a
+// controller node-id above 127 or taken by a joint or the navigation node, its bus beyond
+// bus_count or a telemetry_every outside 1..240, ...),
 // with a static message naming the field.
 #include <cstdint>
 
@@ -46,7 +50,7 @@ namespace ff::app {
 
 inline constexpr char kConfigMagic[8] = {'F', 'F', 'C', 'O', 'N', 'F', 'I', 'G'};
 inline constexpr char kConfigEndMagic[4] = {'C', 'E', 'N', 'D'};
-inline constexpr std::uint32_t kConfigVersion = 3;
+inline constexpr std::uint32_t kConfigVersion = 4;
 
 struct StoredConfigHeader {
   std::uint32_t version = 0;
@@ -58,7 +62,8 @@ struct StoredConfigHeader {
 // read, or the input ended. The caller picks N from h.joints (or refuses it) before read_config.
 bool read_config_header(Reader& in, StoredConfigHeader& h);
 
-// After the header: fills `config` (executive, faults, master, warm-up limit) and `params`. False
+// After the header: fills `config` (executive, faults, master, warm-up limit, command limits, the
+// controller's node) and `params`. False
 // with `error` set to a static string naming what is wrong (the block truncated, a joint count
 // other than N, a mode other than 0 or 1, a non-finite or out-of-range value); `config` and
 // `params` are then unspecified.

@@ -10,15 +10,19 @@
 //                (COB-ID invalid, sub0 = 0, entries, sub0 = n, transmission type, [SYNC start],
 //                COB-ID valid), with the mappings of hal/canopen/profile.hpp;
 //   navigation node: upload 0x1000:00 (any value), 0x1017:00 = heartbeat.
-// Nodes are configured joint 1..N, then the navigation node. After the table the master sends NMT
+// Nodes are configured joint 1..N, then the navigation node. The controller's own node (role
+// controller, firmware/app/bus_node.hpp) is not configured by the master: it has no plan. After the table the master sends NMT
 // start and walks each drive to Operation enabled by SDO (reads of 0x6041:00, writes of 0x6040:00).
 // The layout's values enter the plan: node-ids, timeouts.heartbeat_ms (0x1017), outer_ratio (TPDO2's
 // transmission type; joint j's TPDO2 SYNC start value is (kTpdo2FirstCounter - 1 + j) mod ratio + 1).
 //
 // check_bus_layout() reports, each as one line naming the bus, the node and the object:
 //   node-ids outside 1..127 or used twice over all buses (the navigation node also uses id + 1),
-//   each joint not exactly once, more than one navigation node, a node without an EDS or whose EDS
-//   does not load;
+//   each joint not exactly once, more than one navigation node or controller node, a node without an
+//   EDS or whose EDS does not load;
+//   the controller node: a telemetry_every outside 1..240, an EDS whose TPDO mappings 0x1A00..0x1A03
+//   (DefaultValues) are missing, do not map 8 bytes each, or map objects the EDS lacks or does not
+//   allow in a TPDO;
 //   per node, against its EDS: an object of the plan (or of the enable walk) that is missing, one
 //   the master writes that is not writable or reads that is not readable, a size that differs from
 //   the DataType, a value outside LowLimit..HighLimit, an expected 0x1000 that the EDS default does
@@ -87,7 +91,7 @@ bool check_bus_layout(const BusLayout& layout, int joints, const StartupOptions&
 std::string startup_table_header(const BusLayout& layout, int joints, const StartupOptions& options,
                                  const std::string& name_space);
 
-// "joint2", "navigation".
+// "joint2", "navigation", "controller".
 std::string role_name(const BusNode& node);
 
 }  // namespace ff::description

@@ -23,22 +23,28 @@
 //       nodes:
 //         - {id: 1, role: joint1, eds: ../eds/cia402_drive.eds}
 //         - {id: 32, role: navigation, eds: ../eds/navigation_node.eds}
-// Node roles are joint1..jointN (every joint exactly once over all buses) and navigation (at most
-// once; it also uses the TPDO1 COB-ID of node id + 1). EDS paths are relative to the file that
-// names them.
+//         - {id: 40, role: controller, eds: ../eds/freefloat_controller.eds, telemetry_every: 10}
+// Node roles are joint1..jointN (every joint exactly once over all buses), navigation (at most
+// once; it also uses the TPDO1 COB-ID of node id + 1) and controller (at most once: the
+// controller's own node, which an on-board computer commands; firmware/app/bus_node.hpp).
+// telemetry_every (1..240, default 10) is the controller node's TPDO transmission type in SYNCs,
+// and is allowed on that role only. EDS paths are relative to the file that names them.
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace ff::description {
 
-enum class NodeRole : std::uint8_t { kJoint, kNavigation };
+enum class NodeRole : std::uint8_t { kJoint, kNavigation, kController };
+
+inline constexpr int kDefaultTelemetryEvery = 10;  // the controller node's TPDOs: every 10th SYNC
 
 struct BusNode {
   std::uint8_t id = 0;  // CANopen node-id 1..127
   NodeRole role = NodeRole::kJoint;
   int joint = -1;       // 0-based joint index (kJoint only)
   std::string eds;      // the EDS file describing the node, as a path usable from the working directory
+  int telemetry_every = kDefaultTelemetryEvery;  // kController only: its TPDOs every this many SYNCs
 };
 
 struct BusSpec {
@@ -65,15 +71,18 @@ struct BusLayout {
   BusTimeouts timeouts;
   std::vector<BusSpec> buses;
 
-  // The bus and the node that carry joint j (0-based) / the navigation node; -1 if none.
+  // The bus and the node that carry joint j (0-based) / the navigation node / the controller's own
+  // node; -1 (nullptr) if none.
   [[nodiscard]] int bus_of_joint(int joint) const;
   [[nodiscard]] int bus_of_navigation() const;
+  [[nodiscard]] int bus_of_controller() const;
   [[nodiscard]] const BusNode* joint_node(int joint) const;
   [[nodiscard]] const BusNode* navigation_node() const;
+  [[nodiscard]] const BusNode* controller_node() const;
 };
 
 // One classic 1 Mbit/s bus "can0" on the virtual interface: joint i is node i + 1, the navigation
-// node is node 32, the timeouts are BusTimeouts' defaults.
+// node is node 32, no controller node, the timeouts are BusTimeouts' defaults.
 BusLayout default_bus_layout(int joints, double sync_period_s = 0.001, int outer_ratio = 10);
 
 // Loads and validates a bus file for a robot of `joints` joints. Every EDS file it names must exist.

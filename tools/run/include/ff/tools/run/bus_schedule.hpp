@@ -31,6 +31,14 @@ struct ScheduleConfig {
   std::vector<int> joint_indices;
   std::vector<std::uint8_t> joint_nodes;
   std::uint8_t nav_node = 32;
+  // The controller's own CANopen node (firmware/app/bus_node.hpp) on this bus: its four 8-byte
+  // TPDOs, each every `telemetry_every` SYNCs from its SYNC start value (3, 4, 5, 6), sent by the
+  // controller after compute like the RPDOs, on classic frames; its heartbeat (averaged); and as a
+  // budget for the on-board computer's sporadic traffic, one SDO request (before compute, among
+  // the nodes' replies) and one SDO reply (after compute) of 8 bytes in every cycle.
+  bool controller = false;
+  std::uint8_t controller_node = 40;
+  int telemetry_every = 10;
 };
 
 struct ScheduledFrame {
@@ -39,8 +47,12 @@ struct ScheduledFrame {
   std::uint8_t bytes = 0;
   int every_cycles = 1;  // period in cycles (0: averaged, e.g. heartbeats)
   int cycle = 0;         // the cycle (0-based within the major frame) it is sent in
-  bool from_master = false;
+  bool from_master = false;  // sent by the controller after compute (RPDOs, its node's TPDOs, SDO replies)
   double duration_us = 0.0;
+  // Transmissions per major frame this entry stands for in the average load: 1, except for a
+  // TPDO whose period does not divide the major frame (listed in every cycle it can fall in, each
+  // entry then weighted by its share).
+  double weight = 1.0;
 };
 
 struct CycleTimeline {
@@ -50,7 +62,7 @@ struct CycleTimeline {
   double sync_end_us = 0.0;
   double last_tpdo_us = 0.0;  // end of the last frame the drives and the nav node send after SYNC
   double compute_end_us = 0.0;
-  double last_rpdo_us = 0.0;  // end of the last RPDO
+  double last_rpdo_us = 0.0;  // end of the last RPDO (and of the controller node's frames)
   bool fits = true;           // last_rpdo_us <= cycle_us
 };
 

@@ -36,6 +36,12 @@ struct FirmwareRunOptions {
   std::vector<app::TimedCommand> timeline;
 };
 
+// What the master's socket on bus `bus` receives: the TPDOs, SDO replies, heartbeats and EMCYs of
+// the joints on it, the navigation node's frames if it is on it, and, if the controller's own node
+// (`node`, node_id != 0) is on it, NMT, the node's SDO requests and its RPDO1 and RPDO2.
+std::vector<hal::CanFilter> master_filters(const canopen::BusAssignment& a, int joints, bool navigation,
+                                           const app::BusNodeConfig& node, int bus);
+
 // "a,b,c" → {a, b, c}; "" → {}.
 std::vector<std::string> split_interfaces(const std::string& list);
 // The candump path of bus b: `path` itself for bus 0, else path with "-<interface>" before ".log".

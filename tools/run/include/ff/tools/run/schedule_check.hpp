@@ -9,8 +9,9 @@
 
 namespace ff::tools {
 
-// The schedule of bus `bus` of the layout: its joints and node-ids, the navigation node if it is
-// on it, its bit rates, classic or FD, the layout's SYNC period and outer ratio.
+// The schedule of bus `bus` of the layout: its joints and node-ids, the navigation node and the
+// controller's own node (with its telemetry_every) if they are on it, its bit rates, classic or FD,
+// the layout's SYNC period and outer ratio.
 ScheduleConfig schedule_of_bus(const description::BusLayout& layout, std::size_t bus, bool velocity_mode,
                                double compute_us);
 

@@ -48,6 +48,10 @@ std::vector<sim::Cia402DriveConfig> drive_configs(const description::Scenario& s
 sim::NavigationSensorConfig nav_config(const description::Scenario& s);
 // Which bus carries which node, from the layout (for the master).
 canopen::BusAssignment bus_assignment(const description::BusLayout& layout, int joints);
+// The controller's own CANopen node (ControllerConfig::node) from the layout's controller node:
+// its node-id and bus, the layout's heartbeat time, its telemetry_every. node_id 0 when the layout
+// has no controller node (the controller then sends nothing of its own, as the paper runs).
+app::BusNodeConfig bus_node_config(const description::BusLayout& layout);
 // The start of the earliest fault the scenario injects, in seconds after frame 0 (< 0: none): the
 // time origin of the fault telemetry's detection latencies.
 double first_fault_start_s(const std::vector<sim::FaultSpec>& faults);
