@@ -89,16 +89,9 @@ void encode_master(const canopen::MasterConfig& m, ByteWriter& w) {
   encode_buses<N>(m.buses, w);
 }
 
-template <int N>
-void encode_stored_config(const app::ControllerConfig<N>& config, const model::ModelParams<N>& p,
-                          std::vector<std::uint8_t>& out) {
-  ByteWriter w(out);
-  w.raw(app::kConfigMagic, sizeof app::kConfigMagic);
-  w.u32(app::kConfigVersion);
-  w.u32(static_cast<std::uint32_t>(N));
-  w.u8(config.executive.mode == executive::InputMode::kVelocity ? 1 : 0);
-  encode_master<N>(config.master, w);
-  const executive::ExecutiveConfig& e = config.executive;
+namespace {
+
+void encode_executive(const executive::ExecutiveConfig& e, ByteWriter& w) {
   w.f64(e.inner_period);
   w.i32(e.minor_frames_per_outer);
   w.f64(e.gains.kp);
@@ -113,19 +106,39 @@ void encode_stored_config(const app::ControllerConfig<N>& config, const model::M
   w.f64(e.path.duration);
   w.v3(e.path.rotation_axis);
   w.f64(e.path.rotation_angle);
-  w.u32(config.warmup_cycle_limit);
-  const app::CommandLimits& cl = config.commands;
+}
+
+void encode_commands(const app::CommandLimits& cl, ByteWriter& w) {
   w.f64(cl.max_duration_s);
   w.f64(cl.quaternion_tolerance);
   w.f64(cl.reach_margin);
   w.f64(cl.dls_damping);
   w.i32(cl.per_cycle);
-  const app::BusNodeConfig& node = config.node;
+}
+
+void encode_node(const app::BusNodeConfig& node, ByteWriter& w) {
   w.u8(node.node_id);
   w.u8(node.bus);
   w.u16(node.heartbeat_ms);
   w.u8(node.telemetry_every);
   w.u32(node.serial);
+}
+
+}  // namespace
+
+template <int N>
+void encode_stored_config(const app::ControllerConfig<N>& config, const model::ModelParams<N>& p,
+                          std::vector<std::uint8_t>& out) {
+  ByteWriter w(out);
+  w.raw(app::kConfigMagic, sizeof app::kConfigMagic);
+  w.u32(app::kConfigVersion);
+  w.u32(static_cast<std::uint32_t>(N));
+  w.u8(config.executive.mode == executive::InputMode::kVelocity ? 1 : 0);
+  encode_master<N>(config.master, w);
+  encode_executive(config.executive, w);
+  w.u32(config.warmup_cycle_limit);
+  encode_commands(config.commands, w);
+  encode_node(config.node, w);
   const fault::FaultConfig<N>& f = config.faults;
   for (int i = 0; i < N; ++i) w.f64(f.position_min(i));
   for (int i = 0; i < N; ++i) w.f64(f.position_max(i));

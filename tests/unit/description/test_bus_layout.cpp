@@ -9,6 +9,7 @@
 
 #include "ff/tools/description/bus_layout.hpp"
 #include "ff/tools/description/scenario.hpp"
+#include "ff/tools/run/fw_process.hpp"
 #include "ff/tools/run/schedule_check.hpp"
 #include "ff/tools/run/setup.hpp"
 
@@ -353,6 +354,45 @@ TEST(BusLayout, ScheduleCheckWithTheControllerNode) {
   EXPECT_EQ(c1.joints, 0);
   EXPECT_FALSE(c1.navigation);
   EXPECT_FALSE(ff::tools::schedule_of_bus(s.bus, 0, true, 100.0).controller);
+}
+
+bool passes(const std::vector<ff::hal::CanFilter>& filters, std::uint32_t id) {
+  for (const ff::hal::CanFilter& f : filters)
+    if (f.matches(id)) return true;
+  return false;
+}
+
+// The master's SocketCAN filters: on the controller node's bus also NMT, the node's SDO requests,
+// RPDO1 and RPDO2; nothing else of it, and nothing of it on another bus or without the node.
+TEST(BusLayout, MasterFiltersTakeTheControllerNodesFrames) {
+  BusLayout l;
+  std::string error;
+  ASSERT_TRUE(ff::description::load_bus_layout(kFixture + "paper_obc.yaml", 3, l, error)) << error;
+  const ff::canopen::BusAssignment a = ff::tools::bus_assignment(l, 3);
+  const ff::app::BusNodeConfig node = ff::tools::bus_node_config(l);
+  const std::vector<ff::hal::CanFilter> f = ff::tools::master_filters(a, 3, true, node, 0);
+  for (const std::uint32_t id : {0x000u, 0x628u, 0x228u, 0x328u, 0x181u, 0x583u, 0x1A0u, 0x720u})
+    EXPECT_TRUE(passes(f, id)) << std::hex << id;
+  for (const std::uint32_t id : {0x428u, 0x528u, 0x5A8u, 0x1A8u, 0x728u, 0x080u, 0x629u, 0x201u})
+    EXPECT_FALSE(passes(f, id)) << std::hex << id;
+  // Without the node: the paper filters, no NMT.
+  const std::vector<ff::hal::CanFilter> paper =
+      ff::tools::master_filters(a, 3, true, ff::tools::bus_node_config(ff::description::default_bus_layout(3)), 0);
+  EXPECT_EQ(paper.size() + 4, f.size());
+  EXPECT_FALSE(passes(paper, 0x000));
+  EXPECT_FALSE(passes(paper, 0x628));
+  // The node on a bus of its own: only there.
+  ASSERT_TRUE(ff::description::load_bus_layout(kFixture + "paper_obc_own_bus.yaml", 3, l, error)) << error;
+  const ff::canopen::BusAssignment two = ff::tools::bus_assignment(l, 3);
+  const ff::app::BusNodeConfig own = ff::tools::bus_node_config(l);
+  EXPECT_EQ(own.bus, 1);
+  const std::vector<ff::hal::CanFilter> can0 = ff::tools::master_filters(two, 3, true, own, 0);
+  const std::vector<ff::hal::CanFilter> can1 = ff::tools::master_filters(two, 3, true, own, 1);
+  EXPECT_FALSE(passes(can0, 0x628));
+  EXPECT_FALSE(passes(can0, 0x000));
+  EXPECT_EQ(can1.size(), 4u);
+  for (const std::uint32_t id : {0x000u, 0x628u, 0x228u, 0x328u}) EXPECT_TRUE(passes(can1, id)) << std::hex << id;
+  EXPECT_FALSE(passes(can1, 0x181));
 }
 
 }  // namespace
