@@ -207,4 +207,42 @@ TEST_F(BadInput, ARunThatEndsDisabledWithoutInjectedFaultsSaysSoAndFails) {
   EXPECT_EQ(o["first_fault"]["source_name"].get<std::string>().rfind("joint ", 0), 0u) << o.dump();
 }
 
+// A layout with the controller's own node: the simulator emulates no such node, so the run goes
+// on as on the paper layout when the node has a bus of its own; on the full paper bus the node does
+// not fit and the run is refused, naming it.
+TEST_F(BadInput, ALayoutWithTheControllerNode) {
+  const fs::path fixtures = fs::path(FF_SOURCE_DIR) / "tests/data/controller_node";
+  const std::string short_run = replaced(scenario_, "duration: 15", "duration: 0.05");
+  Outcome r = run(short_run + "bus: " + (fixtures / "paper_obc_own_bus.yaml").string() + "\n");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "out/candump-can1.log")) << r.output;
+  fs::remove_all(dir_ / "out");
+  r = run(short_run + "bus: " + (fixtures / "paper_obc.yaml").string() + "\n");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  for (const char* part : {"cannot carry its 3 joints, the navigation node and the controller node", "controller TPDO1",
+                           "put the controller node on a bus of its own"})
+    EXPECT_NE(r.output.find(part), std::string::npos) << part << "\n" << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "out/log.csv"));
+}
+
+// `freefloat busload --bus-file` with the controller node: its frames, the SDO budget stated, and
+// whether each bus fits (exit 2 if one does not).
+TEST(Busload, TheControllerNodesFramesAndWhetherItFits) {
+  const fs::path fixtures = fs::path(FF_SOURCE_DIR) / "tests/data/controller_node";
+  Outcome r = run_freefloat("busload --bus-file " + (fixtures / "paper_obc.yaml").string() + " --joints 3 --mode velocity");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  for (const char* part : {"+ controller node 40 (TPDOs every 10 SYNCs)", "controller TPDO1     0x1A8       8      10      3",
+                           "controller TPDO4     0x4A8       8      10      6", "OBC SDO request      0x628       8       1    all",
+                           "controller SDO reply 0x5A8", "controller heartbeat 0x728", "one SDO request and one SDO reply",
+                           "average load 112.33 %", "bus can0: DOES NOT FIT"})
+    EXPECT_NE(r.output.find(part), std::string::npos) << part << "\n" << r.output;
+  r = run_freefloat("busload --bus-file " + (fixtures / "paper_obc_own_bus.yaml").string() + " --joints 3 --mode torque");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("bus can1: fits"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("0 joints in torque (CST) mode + controller node 40"), std::string::npos) << r.output;
+  r = run_freefloat("busload --joints 3 --controller-node 3");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--controller-node 3 is taken"), std::string::npos) << r.output;
+}
+
 }  // namespace
