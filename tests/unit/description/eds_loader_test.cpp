@@ -1,4 +1,4 @@
-// load_eds() / parse_eds(): the two EDS files of sim/eds, the number forms, and bad input: a small
+// load_eds() / parse_eds(): the EDS files of sim/eds, the number forms, and bad input: a small
 // fixture EDS with one fault at a time, whose message must name the file, the section, the key and
 // the line.
 #include <gtest/gtest.h>
@@ -157,6 +157,31 @@ TEST(EdsLoader, ReadsTheEmulatorsFiles) {
   EXPECT_EQ(mode->high_limit->value, 10);
   EXPECT_EQ(drive.find(0x1800, 4), nullptr);  // the TPDO has no sub-index 4
   EXPECT_NE(drive.find(0x1800, 6), nullptr);
+}
+
+TEST(EdsLoader, ReadsTheControllerNodesFile) {
+  fd::Eds node;
+  std::string error;
+  ASSERT_TRUE(fd::load_eds(kEdsDir + "/freefloat_controller.eds", node, error)) << error;
+  EXPECT_EQ(node.objects.size(), 100u);
+  EXPECT_EQ(node.product_number, 0xC001u);
+  const fd::EdsObject* execute = node.find(0x2000, 2);
+  ASSERT_NE(execute, nullptr);
+  EXPECT_EQ(execute->access, fd::EdsAccess::kWo);
+  EXPECT_FALSE(fd::eds_readable(execute->access));
+  ASSERT_TRUE(execute->low_limit && execute->high_limit);
+  EXPECT_EQ(execute->low_limit->value, 1);
+  EXPECT_EQ(execute->high_limit->value, 6);
+  const fd::EdsObject* cob = node.find(0x1803, 1);
+  ASSERT_NE(cob, nullptr);
+  ASSERT_TRUE(cob->default_value.has_value());
+  EXPECT_TRUE(cob->default_value->plus_node_id);
+  EXPECT_EQ(cob->default_value->for_node(40), 0x480 + 40);
+  const fd::EdsObject* entry = node.find(0x1A00, 1);
+  ASSERT_NE(entry, nullptr);
+  EXPECT_EQ(entry->access, fd::EdsAccess::kConst);
+  EXPECT_EQ(node.find(0x1800, 3), nullptr);  // the TPDOs have no inhibit time or event timer
+  EXPECT_NE(node.find(0x1800, 6), nullptr);
 }
 
 TEST(EdsLoader, NumberForms) {
