@@ -14,12 +14,13 @@ ff_add_test(NAME stored_config_tests LABELS unit
 target_compile_definitions(stored_config_tests PRIVATE FF_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios"
   FF_STORED_CONFIG_GOLDEN="${PROJECT_SOURCE_DIR}/tests/data/stored_config/paper-velocity.cfg")
 
-# The EDS reader, the EDS files of sim/eds walked through the emulators' SDO servers, and the bus
-# check against the EDS files (tools/description: eds.hpp, bus_check.hpp) and its command line
-# (tools/buscheck).
+# The EDS reader, the EDS files of sim/eds walked through the SDO servers they describe (the
+# emulators', the controller node's), and the bus check against the EDS files (tools/description:
+# eds.hpp, bus_check.hpp) and its command line (tools/buscheck).
 ff_add_test(NAME eds_tests LABELS unit
-  SOURCES eds_loader_test.cpp eds_emulator_test.cpp bus_check_test.cpp buscheck_cli_test.cpp
-  LIBS ff_description ff_emulators ff_buscheck_cli)
+  SOURCES eds_loader_test.cpp eds_emulator_test.cpp eds_controller_node_test.cpp bus_check_test.cpp
+          buscheck_cli_test.cpp
+  LIBS ff_description ff_emulators ff_buscheck_cli ff_firmware)
 target_include_directories(eds_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/emulators ${PROJECT_SOURCE_DIR}/tools/run/include)
 target_compile_definitions(eds_tests PRIVATE FF_EDS_DIR="${PROJECT_SOURCE_DIR}/sim/eds"
   FF_GENERATED_DIR="${PROJECT_SOURCE_DIR}/sim/buses/generated")
