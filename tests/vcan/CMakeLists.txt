@@ -53,3 +53,13 @@ add_test(NAME outside_master_vcan
   COMMAND ${FF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/outside_master.py --sim $<TARGET_FILE:freefloat-sim>
           --scenario ${PROJECT_SOURCE_DIR}/sim/scenarios/paper.yaml)
 set_tests_properties(outside_master_vcan PROPERTIES LABELS vcan TIMEOUT 120)
+
+# An on-board computer (python-can; frames from CiA 301 and docs/controller-node.md, none of the
+# project's code) commanding the controller's own node (node 40) in a two-process run of
+# sim/scenarios/paper_obc.yaml over vcan0: SDO and RPDO gotos, refusals and their reasons,
+# telemetry TPDOs, the injected fault's EMCY, acknowledge, stop, recover, NMT stop and start
+# (onboard_computer.py).
+add_test(NAME onboard_computer_vcan
+  COMMAND ${FF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/onboard_computer.py --freefloat $<TARGET_FILE:freefloat>
+          --scenario ${PROJECT_SOURCE_DIR}/sim/scenarios/paper_obc.yaml --out ${CMAKE_BINARY_DIR}/vcan-output/onboard_computer)
+set_tests_properties(onboard_computer_vcan PROPERTIES LABELS vcan TIMEOUT 180)
