@@ -3,11 +3,12 @@
 // SDO server as real SDO frames (handed to on_frame(), served by next_command(), with a controller
 // that accepts every command it knows): it exists, its upload has the size of its DataType and the
 // EDS default, writes to read-only and const objects abort with 0x06010002 and reads of write-only
-// ones with 0x06010001, writable objects take a value of their size and refuse one of another size
-// and one beyond LowLimit/HighLimit. The reverse: the node answers no object and no sub-index that
-// the EDS does not list. The fixed PDO mappings: every entry is an object the EDS marks mappable in
-// that direction, of the entry's length, each mapping fills 8 bytes, every mappable object is in a
-// mapping; and the frames the node sends and takes are laid out as the mappings say.
+// ones with 0x06010001, writable objects take a value of their size and refuse one of another
+// size, take their LowLimit/HighLimit and refuse a value beyond. The reverse: the node answers no
+// object and no sub-index that the EDS does not list. The fixed PDO mappings: every entry is an
+// object the EDS marks mappable in that direction, of the entry's length, each mapping fills 8
+// bytes, every mappable object is in a mapping; and the frames the node sends and takes are laid
+// out as the mappings say.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -56,7 +57,7 @@ struct ControllerNode {
   // Sends one SDO request and returns the node's SDO reply (len 0 if none); other frames stay in
   // port.tx.
   hal::CanFrame raw(const hal::CanFrame& request) {
-    node.on_frame(request);
+    node.on_frame(request, 0);
     serve();
     hal::CanFrame reply;
     for (auto it = port.tx.begin(); it != port.tx.end(); ++it) {
@@ -230,7 +231,7 @@ TEST_F(ControllerNodeEds, WritingTheExecuteObjectSubmitsTheCommand) {
   EXPECT_EQ(upload(*n, 0x2005, 1).value, 1u);
 }
 
-TEST_F(ControllerNodeEds, ValuesBeyondTheLimitsAreRefused) {
+TEST_F(ControllerNodeEds, TheLimitsAreTakenAndValuesBeyondThemRefused) {
   int limits = 0;
   for (const fd::EdsObject& o : eds_.objects) {
     SCOPED_TRACE(name(o) + " " + o.name);
@@ -240,14 +241,21 @@ TEST_F(ControllerNodeEds, ValuesBeyondTheLimitsAreRefused) {
     for (const auto& [limit, step] : {std::pair{o.low_limit, -1}, std::pair{o.high_limit, 1}}) {
       if (!limit) continue;
       auto n = make_node();
+      // The limit itself is taken (a limit tighter than the node's is as wrong as a looser one).
+      EXPECT_EQ(n->write(o.index, o.sub, masked(limit->for_node(kNodeId), o.size), o.size), 0u) << "the limit " << limit->value;
       const std::int64_t beyond = limit->for_node(kNodeId) + step;
       if (beyond < type_min || beyond > type_max) continue;
       EXPECT_NE(n->write(o.index, o.sub, masked(beyond, o.size), o.size), 0u) << beyond;
-      EXPECT_TRUE(n->commands.empty()) << "a value beyond the limits reached the controller: " << beyond;
+      // The node hands every execute to the controller, which refuses an id outside FF_COMMANDS.
+      if (o.index == 0x2000 && o.sub == 2) {
+        EXPECT_EQ(upload(*n, 0x2004, 2).value, static_cast<std::uint32_t>(app::Refusal::kUnknownCommand));
+      }
       ++limits;
     }
   }
-  EXPECT_EQ(limits, 11);  // the four transmission types both ways, 0x2000:02 both ways, 0x2002 below 1
+  // The four transmission types both ways, 0x2000:02 both ways, 0x2002 below 1, 0x2003:01..02
+  // above 1.
+  EXPECT_EQ(limits, 13);
 }
 
 TEST_F(ControllerNodeEds, TheFixedMappingsCarryMappableObjectsAndFillEightBytes) {
@@ -289,6 +297,9 @@ TEST_F(ControllerNodeEds, TheFixedMappingsCarryMappableObjectsAndFillEightBytes)
 TEST_F(ControllerNodeEds, TheTpdosAreLaidOutAsTheirMappings) {
   auto n = make_node();
   n->node.master_operational();
+  n->node.begin_cycle(1, 0);
+  ASSERT_EQ(n->node.nmt_state(), co::NmtState::kOperational) << "the node did not start with its master";
+  n->port.tx.clear();
   app::NodeSample s;
   s.mode = 1;
   s.faults = 0x00000005u;
@@ -302,7 +313,7 @@ TEST_F(ControllerNodeEds, TheTpdosAreLaidOutAsTheirMappings) {
   s.orientation_error = 0.0456;
   std::map<std::uint32_t, hal::CanFrame> first;  // the first frame of each TPDO COB-ID
   std::uint64_t now = 0;
-  for (int cycle = 0; cycle < 40 && first.size() < 4; ++cycle) {
+  for (int cycle = 1; cycle < 40 && first.size() < 4; ++cycle) {
     n->node.begin_cycle(static_cast<std::uint8_t>(cycle % 10 + 1), now);
     n->node.publish(s);
     for (const hal::CanFrame& f : n->port.take())
@@ -347,6 +358,9 @@ TEST_F(ControllerNodeEds, TheTpdosAreLaidOutAsTheirMappings) {
 TEST_F(ControllerNodeEds, TheRpdosWriteTheObjectsOfTheirMappings) {
   auto n = make_node();
   n->node.master_operational();
+  n->node.begin_cycle(1, 0);
+  ASSERT_EQ(n->node.nmt_state(), co::NmtState::kOperational) << "the node did not start with its master";
+  n->port.tx.clear();
   const std::int32_t x = -1500000, y = 2250000, z = 125000;
   const std::uint16_t duration = 350, sequence = 41;
   hal::CanFrame r1, r2;
@@ -359,8 +373,8 @@ TEST_F(ControllerNodeEds, TheRpdosWriteTheObjectsOfTheirMappings) {
   std::memcpy(&r2.data[0], &z, 4);
   std::memcpy(&r2.data[4], &duration, 2);
   std::memcpy(&r2.data[6], &sequence, 2);
-  n->node.on_frame(r1);
-  n->node.on_frame(r2);
+  n->node.on_frame(r1, 0);
+  n->node.on_frame(r2, 0);
   n->serve();
   ASSERT_EQ(n->commands.size(), 1u) << "RPDO2 did not submit a goto";
   const app::Command& c = n->commands[0];
