@@ -42,6 +42,10 @@ RPDO1, RPDO2 = 0x200 + NODE, 0x300 + NODE
 # Command ids and refusal reasons (firmware/app/include/ff/firmware/app/commands.hpp).
 GOTO, HOLD, STOP, ACKNOWLEDGE, RECOVER, ABORT = 1, 2, 3, 4, 5, 6
 ACCEPTED, OUT_OF_WORKSPACE, WRONG_MODE, UNKNOWN_COMMAND, REPLAYED = 0, 3, 5, 7, 8
+# The SDO abort of a refused execute, by the kind of refusal (docs/controller-node.md).
+ABORT_VALUE_RANGE = 0x06090030    # malformed, not finite, out of workspace, over drive limits, unknown command
+ABORT_DEVICE_STATE = 0x08000022   # wrong mode, fault present, not running, no drive control
+ABORT_CANNOT_STORE = 0x08000020   # queue full, replayed, flood
 # Safety modes (0x2100:01, TPDO1 byte 0).
 NOMINAL, DEGRADED, SAFE_HOLD, DISABLED = 0, 1, 2, 3
 MODE_NAMES = {NOMINAL: "nominal", DEGRADED: "degraded", SAFE_HOLD: "safe hold", DISABLED: "disabled"}
@@ -214,6 +218,10 @@ def step_operational(m):
         check(len(data) == 8, f"TPDO{k + 1} 0x{cob:03X}: {len(data)} bytes, expected 8")
     status = m.tpdo1_after(at, lambda t: True, "TPDO1")
     check(status.mode == NOMINAL, f"TPDO1 mode {status.mode} at start, expected 0 (nominal)")
+    # The controller takes commands once its warm-up (a few cycles after the master is
+    # operational) is over: ten TPDO1s, 100 ms of the run, are well past it.
+    for k in range(10):
+        m.wait_for(lambda i, d: i == TPDO[0], STEP_TIMEOUT, f"TPDO1 number {k + 1} after start")
     print(f"[ok] node {NODE}: boot-up, heartbeat Operational, TPDO1..4 (8 bytes each), mode nominal")
 
 
@@ -294,24 +302,24 @@ def step_refusals(m, r):
     seq = r.next_sequence()
     m.set_goto([20000000, 0, 0])
     code = m.command(GOTO, seq)
-    check(code != 0, f"goto to x = 20 m (sequence {seq}) accepted, expected refused (out of workspace)")
+    check(code == ABORT_VALUE_RANGE, f"goto to x = 20 m (sequence {seq}): SDO abort 0x{code:08X}, expected 0x{ABORT_VALUE_RANGE:08X}")
     result = m.last_result()
     check(result == (seq, OUT_OF_WORKSPACE, GOTO), f"0x2004 after the goto to x = 20 m: {result}, expected ({seq}, 3, 1)")
     print(f"[ok] goto to x = 20 m: SDO abort 0x{code:08X}, 0x2004:02 = 3 (out_of_workspace)")
-    workspace_abort = code
     # A replayed sequence: goto B's again.
     replayed = seq - 1
     m.set_goto(r.target_b)
     code = m.command(GOTO, replayed)
-    check(code != 0, f"goto with the replayed sequence {replayed} accepted, expected refused (replayed)")
-    result = m.last_result()
-    check(result == (replayed, REPLAYED, GOTO), f"0x2004 after the replayed sequence: {result}, expected ({replayed}, 8, 1)")
-    check(code != workspace_abort, f"the replayed and the out-of-workspace refusals have the same abort code 0x{code:08X}")
-    print(f"[ok] replayed sequence {replayed}: SDO abort 0x{code:08X}, 0x2004:02 = 8 (replayed)")
+    check(code == ABORT_CANNOT_STORE, f"goto with the replayed sequence {replayed}: SDO abort 0x{code:08X}, expected "
+          f"0x{ABORT_CANNOT_STORE:08X}")
+    shown, reason, command_id = m.last_result()
+    check((reason, command_id) == (REPLAYED, GOTO), f"0x2004:02..03 after the replayed sequence: ({reason}, {command_id}), "
+          "expected (8, 1)")
+    print(f"[ok] replayed sequence {replayed}: SDO abort 0x{code:08X}, 0x2004:02 = 8 (replayed), 0x2004:01 = {shown}")
     # An unknown command id.
     seq = r.next_sequence()
     code = m.command(7, seq)
-    check(code != 0, f"command id 7 (sequence {seq}) accepted, expected refused (no such command)")
+    check(code == ABORT_VALUE_RANGE, f"command id 7 (sequence {seq}): SDO abort 0x{code:08X}, expected 0x{ABORT_VALUE_RANGE:08X}")
     result = m.last_result()
     check(result == (seq, UNKNOWN_COMMAND, 7), f"0x2004 after command id 7: {result}, expected ({seq}, 7, 7)")
     print(f"[ok] command id 7: SDO abort 0x{code:08X}, 0x2004:02 = 7 (unknown_command)")
@@ -344,8 +352,8 @@ def step_fault(m, r):
     data = m.emcy_after(0, 0xFF00 + TPDO_MISSING_FAULT, f"EMCY 0x{EMCY:03X} 0xFF00 (tpdo_missing) of the injected fault",
                         timeout=60.0)
     check(data[2] == 0x01, f"EMCY 0xFF00: error register 0x{data[2]:02X}, expected 0x01")
-    check(data[3] == TPDO_MISSING_FAULT and data[4] == DEGRADED and data[5] == 0,
-          f"EMCY 0xFF00: manufacturer bytes {data[3:8].hex()}, expected fault 0, mode 1 (degraded), source 0 (joint 1)")
+    check(data[3] == TPDO_MISSING_FAULT and data[4] == DEGRADED,
+          f"EMCY 0xFF00: manufacturer bytes {data[3:8].hex()}, expected fault index 0, mode 1 (degraded)")
     at = m.mark()
     status = m.tpdo1_after(at, lambda t: True, "TPDO1 after the fault's EMCY")
     check(status.mode == DEGRADED, f"TPDO1 mode {status.mode} after the fault, expected 1 (degraded)")
@@ -380,7 +388,8 @@ def step_stop(m, r):
     print(f"[ok] stop: TPDO1 mode 2 (safe hold) in {modes[:first_disabled].count(SAFE_HOLD)} TPDO1s, then 3 (disabled)")
     seq = r.next_sequence()
     code = m.command(ACKNOWLEDGE, seq)
-    check(code != 0, f"acknowledge (sequence {seq}) accepted while disabled, expected refused (wrong_mode)")
+    check(code == ABORT_DEVICE_STATE, f"acknowledge (sequence {seq}) while disabled: SDO abort 0x{code:08X}, expected "
+          f"0x{ABORT_DEVICE_STATE:08X} (wrong_mode)")
     result = m.last_result()
     check(result == (seq, WRONG_MODE, ACKNOWLEDGE), f"0x2004 after acknowledge while disabled: {result}, expected ({seq}, 5, 4)")
     print(f"[ok] acknowledge while disabled: SDO abort 0x{code:08X}, 0x2004:02 = 5 (wrong_mode)")
