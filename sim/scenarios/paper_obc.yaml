@@ -1,5 +1,6 @@
-# The paper robot commanded by an on-board computer on its bus (tests/vcan/onboard_computer.py):
-# the controller is a CANopen node of its own (node 40, sim/buses/paper_obc.yaml), and there is no
+# The paper robot commanded by an on-board computer (tests/vcan/onboard_computer.py): the
+# controller is a CANopen node of its own (node 40) on the platform bus, where the on-board
+# computer is, and the drives are on the arm bus (sim/buses/paper_obc.yaml). There is no
 # path and no timeline, so the arm holds its start pose until the bus commands it. One frame of
 # joint 1 is lost at 10 s (the controller's tpdo_missing: degraded, for the on-board computer to
 # acknowledge). Robot, start, gains, rates and drives are paper.yaml's.

@@ -56,7 +56,7 @@ set_tests_properties(outside_master_vcan PROPERTIES LABELS vcan TIMEOUT 120)
 
 # An on-board computer (python-can; frames from CiA 301 and docs/controller-node.md, none of the
 # project's code) commanding the controller's own node (node 40) in a two-process run of
-# sim/scenarios/paper_obc.yaml over vcan0: SDO and RPDO gotos, refusals and their reasons,
+# sim/scenarios/paper_obc.yaml (the platform bus on vcan0, the arm bus on vcan1): SDO and RPDO gotos, refusals and their reasons,
 # telemetry TPDOs, the injected fault's EMCY, acknowledge, stop, recover, NMT stop and start
 # (onboard_computer.py).
 add_test(NAME onboard_computer_vcan

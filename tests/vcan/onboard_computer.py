@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """An on-board computer on python-can commanding the controller node of a two-process run over vcan0.
 
-It starts `freefloat run SCENARIO --mode velocity --bus vcan0` (the firmware and the simulator in
-lockstep; sim/scenarios/paper_obc.yaml: the paper robot, the controller on node 40, no path, one
-frame of joint 1 lost at 10 s) and talks to the controller as an on-board computer would, with
+It starts `freefloat run SCENARIO --mode velocity --bus vcan0,vcan1` (the firmware and the simulator
+in lockstep; sim/scenarios/paper_obc.yaml: the paper robot, the controller on node 40 on the platform
+bus vcan0 with this on-board computer, the drives and the navigation node on the arm bus vcan1, no
+path, one frame of joint 1 lost at 10 s) and talks to the controller as an on-board computer would, with
 frames built here from CiA 301 and docs/controller-node.md (none of the project's code):
 
   heartbeat and TPDOs once Operational; identity by SDO; two gotos queued (one by SDO, one by
@@ -14,7 +15,7 @@ frames built here from CiA 301 and docs/controller-node.md (none of the project'
   NMT stop and start of node 40: its TPDOs cease and resume; the run ends with exit 0.
 
   onboard_computer.py --freefloat PATH/freefloat --scenario sim/scenarios/paper_obc.yaml --out DIR
-                      [--interface vcan0]
+                      [--interface vcan0] [--arm-interface vcan1]
 
 Exits 0 when every check passed; otherwise prints the failed check and exits 1.
 """
@@ -447,12 +448,14 @@ def main():
     p.add_argument("--freefloat", required=True, help="the freefloat executable")
     p.add_argument("--scenario", required=True, help="sim/scenarios/paper_obc.yaml")
     p.add_argument("--out", required=True, help="the run's output directory (overwritten)")
-    p.add_argument("--interface", default=os.environ.get("FF_VCAN_IF", "vcan0"))
+    p.add_argument("--interface", default=os.environ.get("FF_VCAN_IF", "vcan0"),
+                   help="the platform bus: the controller node and this on-board computer (default vcan0)")
+    p.add_argument("--arm-interface", default="vcan1", help="the arm bus: the drives and the navigation node (default vcan1)")
     args = p.parse_args()
     t0 = time.monotonic()
     os.makedirs(args.out, exist_ok=True)
     log = tempfile.NamedTemporaryFile("w+", prefix="onboard_computer-", suffix=".log", delete=False)
-    cmd = [args.freefloat, "run", args.scenario, "--mode", "velocity", "--bus", args.interface, "--out", args.out, "--force"]
+    cmd = [args.freefloat, "run", args.scenario, "--mode", "velocity", "--bus", f"{args.interface},{args.arm_interface}", "--out", args.out, "--force"]
     print("[..] " + " ".join(cmd))
     m = None
     run = None

@@ -18,4 +18,4 @@ buses:
     bit_rate: 1000000
     fd: false
     nodes:
-      - {id: 40, role: controller, eds: freefloat_controller.eds, telemetry_every: 10}
+      - {id: 40, role: controller, eds: ../../../sim/eds/freefloat_controller.eds, telemetry_every: 10}

@@ -220,7 +220,7 @@ TEST_F(BusCheck, EachJointOnceAndTheEdsFiles) {
 // The controller's own node: no start-up plan (the master does not configure it), its EDS's TPDO
 // mappings checked, at most one of it, its node-id in the uniqueness rule.
 TEST_F(BusCheck, TheControllerNode) {
-  const std::string fixture = std::string(FF_TEST_FIXTURE_DIR) + "/controller_node/freefloat_controller.eds";
+  const std::string fixture = std::string(FF_EDS_DIR) + "/freefloat_controller.eds";
   fd::BusLayout l = ff::test::paper_bus_layout(3, kEdsDir);
   l.buses[0].nodes.push_back({40, fd::NodeRole::kController, -1, fixture, 10});
   std::vector<std::string> problems;

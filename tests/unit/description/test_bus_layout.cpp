@@ -126,6 +126,7 @@ TEST(BusLayout, EachBusIsCheckedWithItsOwnNodes) {
 // ---------------------------------------------------------------- the controller's own node
 
 const std::string kFixture = std::string(FF_TEST_FIXTURE_DIR) + "/controller_node/";
+const std::string kControllerEds = std::string(FF_TEST_FIXTURE_DIR) + "/../../sim/eds/freefloat_controller.eds";
 
 // The paper bus with nodes `extra` ("id: 40, role: controller;" ...) added, the controller's EDS
 // being the fixture one.
@@ -144,7 +145,7 @@ TEST(BusLayout, TheControllerRoleIsParsedWithItsTelemetryRate) {
   EXPECT_EQ(node->id, 40);
   EXPECT_EQ(node->role, NodeRole::kController);
   EXPECT_EQ(node->telemetry_every, 10);  // the default
-  EXPECT_EQ(node->eds, fs::path(kFixture + "freefloat_controller.eds").lexically_normal().string());
+  EXPECT_EQ(node->eds, fs::path(kControllerEds).lexically_normal().string());
   EXPECT_EQ(l.bus_of_controller(), 0);
   EXPECT_EQ(l.navigation_node()->id, 32);  // the other roles are unchanged
   EXPECT_EQ(l.joint_node(2)->id, 3);
@@ -161,7 +162,7 @@ TEST(BusLayout, TheControllerRoleIsParsedWithItsTelemetryRate) {
                          "      - {id: 1, role: joint1, eds: " << drive << "}\n"
                          "  - name: can1\n    nodes:\n"
                          "      - {id: 2, role: joint2, eds: " << drive << "}\n"
-                         "      - {id: 5, role: controller, telemetry_every: 5, eds: " << kFixture << "freefloat_controller.eds}\n";
+                         "      - {id: 5, role: controller, telemetry_every: 5, eds: " << kControllerEds << "}\n";
   ASSERT_TRUE(ff::description::load_bus_layout(path.string(), 2, l, error)) << error;
   ASSERT_NE(l.controller_node(), nullptr);
   EXPECT_EQ(l.controller_node()->telemetry_every, 5);
