@@ -2,7 +2,7 @@
 # controller is a CANopen node of its own (node 40) on the platform bus, where the on-board
 # computer is, and the drives are on the arm bus (sim/buses/paper_obc.yaml). There is no
 # path and no timeline, so the arm holds its start pose until the bus commands it. One frame of
-# joint 1 is lost at 10 s (the controller's tpdo_missing: degraded, for the on-board computer to
+# joint 1 is lost at 4 s (the controller's tpdo_missing: degraded, for the on-board computer to
 # acknowledge). Robot, start, gains, rates and drives are paper.yaml's.
 name: paper_obc
 robot: ../robots/paper_planar.urdf
@@ -42,6 +42,6 @@ drives:
 bus: ../buses/paper_obc.yaml
 
 faults:
-  - {type: drop_frames, node: joint1, at: 10.0005, burst: 1}
+  - {type: drop_frames, node: joint1, at: 4.0005, burst: 1}
 
-duration: 24
+duration: 9

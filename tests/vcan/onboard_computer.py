@@ -4,7 +4,7 @@
 It starts `freefloat run SCENARIO --mode velocity --bus vcan0,vcan1` (the firmware and the simulator
 in lockstep; sim/scenarios/paper_obc.yaml: the paper robot, the controller on node 40 on the platform
 bus vcan0 with this on-board computer, the drives and the navigation node on the arm bus vcan1, no
-path, one frame of joint 1 lost at 10 s) and talks to the controller as an on-board computer would, with
+path, one frame of joint 1 lost at 4 s) and talks to the controller as an on-board computer would, with
 frames built here from CiA 301 and docs/controller-node.md (none of the project's code):
 
   heartbeat and TPDOs once Operational; identity by SDO; two gotos queued (one by SDO, one by
@@ -52,8 +52,9 @@ NOMINAL, DEGRADED, SAFE_HOLD, DISABLED = 0, 1, 2, 3
 MODE_NAMES = {NOMINAL: "nominal", DEGRADED: "degraded", SAFE_HOLD: "safe hold", DISABLED: "disabled"}
 SOURCE_BUS = 2  # 0x2100:04, TPDO4 byte 7: 0 none, 1 scenario, 2 bus, 3 ground
 TPDO_MISSING_FAULT = 0  # its index in FF_FAULTS: EMCY 0xFF00 + 0
-GOTO_DURATION = 250  # 10 ms units: 2.5 s
+GOTO_DURATION = 150  # 10 ms units: 1.5 s
 TARGET_TOLERANCE_UM = 1000  # Sigma_E at the end of the second goto, per axis
+SETTLED_UM = 500  # TPDO3's |e_P| after the gotos, before Sigma_E is compared with the target
 
 # Wall-time limits: the run is lockstep, about 2.3x slower than real time under user-mode Linux.
 START_TIMEOUT = 60.0
@@ -265,8 +266,8 @@ class Run:
 def step_gotos(m, r):
     r.start = [s32(m.read(0x2101, i)) for i in (1, 2, 3)]
     print(f"[..] Sigma_E at start (0x2101, um): {r.start}")
-    r.target_a = [r.start[0] - 500000, r.start[1] + 400000, r.start[2]]
-    r.target_b = [r.start[0] - 1000000, r.start[1] + 800000, r.start[2]]
+    r.target_a = [r.start[0] - 200000, r.start[1] + 160000, r.start[2]]
+    r.target_b = [r.start[0] - 400000, r.start[1] + 320000, r.start[2]]
     # Goto A by SDO: absolute, keeping the orientation.
     m.write(0x2003, 1, 0, 1)
     m.write(0x2003, 2, 1, 1)
@@ -335,6 +336,10 @@ def step_completed(m, r):
     m.tpdo4_after(at, lambda t: t.queued == 0 and t.source == SOURCE_BUS, "TPDO4 with goto B active, none queued", timeout=30.0)
     at = m.mark()
     m.tpdo4_after(at, lambda t: t.queued == 0 and t.source == 0, "TPDO4 with no goto active and none queued", timeout=30.0)
+    # The transpose law ends a path with a small lag: wait until TPDO3's |e_P| has settled.
+    at = m.mark()
+    m.wait_for(lambda i, d: i == TPDO[2] and len(d) == 8 and struct.unpack("<iHH", d)[1] * 10 <= SETTLED_UM, STEP_TIMEOUT,
+               f"TPDO3 with |e_P| <= {SETTLED_UM} um after the gotos", since=at)
     at = m.mark()
     _, d2 = m.wait_for(lambda i, d: i == TPDO[1] and len(d) == 8, STEP_TIMEOUT, "TPDO2 after the gotos", since=at)
     _, d3 = m.wait_for(lambda i, d: i == TPDO[2] and len(d) == 8, STEP_TIMEOUT, "TPDO3 after the gotos", since=at)
