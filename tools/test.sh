@@ -28,5 +28,5 @@ FF_HOST_BUILD="$FF_BUILD" bash "$FF_ROOT/tools/targets/ci_targets.sh"
 ff_stage static; bash "$FF_ROOT/tools/ci/static.sh"
 ff_stage coverage; bash "$FF_ROOT/tools/ci/coverage.sh" --report "$FF_BUILD"
 ff_stage sanitizers; bash "$FF_ROOT/tools/ci/sanitizers.sh" asan tsan  # ASan+UBSan suite, TSan on the threads
-ff_stage fuzz; bash "$FF_ROOT/tools/ci/fuzz.sh"  # nine libFuzzer harnesses, 5 s each
+ff_stage fuzz; bash "$FF_ROOT/tools/ci/fuzz.sh"  # ten libFuzzer harnesses, 5 s each
 ff_stage

@@ -359,7 +359,7 @@ void BusNode::command_result(const CommandResult& r, const Command& c) {
     last_sequence32_ = c.sequence;
     seen_sequence_ = true;
   }
-  last_result_sequence_ = static_cast<std::uint16_t>(c.sequence);
+  last_result_sequence_ = sequence_;  // as the bus sent it (a replay's own number, not the last one taken)
   last_result_reason_ = static_cast<std::uint8_t>(r.reason);
   last_result_command_ = static_cast<std::uint8_t>(c.id);
   if (pending_.sdo) {

@@ -315,8 +315,8 @@ def step_refusals(m, r):
     check(code == ABORT_CANNOT_STORE, f"goto with the replayed sequence {replayed}: SDO abort 0x{code:08X}, expected "
           f"0x{ABORT_CANNOT_STORE:08X}")
     shown, reason, command_id = m.last_result()
-    check((reason, command_id) == (REPLAYED, GOTO), f"0x2004:02..03 after the replayed sequence: ({reason}, {command_id}), "
-          "expected (8, 1)")
+    check((shown, reason, command_id) == (replayed, REPLAYED, GOTO), f"0x2004 after the replayed sequence: ({shown}, "
+          f"{reason}, {command_id}), expected ({replayed}, 8, 1)")
     print(f"[ok] replayed sequence {replayed}: SDO abort 0x{code:08X}, 0x2004:02 = 8 (replayed), 0x2004:01 = {shown}")
     # An unknown command id.
     seq = r.next_sequence()

@@ -357,6 +357,27 @@ TEST(BusLayout, ScheduleCheckWithTheControllerNode) {
   EXPECT_FALSE(ff::tools::schedule_of_bus(s.bus, 0, true, 100.0).controller);
 }
 
+// sim/scenarios/paper_obc.yaml, the on-board computer's run (tests/vcan/onboard_computer.py): the
+// controller node alone on the platform bus (bus 0) and the paper bus as the arm bus fit the
+// schedule in both modes; no path and no timeline (the bus commands the arm); one degraded fault.
+TEST(BusLayout, TheOnBoardComputerScenarioFitsTheSchedule) {
+  ff::description::Scenario s;
+  std::string error;
+  ASSERT_TRUE(ff::description::load_scenario(std::string(FF_SCENARIOS_DIR) + "/paper_obc.yaml", s, error)) << error;
+  ASSERT_EQ(s.bus.buses.size(), 2u);
+  ASSERT_EQ(s.bus.buses[0].nodes.size(), 1u);
+  EXPECT_EQ(s.bus.buses[0].nodes[0].role, ff::description::NodeRole::kController);
+  const ff::app::BusNodeConfig node = ff::tools::bus_node_config(s.bus);
+  EXPECT_EQ(node.node_id, 40);
+  EXPECT_EQ(node.bus, 0);
+  EXPECT_EQ(s.bus.bus_of_joint(0), 1);
+  EXPECT_TRUE(s.commands.empty());
+  ASSERT_EQ(s.faults.size(), 1u);
+  EXPECT_LT(s.faults[0].at_s, s.duration);
+  EXPECT_TRUE(ff::tools::check_bus_schedule(s, ff::description::Mode::kVelocity, 100.0, error)) << error;
+  EXPECT_TRUE(ff::tools::check_bus_schedule(s, ff::description::Mode::kTorque, 100.0, error)) << error;
+}
+
 bool passes(const std::vector<ff::hal::CanFilter>& filters, std::uint32_t id) {
   for (const ff::hal::CanFilter& f : filters)
     if (f.matches(id)) return true;

@@ -320,6 +320,7 @@ TEST_F(NodeTest, SequenceNumbersAreSixteenBitSerialNumbersUnwrappedForTheControl
   EXPECT_EQ(submit(3), 65539u);      // wrapped: 4 ahead
   EXPECT_EQ(submit(3), 65539u);      // the same again: passed on as the last, i.e. replayed
   EXPECT_EQ(submit(65534), 65539u);  // behind
+  EXPECT_EQ(read(0x2004, 1), 65534u) << "the result names the number the bus sent";
   EXPECT_EQ(submit(3 + 32767), 65539u + 32767u);  // the farthest ahead that is still newer
   EXPECT_EQ(submit(static_cast<std::uint16_t>(3 + 32767 + 32768)), 65539u + 32767u);  // half way round: not newer
 }
