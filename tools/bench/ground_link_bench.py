@@ -5,8 +5,11 @@ side by side, so that both see the same machine. Reports per pair the p99 of the
 computation (own_compute: the sum of the cycle's phases, the ground phase included when the link
 is on), the median over the pairs, the ratio on/off, and the p99 of the ground phase alone.
 
-  ground_link_bench.py FREEFLOAT_FW [--pairs 5] [--duration 10] [--rate 50 1000] [--json OUT]
+  ground_link_bench.py FREEFLOAT_FW [--pairs 20] [--duration 2] [--rate 50 1000] [--cpu 1] [--json OUT]
                        [--insert DOC]
+
+The loop runs pinned to --cpu (default 1); freefloat-fw then puts the plant and the link thread on
+another CPU, and this script's receiver goes there too, so the loop's core runs the loop alone.
   ground_link_bench.py --from-json OUT --insert DOC
 
 --insert DOC writes the results as section 7 of DOC (docs/benchmarks.md), in place of an earlier
@@ -27,8 +30,8 @@ from doc_sections import insert_section
 SECTION_HEAD = "## 7. The ground link"
 
 
-def run(fw, scenario, duration, out, ground=None, rate=None):
-    cmd = [fw, scenario, "--bus", "direct", "--realtime", "--duration", str(duration), "--out", out]
+def run(fw, scenario, duration, out, cpu, ground=None, rate=None):
+    cmd = [fw, scenario, "--bus", "direct", "--realtime", "--duration", str(duration), "--out", out, "--cpu", str(cpu)]
     if ground:
         cmd += ["--ground", ground, "--telemetry-rate", str(rate)]
     p = subprocess.run(cmd, capture_output=True, text=True)
@@ -48,7 +51,9 @@ def section(results):
              "receiver drains every datagram), in alternating runs side by side. own_compute is the sum of the "
              "cycle's phases, the loop's own work; with the link on it includes the `ground` phase: the commands "
              "taken, the telemetry encoded (when due) and every new event, all into lock-free rings. The socket "
-             "is the link thread's. Goal: p99 with the link on at most 1.1× off.", "",
+             "is the link thread's. The record of an outer-law frame, the loop's longest, is encoded in the frame "
+             "after it. The loop runs pinned to one CPU; the plant, the link thread and the receiver run on the "
+             "other. Goal: p99 with the link on at most 1.1× off.", "",
              "| telemetry rate | pairs × run | own_compute p99 off (median) | on (median) | median of the pair ratios "
              "| ground phase p99 (median) |", "|---|---|---:|---:|---:|---:|"]
     for rate, r in results.items():
@@ -71,10 +76,12 @@ def main():
     ap.add_argument("--from-json")
     ap.add_argument("--insert")
     ap.add_argument("--scenario", default=os.path.join(os.path.dirname(__file__), "../../sim/scenarios/paper.yaml"))
-    ap.add_argument("--pairs", type=int, default=5)
-    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--pairs", type=int, default=20)
+    ap.add_argument("--duration", type=float, default=2.0)
     ap.add_argument("--rate", type=float, nargs="+", default=[50.0, 1000.0])
     ap.add_argument("--json")
+    ap.add_argument("--cpu", type=int, default=1 if (os.cpu_count() or 1) >= 2 else -1,
+                    help="the loop's CPU (default 1; the plant and link threads and this receiver go to another)")
     a = ap.parse_args()
     if a.from_json:
         with open(a.from_json) as f:
@@ -88,6 +95,9 @@ def main():
     if not a.freefloat_fw:
         ap.error("FREEFLOAT_FW is needed (or --from-json)")
 
+    if a.cpu >= 0:
+        # The receiver stays off the loop's CPU too, with the plant and the link thread.
+        os.sched_setaffinity(0, {c for c in os.sched_getaffinity(0) if c != a.cpu} or os.sched_getaffinity(0))
     rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rx.bind(("127.0.0.1", 0))
     rx.settimeout(0.2)
@@ -110,8 +120,8 @@ def main():
         for rate in a.rate:
             pairs = []
             for i in range(a.pairs):
-                off = run(a.freefloat_fw, a.scenario, a.duration, os.path.join(tmp, f"off{rate}-{i}"))
-                on = run(a.freefloat_fw, a.scenario, a.duration, os.path.join(tmp, f"on{rate}-{i}"),
+                off = run(a.freefloat_fw, a.scenario, a.duration, os.path.join(tmp, f"off{rate}-{i}"), a.cpu)
+                on = run(a.freefloat_fw, a.scenario, a.duration, os.path.join(tmp, f"on{rate}-{i}"), a.cpu,
                          f"127.0.0.1:{port}", rate)
                 pairs.append({"off": off, "on": on, "ratio": on["own_p99"] / off["own_p99"]})
                 print(f"rate {rate:g} Hz pair {i + 1}: own_compute p99 off {off['own_p99'] / 1e3:.2f} us, "

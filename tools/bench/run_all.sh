@@ -148,8 +148,8 @@ fi
 
 stage ground
 # The ground link's cost on the real-time loop: runs without and with --ground, side by side.
-python3 "$here/ground_link_bench.py" "$FF_BUILD/tools/freefloat/freefloat-fw" --pairs "${GROUND_PAIRS:-5}" \
-  --duration "${GROUND_S:-10}" --json "$out/ground_link.json"
+python3 "$here/ground_link_bench.py" "$FF_BUILD/tools/freefloat/freefloat-fw" --pairs "${GROUND_PAIRS:-20}" \
+  --duration "${GROUND_S:-2}" --json "$out/ground_link.json"
 
 stage report
 { date -u +%Y-%m-%dT%H:%M:%SZ; cat /proc/loadavg; } >"$out/end.txt"

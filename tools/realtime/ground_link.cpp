@@ -1,9 +1,12 @@
 #include "ff/tools/realtime/ground_link.hpp"
 
 #include <poll.h>
+#include <sched.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 
 namespace ff::tools::rt {
 
@@ -24,6 +27,8 @@ bool GroundLink::start(const GroundLinkConfig& config, double frame_period_s, st
   out_ = std::make_unique<SpscRing<Outgoing>>(config.out_capacity);
   in_ = std::make_unique<SpscRing<Incoming>>(config.in_capacity);
   poll_ms_ = std::max(1, config.poll_ms);
+  cpu_ = config.cpu;
+  affinity_errno_ = 0;
   stop_ = false;
   thread_ = std::thread([this] { run(); });
   return true;
@@ -57,9 +62,9 @@ void GroundLink::count(Queued q, std::atomic<std::uint64_t>& queued, std::atomic
   if (q == Queued::kDropped) dropped.fetch_add(1, std::memory_order_relaxed);
 }
 
-void GroundLink::queue_telemetry() {
+void GroundLink::queue_telemetry(const ground::Telemetry& t) {
   count(queue(false, telemetry_sequence_,
-              [this](std::uint32_t seq, ground::Datagram& d) { return ground::encode_telemetry(telemetry_, seq, d); }),
+              [&t](std::uint32_t seq, ground::Datagram& d) { return ground::encode_telemetry(t, seq, d); }),
         counters_.telemetry_queued, counters_.telemetry_dropped);
 }
 
@@ -114,7 +119,24 @@ void GroundLink::receive_one() {
   if (!in_->try_push(in)) counters_.commands_dropped.fetch_add(1, std::memory_order_relaxed);
 }
 
+std::string GroundLink::warning() const {
+  const int e = affinity_errno_.load();
+  if (e == 0) return "";
+  return "ground link thread: CPU affinity to CPU " + std::to_string(cpu_) + " refused (" + std::strerror(e) +
+         "): running unpinned";
+}
+
 void GroundLink::run() {
+  if (cpu_ >= 0) {
+    if (cpu_ < CPU_SETSIZE) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(static_cast<std::size_t>(cpu_), &set);
+      if (sched_setaffinity(0, sizeof set, &set) != 0) affinity_errno_.store(errno);
+    } else {
+      affinity_errno_.store(EINVAL);
+    }
+  }
   Outgoing o;
   while (!stop_.load(std::memory_order_relaxed)) {
     pollfd p{port_.fd(), POLLIN, 0};

@@ -179,7 +179,9 @@ class Loop final : public DirectRtLoop, private hrt::CycleBody, private hrt::Cyc
   }
   const rt::GroundLink* ground() const override { return ground_.get(); }
   void stop_ground() override {
-    if (ground_) ground_->stop();
+    if (!ground_) return;
+    ground_->flush(direct_->controller());
+    ground_->stop();
   }
 
  private:
@@ -334,6 +336,8 @@ int report_direct_run(const description::Scenario& scenario, const DirectRtOptio
   s.extra_counters = loop.handoff_counters();
   if (const rt::PlantLink* l = loop.link(); l != nullptr && !l->plant_warning().empty())
     s.setup.warnings.push_back(l->plant_warning());
+  if (const rt::GroundLink* g = loop.ground(); g != nullptr && !g->warning().empty())
+    s.setup.warnings.push_back(g->warning());
   if (rt::SpscRing<rt::CycleSample>* ring = loop.stats().log(); ring != nullptr) s.log_dropped = ring->dropped();
   rt::print_summary(stdout, s);
   std::printf("  executive: %llu frames, %llu with a fault status; max |e_P| %.3f mm, last %.4f mm\n",
@@ -380,6 +384,7 @@ int run_firmware_direct_realtime(const description::Scenario& scenario, const Di
   std::string error;
   DirectLoopOptions lo = o.loop;
   if (o.plant_cpu_auto && lo.link.cpu < 0) lo.link.cpu = other_cpu(o.rt.cpu);
+  if (lo.ground_link.cpu < 0) lo.ground_link.cpu = other_cpu(o.rt.cpu);
   const std::unique_ptr<DirectRtLoop> loop = DirectRtLoop::create(scenario, o.mode, o.drive, sc, error, lo);
   if (!loop) {
     std::fprintf(stderr, "freefloat-fw: error: %s: %s\n", scenario.source_file.c_str(), error.c_str());

@@ -147,6 +147,7 @@ TEST(GroundLink, TelemetryIsDecimatedAndNumberedAndEveryQueuedOrDroppedOneIsCoun
     b.drain();
     return b.telemetry.size() >= 20;
   }));
+  b.link.flush(b.controller);
   b.link.stop();
   b.drain();
   const GroundLinkCounters& c = b.link.counters();
@@ -158,6 +159,28 @@ TEST(GroundLink, TelemetryIsDecimatedAndNumberedAndEveryQueuedOrDroppedOneIsCoun
   EXPECT_EQ(b.telemetry.front().mode, 0);
   // The scenario's path is command 0: its accepted and started events.
   EXPECT_GE(b.events.size(), 2u);
+}
+
+// At every record: the outer law's frames (0, 10, 20) are encoded with the frame after them, and
+// every frame's record goes out once, in order; flush() sends what the last frame deferred.
+TEST(GroundLink, EveryRecordGoesOutTheOuterFramesOneFrameLaterAndNoneIsLost) {
+  Bench b;
+  ASSERT_TRUE(b.start(1000.0));
+  for (int k = 0; k < 21; ++k) b.frame();  // frames 0..20: the last one is an outer frame
+  EXPECT_EQ(b.link.counters().telemetry_queued.load(), 20u) << "frame 20's record waits for the next frame";
+  b.link.flush(b.controller);
+  EXPECT_EQ(b.link.counters().telemetry_queued.load(), 21u);
+  ASSERT_TRUE(b.until([&] {
+    b.drain();
+    return b.telemetry.size() >= 21;
+  }));
+  b.link.stop();
+  b.drain();
+  ASSERT_GE(b.telemetry.size(), 21u);
+  for (std::size_t i = 0; i < 21; ++i) {
+    EXPECT_EQ(b.telemetry[i].frame, i);
+    EXPECT_EQ(b.telemetry_sequences[i], i);
+  }
 }
 
 TEST(GroundLink, CommandsAreAcknowledgedWithTheirReasonAndBadDatagramsAreCounted) {

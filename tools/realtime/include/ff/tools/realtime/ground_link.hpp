@@ -43,6 +43,9 @@ struct GroundLinkConfig {
   std::size_t out_capacity = 128;
   std::size_t in_capacity = 16;       // decoded commands waiting for the loop
   int poll_ms = 2;                    // the link thread's longest wait for a datagram
+  // Pin the link thread to this CPU (-1: no affinity). With the loop pinned, the link goes to
+  // another CPU, so that its system calls and the network stack's work stay off the loop's core.
+  int cpu = -1;
 };
 
 struct GroundLinkCounters {
@@ -69,19 +72,35 @@ class GroundLink {
   [[nodiscard]] std::uint16_t command_port() const { return port_.local_port(); }
 
   // ---- the real-time loop's thread, after each frame ----
+  // The record of a frame of the outer law is taken in that frame but encoded in the next one,
+  // with that frame's own: the link's work never adds to the frame that is the loop's longest,
+  // and a datagram leaves at most one frame later. Events wait for the next frame likewise.
   template <int N>
   void after_frame(app::Controller<N>& c, double bus_load = -1.0) {
     take_commands(c);
-    if (frame_ % decimation_ == 0) {
-      c.telemetry(telemetry_);
-      if (bus_load >= 0.0) telemetry_.bus_load = bus_load;
-      queue_telemetry();
+    if (frame_ % decimation_ == 0 && deferred_ < telemetry_.size()) {
+      app::ground::Telemetry& t = telemetry_[deferred_++];
+      c.telemetry(t);
+      if (bus_load >= 0.0) t.bus_load = bus_load;
     }
     ++frame_;
+    if (c.executive().last_record().outer_step && deferred_ < telemetry_.size()) return;
+    for (std::size_t i = 0; i < deferred_; ++i) queue_telemetry(telemetry_[i]);
+    deferred_ = 0;
+    queue_events(c.executive().fault_log(), c.command_log());
+  }
+
+  // After the last frame: what the last frame deferred goes out (call before stop()).
+  template <int N>
+  void flush(app::Controller<N>& c) {
+    for (std::size_t i = 0; i < deferred_; ++i) queue_telemetry(telemetry_[i]);
+    deferred_ = 0;
     queue_events(c.executive().fault_log(), c.command_log());
   }
 
   [[nodiscard]] const GroundLinkCounters& counters() const { return counters_; }
+  // Non-empty if the link thread could not be pinned to config.cpu (it then runs unpinned).
+  [[nodiscard]] std::string warning() const;
 
  private:
   struct Outgoing {
@@ -108,7 +127,7 @@ class GroundLink {
   template <typename Encode>
   Queued queue(bool reply, std::uint32_t& sequence, const Encode& encode);
   static void count(Queued q, std::atomic<std::uint64_t>& queued, std::atomic<std::uint64_t>& dropped);
-  void queue_telemetry();
+  void queue_telemetry(const app::ground::Telemetry& t);
   void queue_events(const fault::FaultLog& faults, const app::CommandLog& commands);
   void queue_ack(const app::CommandResult& r, app::CommandId id);
   void run();
@@ -122,9 +141,12 @@ class GroundLink {
   std::atomic<bool> stop_{false};
   std::thread thread_;
   int poll_ms_ = 2;
+  int cpu_ = -1;
+  std::atomic<int> affinity_errno_{0};
   GroundLinkCounters counters_;
   // The loop's side.
-  app::ground::Telemetry telemetry_{};
+  std::array<app::ground::Telemetry, 2> telemetry_{};  // records waiting for their encoding
+  std::size_t deferred_ = 0;
   std::uint64_t frame_ = 0;
   std::uint64_t decimation_ = 1;
   std::uint32_t telemetry_sequence_ = 0, event_sequence_ = 0, ack_sequence_ = 0;
