@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "ff/firmware/fault/fault.hpp"
 #include "ff/hal/canopen/profile.hpp"
 
 namespace ff::app {
@@ -152,7 +153,7 @@ bool BusNode::init(const BusNodeConfig& config, hal::CanPort* port) {
   last_result_command_ = 0;
   sample_ = NodeSample{};
   wire_ = Wire{};
-  reported_faults_ = emcy_pending_ = 0;
+  reported_faults_ = announced_faults_ = emcy_pending_ = 0;
   reset_pending_ = false;
   counters_ = BusNodeCounters{};
   reset_communication();
@@ -161,6 +162,7 @@ bool BusNode::init(const BusNodeConfig& config, hal::CanPort* port) {
 
 void BusNode::reset_communication() {
   heartbeat_ms_ = config_.heartbeat_ms;
+  heartbeat_changed_ = false;
   tpdo_valid_.fill(true);
   tpdo_every_.fill(config_.telemetry_every);
   tpdo_countdown_.fill(0);
@@ -276,7 +278,7 @@ void BusNode::serve_sdo(const hal::CanFrame& f, bool& is_command, Command& out) 
     return;
   }
   if (m.index == 0x2000 && m.sub == 2) {
-    if (m.size != 1) {
+    if ((m.command & 0x01u) != 0 && m.size != 1) {
       (void)send(co::encode_sdo_abort(id, m.index, m.sub, co::sdo::kAbortLengthMismatch, false));
       return;
     }
@@ -289,7 +291,9 @@ void BusNode::serve_sdo(const hal::CanFrame& f, bool& is_command, Command& out) 
     is_command = true;
     return;
   }
-  const std::uint32_t code = write_object(m.index, m.sub, m.value, m.size);
+  // An expedited download without a size indication (CiA 301: s = 0) takes the object's size.
+  const bool sized = (m.command & 0x01u) != 0;
+  const std::uint32_t code = write_object(m.index, m.sub, m.value, sized ? m.size : 0);
   (void)send(code == 0 ? co::encode_sdo_download_reply(id, m.index, m.sub)
                        : co::encode_sdo_abort(id, m.index, m.sub, code, false));
 }
@@ -370,14 +374,22 @@ void BusNode::command_result(const CommandResult& r, const Command& c) {
   pending_.sdo = false;
 }
 
+void BusNode::tick(std::uint64_t now_ns) {
+  if (!enabled() || !booted_) return;
+  const std::uint64_t period = static_cast<std::uint64_t>(heartbeat_ms_) * kMs;
+  if (heartbeat_changed_) {  // a new 0x1017 counts from the first tick after its write
+    heartbeat_changed_ = false;
+    next_heartbeat_ns_ = now_ns + period;
+  }
+  if (heartbeat_ms_ == 0 || now_ns < next_heartbeat_ns_) return;
+  (void)send(co::encode_heartbeat(config_.node_id, nmt_));
+  next_heartbeat_ns_ += period;
+  if (next_heartbeat_ns_ <= now_ns) next_heartbeat_ns_ = now_ns + period;  // after a pause: no burst
+}
+
 void BusNode::begin_cycle(std::uint8_t counter, std::uint64_t now_ns) {
   if (!enabled() || !booted_) return;
-  if (heartbeat_ms_ != 0 && now_ns >= next_heartbeat_ns_) {
-    (void)send(co::encode_heartbeat(config_.node_id, nmt_));
-    const std::uint64_t period = static_cast<std::uint64_t>(heartbeat_ms_) * kMs;
-    next_heartbeat_ns_ += period;
-    if (next_heartbeat_ns_ <= now_ns) next_heartbeat_ns_ = now_ns + period;  // after a pause: no burst
-  }
+  tick(now_ns);
   for (std::size_t k = 0; k < kNodeTpdos; ++k) {
     if (!tpdo_started_[k]) {
       if (counter != kNodeTpdoSyncStart[k]) continue;
@@ -410,11 +422,12 @@ void BusNode::publish(const NodeSample& s) {
     if (nmt_ == co::NmtState::kOperational && tpdo_valid_[k]) send_tpdo(static_cast<int>(k));
   }
   // EMCY: each fault kind once while out of nominal mode, the error reset once back in it.
-  if (s.mode == 0) {
-    if (reported_faults_ != 0) reset_pending_ = true;
-    reported_faults_ = 0;
+  if (s.mode == static_cast<std::uint8_t>(fault::SafetyMode::kNominal)) {
+    if (announced_faults_ != 0) reset_pending_ = true;  // only after a fault EMCY that went out
+    reported_faults_ = announced_faults_ = 0;
     emcy_pending_ = 0;
-  } else if (s.mode != 3) {  // disabled: the drives are off on purpose (and walk back on recover)
+  } else if (s.mode != static_cast<std::uint8_t>(fault::SafetyMode::kDisabled)) {
+    // Disabled: the drives are off on purpose (and walk back on recover): nothing to announce.
     const std::uint32_t fresh = s.faults & ~reported_faults_;
     reported_faults_ |= fresh;
     emcy_pending_ |= fresh;
@@ -463,6 +476,7 @@ void BusNode::send_emcy() {
     int bit = 0;
     while ((emcy_pending_ & (1u << bit)) == 0) ++bit;  // emcy_pending_ != 0: ends below 32
     emcy_pending_ &= ~(1u << bit);
+    announced_faults_ |= 1u << bit;
     e.error_code = static_cast<std::uint16_t>(kNodeEmcyFaultBase + bit);
     e.error_register = 0x01;  // generic error
     e.manufacturer[0] = static_cast<std::uint8_t>(bit);
@@ -504,7 +518,7 @@ std::uint32_t BusNode::object_value(std::uint16_t index, std::uint8_t sub) const
   const auto u = [](std::int32_t v) { return static_cast<std::uint32_t>(v); };
   switch (index) {
     case 0x1000: return 0;
-    case 0x1001: return reported_faults_ != 0 || emcy_pending_ != 0 ? 0x01u : 0x00u;
+    case 0x1001: return announced_faults_ != 0 ? 0x01u : 0x00u;
     case 0x1017: return heartbeat_ms_;
     case 0x1018: {
       const std::uint32_t identity[] = {4, kNodeVendorId, kNodeProductCode, kNodeRevision, config_.serial};
@@ -544,17 +558,22 @@ std::uint32_t BusNode::write_object(std::uint16_t index, std::uint8_t sub, std::
   const Entry* e = nullptr;
   if (const std::uint32_t code = lookup(index, sub, e); code != 0) return code;
   if (e->access == Access::kRo) return co::sdo::kAbortReadOnly;
-  if (size != e->size) return co::sdo::kAbortLengthMismatch;
+  if (size != 0 && size != e->size) return co::sdo::kAbortLengthMismatch;
+  if (size == 0 && e->size < 4) value &= (1u << (8u * e->size)) - 1u;  // no size given: the object's bytes
   const auto s32 = static_cast<std::int32_t>(value);
   if (index == 0x1017) {
     heartbeat_ms_ = static_cast<std::uint16_t>(value);
+    heartbeat_changed_ = true;
     return 0;
   }
   if (index >= 0x1800 && index <= 0x1803) {
     const std::size_t k = index - 0x1800u;
     if (sub == 1) {
-      // Only the valid bit may change: the COB-IDs are the predefined connection set's.
-      if ((value & ~co::kPdoInvalidBit) != co::tpdo_id(static_cast<int>(k) + 1, config_.node_id)) return co::sdo::kAbortValueRange;
+      // Only the valid bit may change: the COB-IDs are the predefined connection set's. Bit 30
+      // (no RTR) is taken either way: the node answers no remote frame in any case.
+      constexpr std::uint32_t kNoRtrBit = 0x40000000u;
+      if ((value & ~(co::kPdoInvalidBit | kNoRtrBit)) != co::tpdo_id(static_cast<int>(k) + 1, config_.node_id))
+        return co::sdo::kAbortValueRange;
       tpdo_valid_[k] = (value & co::kPdoInvalidBit) == 0;
       return 0;
     }
@@ -564,7 +583,12 @@ std::uint32_t BusNode::write_object(std::uint16_t index, std::uint8_t sub, std::
     return 0;
   }
   switch (index) {
-    case 0x2000: sequence_ = static_cast<std::uint16_t>(value); return 0;
+    case 0x2000:
+      // The execute (sub 2) is a command, taken only through the SDO server, which hands it to
+      // the controller: there is nothing to store for it here.
+      if (sub == 2) return co::sdo::kAbortCannotStore;
+      sequence_ = static_cast<std::uint16_t>(value);
+      return 0;
     case 0x2001: position_um_[sub - 1u] = s32; return 0;
     case 0x2002:
       if (value < 1) return co::sdo::kAbortValueTooLow;

@@ -98,10 +98,11 @@ executive::ExecutiveStatus Controller<N>::init() {
   submitted_this_cycle_ = 0;
   next_timed_ = 0;
   executive::ExecutiveStatus status = executive_.init();
-  // The node: only on a bus, on one of the controller's buses, with a valid node-id and rate.
-  if (config_.node.node_id != 0) {
-    if (!master_ || !node_.init(config_.node, node_port_)) status = executive::ExecutiveStatus::kBadConfig;
-    if (master_) master_->set_listener(&node_);
+  // The node: only on a bus (a transport without one has no bus to put it on), on one of the
+  // controller's buses, with a valid node-id and rate.
+  if (config_.node.node_id != 0 && master_) {
+    if (!node_.init(config_.node, node_port_)) status = executive::ExecutiveStatus::kBadConfig;
+    master_->set_listener(&node_);
   }
   // The scenario's path is command 0 of the scenario's link: the loader has checked it, and it
   // starts at frame 0 as the executive's first path.
@@ -129,7 +130,9 @@ void Controller<N>::startup_tick(std::uint64_t now_ns) {
   master_->poll(now_ns);
   ++startup_ticks_;
   if (node_.enabled()) {
+    submitted_this_cycle_ = 0;  // each tick is a 1 ms cycle of its own for the per-cycle intake
     node_.boot(now_ns);
+    node_.tick(now_ns);
     if (operational()) node_.master_operational();
     serve_node();
   }

@@ -156,8 +156,13 @@ bool CanopenMaster<N>::send(const hal::CanFrame& f, int bus) {
 
 template <int N>
 bool CanopenMaster<N>::send_all(const hal::CanFrame& f) {
+  // Only the buses that carry the master's nodes: a bus of other nodes (the controller's own node
+  // and an on-board computer) has an NMT master of its own.
+  std::uint32_t used = 0;
+  for (int i = 0; i < node_count_; ++i) used |= 1u << nodes_[static_cast<std::size_t>(i)].bus;
   bool ok = true;
-  for (int b = 0; b < bus_count_; ++b) ok = send(f, b) && ok;
+  for (int b = 0; b < bus_count_; ++b)
+    if ((used & (1u << static_cast<unsigned>(b))) != 0) ok = send(f, b) && ok;
   return ok;
 }
 
@@ -342,14 +347,15 @@ void CanopenMaster<N>::sdo_done(std::uint32_t value, std::uint64_t now_ns) {
 }
 
 template <int N>
-void CanopenMaster<N>::handle_sdo_reply(const hal::CanFrame& f, std::uint64_t now_ns) {
+void CanopenMaster<N>::handle_sdo_reply(const hal::CanFrame& f, std::uint64_t now_ns, int bus) {
   if (!sdo_pending_) return;
   const co::SdoMessage m = co::decode_sdo(f);
-  const std::uint8_t expected = phase_ == MasterPhase::kEnable ? joint_node(enable_joint_)
-                                                               : nodes_[static_cast<std::size_t>(sdo_node_)].id;
-  if (co::classify(f.can_id()).node != expected || m.index != sdo_current_.index || m.sub != sdo_current_.sub) return;
+  const NodeState& server = nodes_[static_cast<std::size_t>(phase_ == MasterPhase::kEnable ? enable_joint_ : sdo_node_)];
+  if (co::classify(f.can_id()).node != server.id || server.bus != bus || m.index != sdo_current_.index ||
+      m.sub != sdo_current_.sub)
+    return;
   if (m.kind == co::SdoKind::kAbort) {
-    fail(MasterError::kSdoAbort, expected, m.index, m.sub, m.value);
+    fail(MasterError::kSdoAbort, server.id, m.index, m.sub, m.value);
   } else if ((sdo_current_.size == 0 && m.kind == co::SdoKind::kUploadReply) ||
              (sdo_current_.size != 0 && m.kind == co::SdoKind::kDownloadReply)) {
     sdo_done(m.value, now_ns);
@@ -371,7 +377,7 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns, int 
       if (!co::decode_heartbeat(f, node, state)) return;
       for (int i = 0; i < node_count_; ++i) {
         NodeState& n = nodes_[static_cast<std::size_t>(i)];
-        if (n.id != node) continue;
+        if (n.id != node || n.bus != bus) continue;  // the same node-id on another bus is another node
         if (state == co::NmtState::kBootUp) n.booted = true;
         if (state == co::NmtState::kOperational) n.start_confirmed = true;
         // A Pre-operational heartbeat that crossed the NMT start on the bus is not news.
@@ -384,16 +390,19 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns, int 
       }
       return;
     }
-    case co::Service::kSdoTx: handle_sdo_reply(f, now_ns); return;
+    case co::Service::kSdoTx: handle_sdo_reply(f, now_ns, bus); return;
     case co::Service::kEmcy: {
       std::uint8_t node = 0;
       co::Emergency e;
       if (!co::decode_emcy(f, node, e)) return;
+      int from = -1;
+      for (int i = 0; i < node_count_; ++i)
+        if (nodes_[static_cast<std::size_t>(i)].id == node && nodes_[static_cast<std::size_t>(i)].bus == bus) from = i;
+      if (from < 0) return;  // not one of the master's nodes
       ++counters_.emcy_received;
       const bool error = e.error_code != co::emcy::kNoError;
       if (error) last_emcy_code_ = e.error_code;
-      for (int i = 0; i < node_count_; ++i)
-        if (nodes_[static_cast<std::size_t>(i)].id == node) nodes_[static_cast<std::size_t>(i)].emcy_active = error;
+      nodes_[static_cast<std::size_t>(from)].emcy_active = error;
       const std::uint8_t joint = joint_of_node_[node & co::kMaxNodeId];
       if (joint != kNoJoint) joints_[joint].emcy_fault = error;
       return;
@@ -402,12 +411,12 @@ void CanopenMaster<N>::handle(const hal::CanFrame& f, std::uint64_t now_ns, int 
       if (phase_ != MasterPhase::kOperational) return;
       for (int frame = 0; frame < co::kNavFrames; ++frame) {
         if (config_.navigation_node && f.can_id() == co::nav_frame_id(frame, config_.buses.nav_node)) {
-          handle_nav(frame, f);
+          if (bus == config_.buses.nav_bus) handle_nav(frame, f);
           return;
         }
       }
       const std::uint8_t joint = joint_of_node_[c.node & co::kMaxNodeId];
-      if (joint != kNoJoint) handle_tpdo(joint, c.pdo, f);
+      if (joint != kNoJoint && config_.buses.joint_bus[joint] == bus) handle_tpdo(joint, c.pdo, f);
       return;
     }
     default: return;

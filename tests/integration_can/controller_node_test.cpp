@@ -42,6 +42,7 @@ struct Telemetry {
   int active_source = -1;
   std::array<int, 4> tpdos{};  // received, per TPDO
   int heartbeats = 0;
+  int preoperational_heartbeats = 0;
   int last_heartbeat_state = -1;
   bool boot_up = false;
 };
@@ -68,6 +69,7 @@ class Rig {
     c.executive.path.displacement = Eigen::Vector3d::Zero();  // hold the start pose until commanded
     c.executive.path.duration = 0.001;
     c.node.node_id = kNode;
+    c.node.heartbeat_ms = 20;  // shorter than the master's start-up, so that it shows there too
     controller_ = std::make_unique<app::Controller<kJoints>>(paper_robot(), c, *fw_);
   }
 
@@ -189,6 +191,7 @@ class Rig {
           break;
         case co::Service::kHeartbeat:
           if (f.data[0] == 0) tm.boot_up = true;
+          if (f.data[0] == 0x7F) ++tm.preoperational_heartbeats;
           ++tm.heartbeats;
           tm.last_heartbeat_state = f.data[0];
           break;
@@ -232,6 +235,7 @@ void commanded_run(executive::InputMode mode) {
   Rig rig(mode);
   ASSERT_TRUE(rig.start());
   EXPECT_TRUE(rig.tm.boot_up);
+  EXPECT_GE(rig.tm.preoperational_heartbeats, 1) << "the heartbeat goes on through the master's start-up";
   ASSERT_TRUE(rig.run_until([&] { return rig.controller().running() && rig.tm.tpdos[2] > 0; }, 200));
   rig.run_ms(50);
   EXPECT_EQ(rig.tm.last_heartbeat_state, 0x05);
@@ -277,7 +281,7 @@ void commanded_run(executive::InputMode mode) {
   EXPECT_EQ(rig.tm.faults, 0u);
   for (const hal::CanFrame& e : rig.emcys) ADD_FAILURE() << "EMCY " << std::hex << co::get_u16(e.data.data()) << " mode " << int{e.data[4]};
 
-  // The node's cyclic frames: each TPDO once per 10 ms, the heartbeat every 100 ms.
+  // The node's cyclic frames: each TPDO once per 10 ms, the heartbeat every 20 ms.
   std::array<int, 4> per_tpdo{};
   int heartbeats = 0;
   // From the first TPDO on (there are none before the node is operational).
@@ -291,7 +295,7 @@ void commanded_run(executive::InputMode mode) {
   }
   const double seconds = static_cast<double>(rig.node_frames.back().first - rig.node_frames.front().first) * 1e-9;
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(per_tpdo[static_cast<std::size_t>(k)] / seconds, 100.0, 2.0) << "TPDO" << k + 1;
-  EXPECT_NEAR(heartbeats / seconds, 10.0, 0.5);
+  EXPECT_NEAR(heartbeats / seconds, 50.0, 1.0);
 }
 
 TEST(ControllerNode, AnOnBoardComputerCommandsItOverTheBusInVelocityInput) { commanded_run(executive::InputMode::kVelocity); }

@@ -44,7 +44,9 @@ void add_controller_frames(const ScheduleConfig& c, std::vector<ScheduledFrame>&
       add("controller TPDO" + std::to_string(k + 1), co::tpdo_id(k + 1, n), every, cycle, true, weight);
   }
   for (int k = 0; k < major; ++k) add("OBC SDO request", co::sdo_rx_id(n), 1, k, false, 1.0);
-  for (int k = 0; k < major; ++k) add("controller SDO reply", co::sdo_tx_id(n), 1, k, true, 1.0);
+  // The controller serves SDO requests as it reads them, before compute: its replies contend with
+  // the nodes' TPDOs.
+  for (int k = 0; k < major; ++k) add("controller SDO reply", co::sdo_tx_id(n), 1, k, false, 1.0);
   add("controller heartbeat", co::heartbeat_id(n), 0, -1, false, 1.0);
 }
 
@@ -183,7 +185,7 @@ std::string format_schedule(const ScheduleConfig& c, const ScheduleReport& r) {
                 c.cycle_us, c.cycles_per_major);
   out += line;
   if (c.controller)
-    out += "the controller node's TPDOs and SDO replies go after compute, with the RPDOs; the on-board computer's\n"
+    out += "the controller node's TPDOs go after compute, with the RPDOs, its SDO replies before it; the on-board computer's\n"
            "sporadic traffic is budgeted as the worst case of one SDO request and one SDO reply (8 bytes each) in\n"
            "every cycle (a goto by RPDO1 + RPDO2 is two 8-byte frames as well); EMCYs are not scheduled\n";
   out += "\nframes (period in cycles; 0 = heartbeat, averaged over its period):\n";

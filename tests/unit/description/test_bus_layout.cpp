@@ -277,7 +277,7 @@ TEST(BusLayout, TheScheduleCarriesTheControllerNode) {
   EXPECT_FALSE(frame(r, "OBC SDO request", 0)->from_master);  // asynchronous: among the nodes' replies
   ASSERT_NE(frame(r, "controller SDO reply", 9), nullptr);
   EXPECT_EQ(frame(r, "controller SDO reply", 9)->cob_id, 0x5A8u);
-  EXPECT_TRUE(frame(r, "controller SDO reply", 9)->from_master);
+  EXPECT_FALSE(frame(r, "controller SDO reply", 9)->from_master);  // answered as read, before compute
   ASSERT_NE(frame(r, "controller heartbeat", -1), nullptr);
   EXPECT_EQ(frame(r, "controller heartbeat", -1)->cob_id, 0x728u);
   EXPECT_EQ(frame(r, "controller heartbeat", -1)->every_cycles, 0);
@@ -286,10 +286,10 @@ TEST(BusLayout, TheScheduleCarriesTheControllerNode) {
   const double d8 = frame(r, "controller TPDO1", 2)->duration_us;
   const double d1 = frame(r, "controller heartbeat", -1)->duration_us;
   EXPECT_NEAR(r.average_load - base.average_load, (24 * d8) / 10000.0 + d1 / 100000.0, 1e-12);
-  // Cycle 3 (TPDO1's) ends three 8-byte frames later than the paper bus's: the request before
-  // compute, the TPDO and the reply after it; cycle 1 two (no TPDO).
+  // Cycle 3 (TPDO1's) ends three 8-byte frames later than the paper bus's: the request and the
+  // reply before compute, the TPDO after it; cycle 1 two (no TPDO).
   EXPECT_NEAR(r.cycles[2].last_rpdo_us - base.cycles[2].last_rpdo_us, 3 * d8, 1e-9);
-  EXPECT_NEAR(r.cycles[2].last_tpdo_us - base.cycles[2].last_tpdo_us, d8, 1e-9);
+  EXPECT_NEAR(r.cycles[2].last_tpdo_us - base.cycles[2].last_tpdo_us, 2 * d8, 1e-9);
   EXPECT_NEAR(r.cycles[0].last_rpdo_us - base.cycles[0].last_rpdo_us, 2 * d8, 1e-9);
   const std::string text = ff::tools::format_schedule(c, r);
   EXPECT_NE(text.find("+ controller node 40 (TPDOs every 10 SYNCs)"), std::string::npos) << text;

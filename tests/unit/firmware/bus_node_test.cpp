@@ -155,6 +155,56 @@ TEST(BusNode, BootsPreOperationalStartsWithTheMasterAndSendsItsHeartbeat) {
   EXPECT_EQ(states, (std::vector<std::uint8_t>{0x7F, 0x05, 0x05}));  // at 50, 100, 150 ms
 }
 
+// tick() alone (the master's start-up, before any SYNC) produces the heartbeat; a new 0x1017 counts
+// from the first tick after its write.
+TEST(BusNode, TicksProduceTheHeartbeatBeforeAnySyncAndANewPeriodTakesEffectAtOnce) {
+  Capture port;
+  BusNode n;
+  BusNodeConfig c;
+  c.node_id = kId;
+  c.heartbeat_ms = 50;
+  ASSERT_TRUE(n.init(c, &port));
+  n.boot(0);
+  port.take();
+  int beats = 0;
+  for (std::uint64_t ms = 1; ms <= 120; ++ms) {
+    n.tick(ms * kMs);
+    for (const hal::CanFrame& h : with_id(port.take(), co::heartbeat_id(kId))) {
+      EXPECT_EQ(h.data[0], 0x7F);
+      ++beats;
+    }
+  }
+  EXPECT_EQ(beats, 2);  // 50 and 100 ms
+  ASSERT_EQ(n.write_object(0x1017, 0, 5, 2), 0u);
+  n.tick(121 * kMs);  // reschedules: the next one at 126 ms
+  EXPECT_TRUE(port.take().empty());
+  for (std::uint64_t ms = 122; ms <= 126; ++ms) n.tick(ms * kMs);
+  EXPECT_EQ(with_id(port.take(), co::heartbeat_id(kId)).size(), 1u);
+}
+
+TEST_F(NodeTest, AnExpeditedDownloadWithoutASizeTakesTheObjectsSize) {
+  hal::CanFrame f = co::encode_sdo_download(kId, 0x2003, 1, 1, 1);
+  f.data[0] = 0x22;  // expedited, size not indicated
+  EXPECT_EQ(sdo(f), 0u);
+  EXPECT_EQ(read(0x2003, 1), 1u);
+  f = co::encode_sdo_download(kId, 0x1017, 0, 250, 2);
+  f.data[0] = 0x22;
+  EXPECT_EQ(sdo(f), 0u);
+  EXPECT_EQ(read(0x1017, 0), 250u);
+  f = co::encode_sdo_download(kId, 0x2000, 2, 4, 1);  // an execute without a size
+  f.data[0] = 0x22;
+  EXPECT_EQ(sdo(f), 0u);
+  EXPECT_EQ(read(0x2004, 3), 4u);
+}
+
+TEST_F(NodeTest, ATpdoCobIdWithTheNoRtrBitIsTakenAndTheExecuteIsNoPlainObject) {
+  EXPECT_EQ(write(0x1800, 1, co::tpdo_id(1, kId) | 0x40000000u, 4), 0u);
+  EXPECT_EQ(write(0x1800, 1, co::tpdo_id(1, kId) | 0xC0000000u, 4), 0u);
+  EXPECT_EQ(read(0x1800, 1), co::tpdo_id(1, kId) | co::kPdoInvalidBit);
+  EXPECT_EQ(node.write_object(0x2000, 2, 1, 1), co::sdo::kAbortCannotStore);
+  EXPECT_EQ(read(0x2000, 1), 0u) << "the sequence is untouched";
+}
+
 TEST_F(NodeTest, AnswersItsIdentityAndRefusesWhatItDoesNotHave) {
   EXPECT_EQ(read(0x1000, 0), 0u);
   EXPECT_EQ(read(0x1018, 1), kNodeVendorId);
@@ -467,6 +517,18 @@ TEST_F(NodeTest, EachFaultKindIsAnnouncedOnceByEmcyAndTheReturnToNominalResetsIt
   EXPECT_EQ(read(0x1001, 0), 0u);
   EXPECT_TRUE(emcys(cycle(5, s)).empty());
   EXPECT_EQ(node.counters().emcy_sent, 3u);
+  // Two faults at once, and back to nominal before the second's EMCY went out: the reset follows
+  // the one that did.
+  s.mode = 1;
+  s.faults = (1u << 2) | (1u << 3);
+  EXPECT_EQ(emcys(cycle(6, s)).size(), 1u);
+  s.mode = 0;
+  s.faults = 0;
+  a = emcys(cycle(7, s));
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(a[0].error_code, co::emcy::kNoError);
+  // A fault that never got its EMCY out (back to nominal in the same frame) gets no reset either.
+  EXPECT_TRUE(emcys(cycle(8, s)).empty());
 }
 
 TEST_F(NodeTest, AFullRingDropsAndCountsAndASendFailureIsCounted) {

@@ -22,7 +22,7 @@
 //   0x1400/1401 RPDO1/2 comm.       record     COB-ID 0x200+n / 0x300+n (ro), type 0xFF (ro)
 //   0x1600/1601 RPDO1/2 mapping     const      RPDO1: 0x2001:01, 0x2001:02 (x, y)
 //                                              RPDO2: 0x2001:03 (z), 0x2002:00, 0x2000:01 → goto
-//   0x1800..03  TPDO1..4 comm.      record     COB-ID 0x180+n.. (rw: only the invalid bit 31),
+//   0x1800..03  TPDO1..4 comm.      record     COB-ID 0x180+n.. (rw: only the invalid bit 31; bit 30 ignored),
 //                                              transmission type rw 1..240 (every n-th SYNC),
 //                                              SYNC start value ro (3, 4, 5, 6)
 //   0x1A00..03  TPDO1..4 mapping    const      see the TPDO table below
@@ -49,7 +49,8 @@
 //   0x2103      Σ_E attitude        INT16 ×3 ro x, y, z of the unit quaternion with w >= 0, 2^-15
 //
 // TPDOs (8 bytes each, sent after compute in the cycle of their SYNC, every `transmission type`
-// SYNCs from their start value: 100 Hz each by default):
+// SYNCs from their start value: 100 Hz each by default; a TPDO keeps its phase across NMT stop and
+// start, and after a reset waits for its start value again):
 //   TPDO1 0x180+n  status:    mode U8, last bus command reason U8, its sequence U16, fault mask U32
 //   TPDO2 0x280+n  position:  Σ_E x, y INT32 µm
 //   TPDO3 0x380+n  position:  Σ_E z INT32 µm, ‖e_P‖ UINT16 10 µm, ‖e_O‖ UINT16 1e-4 rad
@@ -59,7 +60,8 @@
 // 1..32767 ahead of the last one taken from the bus (any value for the first); the controller sees
 // them unwrapped to 32 bits, so its replay check is the same as on the other links.
 //
-// NMT: boot-up message and pre-operational at boot; the node starts itself (Operational) when the
+// NMT: boot-up message and pre-operational at boot, the heartbeat from then on (tick() during the
+// master's start-up); the node starts itself (Operational) when the
 // controller's master is operational, as CiA 302's self-starting NMT master. NMT commands from the
 // bus to its node-id (or to all) are obeyed: start, stop (only NMT and the heartbeat), enter
 // pre-operational (SDO, no PDO), reset node / reset communication (the communication objects back
@@ -120,7 +122,7 @@ struct BusNodeCounters {
   std::uint32_t accepted = 0;
   std::uint32_t refused = 0;
   std::uint32_t dropped = 0;     // frames lost because the ring was full
-  std::uint32_t bad_frames = 0;  // SDO requests of a kind the server does not take, RPDOs of a wrong length
+  std::uint32_t bad_frames = 0;  // SDO frames not 8 bytes long or of a kind the server does not take, RPDOs of a wrong length
   std::uint32_t tpdo_sent = 0;
   std::uint32_t emcy_sent = 0;
   std::uint32_t send_failures = 0;
@@ -151,6 +153,8 @@ class BusNode final : public canopen::FrameListener {
   // left. After a true return, command_result() must follow before the next call.
   bool next_command(std::uint64_t now_ns, Command& out);
   void command_result(const CommandResult& r, const Command& c);
+  // The heartbeat producer alone, for the ticks of the master's start-up (no SYNC yet).
+  void tick(std::uint64_t now_ns);
   // After SYNC `counter` (1..overflow): the heartbeat if due, and which TPDOs go out at publish().
   void begin_cycle(std::uint8_t counter, std::uint64_t now_ns);
   // After the step: the TPDOs due this cycle, and at most one EMCY.
@@ -198,6 +202,7 @@ class BusNode final : public canopen::FrameListener {
   // Communication objects.
   std::uint16_t heartbeat_ms_ = 100;
   std::uint64_t next_heartbeat_ns_ = 0;
+  bool heartbeat_changed_ = false;  // 0x1017 written: reschedule from the next tick
   std::array<bool, kNodeTpdos> tpdo_valid_{};
   std::array<std::uint8_t, kNodeTpdos> tpdo_every_{};
   std::array<std::uint16_t, kNodeTpdos> tpdo_countdown_{};  // SYNCs to the next transmission
@@ -221,7 +226,8 @@ class BusNode final : public canopen::FrameListener {
   // Published state.
   NodeSample sample_{};
   Wire wire_{};
-  std::uint32_t reported_faults_ = 0;  // faults an EMCY has announced since nominal mode
+  std::uint32_t reported_faults_ = 0;  // faults taken for an EMCY since nominal mode
+  std::uint32_t announced_faults_ = 0; // of those, the ones whose EMCY went out
   std::uint32_t emcy_pending_ = 0;     // faults still to announce
   bool reset_pending_ = false;         // the error-reset EMCY is still to be sent
   BusNodeCounters counters_{};

@@ -60,7 +60,7 @@ struct ControllerConfig {
   fault::FaultConfig<N> faults;
   canopen::MasterConfig master;  // on a bus; its mode follows executive.mode
   CommandLimits commands;
-  BusNodeConfig node;  // the controller's own CANopen node (node_id 0: none)
+  BusNodeConfig node;  // the controller's own CANopen node (node_id 0: none; ignored without a bus)
   // Warm-up cycles after which a run that has not started is a failure (the measurements never
   // became complete): ten SYNC counter periods.
   std::uint32_t warmup_cycle_limit = 10u * hal::canopen::kSyncCounterOverflow;

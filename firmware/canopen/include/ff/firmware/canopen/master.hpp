@@ -209,7 +209,7 @@ class CanopenMaster final : public hal::JointIo,
   void handle(const hal::CanFrame& f, std::uint64_t now_ns, int bus);
   void handle_tpdo(int joint, int pdo, const hal::CanFrame& f);
   void handle_nav(int frame, const hal::CanFrame& f);
-  void handle_sdo_reply(const hal::CanFrame& f, std::uint64_t now_ns);
+  void handle_sdo_reply(const hal::CanFrame& f, std::uint64_t now_ns, int bus);
   void run_startup(std::uint64_t now_ns);
   // run_startup's phases. boot_complete / configuration_complete: true once every node has booted /
   // been configured (the phase then moves on), else false (waiting, an SDO issued, or failed).
@@ -218,7 +218,7 @@ class CanopenMaster final : public hal::JointIo,
   void start_nodes(std::uint64_t now_ns);  // NMT start, then the enable walk's first statusword read
   void poll_enable(std::uint64_t now_ns);  // the enable timeout, else the next statusword read
   bool send(const hal::CanFrame& f, int bus);
-  bool send_all(const hal::CanFrame& f);  // on every bus (NMT broadcasts, SYNC)
+  bool send_all(const hal::CanFrame& f);  // on every bus with a node of the master's (NMT broadcasts)
   bool send_pdo(hal::CanFrame f, int bus);  // a cyclic frame (PDO, SYNC): CAN FD with BRS on an FD bus
   bool check_layout(std::size_t ports);
   void issue_sdo(const SdoStep& step, int node_index, std::uint64_t now_ns);

@@ -35,7 +35,8 @@ struct ScheduleConfig {
   // TPDOs, each every `telemetry_every` SYNCs from its SYNC start value (3, 4, 5, 6), sent by the
   // controller after compute like the RPDOs, on classic frames; its heartbeat (averaged); and as a
   // budget for the on-board computer's sporadic traffic, one SDO request (before compute, among
-  // the nodes' replies) and one SDO reply (after compute) of 8 bytes in every cycle.
+  // the nodes' replies) and one SDO reply (also before compute: the controller answers as it reads
+  // the request) of 8 bytes in every cycle.
   bool controller = false;
   std::uint8_t controller_node = 40;
   int telemetry_every = 10;
@@ -47,7 +48,7 @@ struct ScheduledFrame {
   std::uint8_t bytes = 0;
   int every_cycles = 1;  // period in cycles (0: averaged, e.g. heartbeats)
   int cycle = 0;         // the cycle (0-based within the major frame) it is sent in
-  bool from_master = false;  // sent by the controller after compute (RPDOs, its node's TPDOs, SDO replies)
+  bool from_master = false;  // sent by the controller after compute (RPDOs, its node's TPDOs)
   double duration_us = 0.0;
   // Transmissions per major frame this entry stands for in the average load: 1, except for a
   // TPDO whose period does not divide the major frame (listed in every cycle it can fall in, each
