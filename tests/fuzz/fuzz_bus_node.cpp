@@ -31,29 +31,14 @@ constexpr std::uint8_t kNode = 40;
 constexpr std::uint64_t kMs = 1'000'000;
 constexpr std::size_t kRing = 16;  // BusNode's ring
 
-bool classic_standard(const CanFrame& f) {
-  return (f.id & (CanFrame::kExtendedFlag | CanFrame::kRemoteFlag | CanFrame::kErrorFlag)) == 0 && !f.is_fd();
-}
-
-struct Sent {
-  std::vector<CanFrame> frames;
-};
-void on_send(const CanFrame& f, void* ctx) { static_cast<Sent*>(ctx)->frames.push_back(f); }
-
-double value_of(std::uint16_t raw, double scale) {
-  switch (raw) {
-    case 0x8000: return std::numeric_limits<double>::quiet_NaN();
-    case 0x7FFF: return std::numeric_limits<double>::infinity();
-    case 0x8001: return -std::numeric_limits<double>::infinity();
-    case 0x7FFE: return 1e300;
-    default: return static_cast<std::int16_t>(raw) * scale;
-  }
-}
+using ff::fuzz::classic_standard;
+using ff::fuzz::special_value;
+using ff::fuzz::SentFrames;
 
 class Harness {
  public:
   explicit Harness(ff::fuzz::Bytes& in) : in_(in) {
-    port_.on_send = &on_send;
+    port_.on_send = &SentFrames::record;
     port_.context = &sent_;
     app::BusNodeConfig c;
     c.node_id = kNode;
@@ -176,10 +161,10 @@ class Harness {
     s.queued = in_.u8();
     s.active_source = in_.u8();
     s.active_sequence = in_.u32();
-    for (double& p : s.ee_position) p = value_of(in_.u16(), 1e-3);
-    for (double& q : s.ee_quaternion) q = value_of(in_.u16(), 1e-4);
-    s.position_error = value_of(in_.u16(), 1e-4);
-    s.orientation_error = value_of(in_.u16(), 1e-3);
+    for (double& p : s.ee_position) p = special_value(in_.u16(), 1e-3);
+    for (double& q : s.ee_quaternion) q = special_value(in_.u16(), 1e-4);
+    s.position_error = special_value(in_.u16(), 1e-4);
+    s.orientation_error = special_value(in_.u16(), 1e-3);
     node_.publish(s);
   }
 
@@ -213,7 +198,7 @@ class Harness {
 
   ff::fuzz::Bytes& in_;
   ff::fuzz::QueuePort port_;
-  Sent sent_;
+  SentFrames sent_;
   app::BusNode node_;
   std::deque<CanFrame> ring_;
   std::uint32_t dropped_ = 0;

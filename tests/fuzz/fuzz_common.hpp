@@ -16,8 +16,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "ff/hal/can_port.hpp"
 
@@ -115,6 +117,31 @@ class QueuePort final : public hal::CanPort {
   std::size_t head_ = 0, count_ = 0;
   hal::CanCounters counters_{};
 };
+
+// A classic data frame with an 11-bit identifier: what a CANopen node sends.
+inline bool classic_standard(const hal::CanFrame& f) {
+  return (f.id & (hal::CanFrame::kExtendedFlag | hal::CanFrame::kRemoteFlag | hal::CanFrame::kErrorFlag)) == 0 &&
+         !f.is_fd();
+}
+
+// Every frame a harness's node sent, in order: QueuePort::on_send = &SentFrames::record,
+// context = the SentFrames.
+struct SentFrames {
+  std::vector<hal::CanFrame> frames;
+  static void record(const hal::CanFrame& f, void* ctx) { static_cast<SentFrames*>(ctx)->frames.push_back(f); }
+};
+
+// A measurement from a u16 of the input: raw × scale, except four raw values that stand for NaN,
+// +inf, -inf and a huge finite value, so that mutations reach them.
+inline double special_value(std::uint16_t raw, double scale) {
+  switch (raw) {
+    case 0x8000: return std::numeric_limits<double>::quiet_NaN();
+    case 0x7FFF: return std::numeric_limits<double>::infinity();
+    case 0x8001: return -std::numeric_limits<double>::infinity();
+    case 0x7FFE: return 1e300;
+    default: return static_cast<std::int16_t>(raw) * scale;
+  }
+}
 
 // A directory of this process's own under $TMPDIR (or /tmp), removed at exit.
 inline const std::filesystem::path& scratch_dir() {

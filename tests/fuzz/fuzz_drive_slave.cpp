@@ -38,25 +38,9 @@ bool restricted_can_id(std::uint32_t id) {  // CiA 301, Table 3 "restricted CAN-
          (id >= 0x780 && id <= 0x7FF);
 }
 
-bool classic_standard(const CanFrame& f) {
-  return (f.id & (CanFrame::kExtendedFlag | CanFrame::kRemoteFlag | CanFrame::kErrorFlag)) == 0 && !f.is_fd();
-}
-
-struct Sent {
-  std::vector<CanFrame> frames;
-};
-
-void on_send(const CanFrame& f, void* ctx) { static_cast<Sent*>(ctx)->frames.push_back(f); }
-
-double sample_value(std::uint16_t raw, double scale) {
-  switch (raw) {
-    case 0x8000: return std::numeric_limits<double>::quiet_NaN();
-    case 0x7FFF: return std::numeric_limits<double>::infinity();
-    case 0x8001: return -std::numeric_limits<double>::infinity();
-    case 0x7FFE: return 1e300;
-    default: return static_cast<std::int16_t>(raw) * scale;
-  }
-}
+using ff::fuzz::classic_standard;
+using ff::fuzz::special_value;
+using ff::fuzz::SentFrames;
 
 class Harness {
  public:
@@ -64,7 +48,7 @@ class Harness {
     ff::sim::Cia402DriveConfig c;
     c.node_id = kNode;
     c.velocity_feedback = encoder_velocity ? ff::sim::VelocityFeedback::kEncoderDifference : ff::sim::VelocityFeedback::kQuantized;
-    port_.on_send = &on_send;
+    port_.on_send = &SentFrames::record;
     port_.context = &sent_;
     drive_.emplace(port_, c);
   }
@@ -135,9 +119,9 @@ class Harness {
   }
 
   void publish(std::uint16_t p, std::uint16_t v, std::uint16_t t) {
-    sample_.position = sample_value(p, 1e-3);
-    sample_.velocity = sample_value(v, 1e-4);
-    sample_.torque = sample_value(t, 1e-2);
+    sample_.position = special_value(p, 1e-3);
+    sample_.velocity = special_value(v, 1e-4);
+    sample_.torque = special_value(t, 1e-2);
     const std::size_t before = sent_.frames.size();
     drive_->publish(sample_, now_);
     check_sent_from(before);
@@ -195,7 +179,7 @@ class Harness {
   }
 
   ff::fuzz::QueuePort port_;
-  Sent sent_;
+  SentFrames sent_;
   std::optional<ff::sim::Cia402Drive> drive_;
   ff::sim::JointSample sample_{};
   std::uint64_t now_ = 0;

@@ -24,6 +24,7 @@
 #include "ff/firmware/app/bus_node.hpp"
 #include "ff/hal/canopen/protocol.hpp"
 #include "ff/tools/description/eds.hpp"
+#include "eds_walk.hpp"
 #include "loopback_port.hpp"
 
 namespace ff::test {
@@ -89,38 +90,13 @@ std::unique_ptr<ControllerNode> make_node() {
   return n;
 }
 
-struct Upload {
-  std::uint32_t code = kNoAnswer;  // 0 or the abort code
-  std::uint32_t value = 0;
-  std::uint8_t size = 0;
-};
+using eds_walk::masked;
+using eds_walk::name;
+using eds_walk::Upload;
 
 Upload upload(ControllerNode& n, std::uint16_t index, std::uint8_t sub) {
-  const hal::CanFrame reply = n.raw(co::encode_sdo_upload_request(kNodeId, index, sub));
-  Upload u;
-  if (reply.len == 0) return u;
-  const co::SdoMessage m = co::decode_sdo(reply);
-  if (m.kind == co::SdoKind::kAbort) {
-    u.code = m.value;
-  } else if (m.kind == co::SdoKind::kUploadReply && m.index == index && m.sub == sub) {
-    u.code = 0;
-    u.value = m.value;
-    u.size = m.size;
-  }
-  return u;
+  return eds_walk::upload_outcome(n.raw(co::encode_sdo_upload_request(kNodeId, index, sub)), index, sub);
 }
-
-std::uint32_t masked(std::int64_t v, std::uint8_t size) {
-  const auto u = static_cast<std::uint32_t>(v);
-  return size >= 4 ? u : u & ((1u << (8u * size)) - 1u);
-}
-
-std::string name(std::uint16_t index, std::uint8_t sub) {
-  char b[16];
-  std::snprintf(b, sizeof(b), "0x%04X:%02X", index, sub);
-  return b;
-}
-std::string name(const fd::EdsObject& o) { return name(o.index, o.sub); }
 
 // The value a write of `o` is tried with: its LowLimit if it has one, else its default.
 std::uint32_t good_value(const fd::EdsObject& o) {

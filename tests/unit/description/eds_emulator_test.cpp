@@ -14,6 +14,7 @@
 #include "ff/sim/drives/cia402_drive.hpp"
 #include "ff/sim/sensors/navigation_sensor.hpp"
 #include "ff/tools/description/eds.hpp"
+#include "eds_walk.hpp"
 #include "loopback_port.hpp"
 
 namespace ff::test {
@@ -54,36 +55,12 @@ std::unique_ptr<Node> make_node(Kind kind) {
   return n;
 }
 
-struct Upload {
-  std::uint32_t code = 0xFFFFFFFFu;  // 0 or the abort code (0xFFFFFFFF: no answer)
-  std::uint32_t value = 0;
-  std::uint8_t size = 0;
-};
+using eds_walk::masked;
+using eds_walk::name;
+using eds_walk::Upload;
 
 Upload upload(Node& n, std::uint16_t index, std::uint8_t sub) {
-  const hal::CanFrame reply = n.sdo->raw(co::encode_sdo_upload_request(n.id, index, sub));
-  Upload u;
-  if (reply.len == 0) return u;
-  const co::SdoMessage m = co::decode_sdo(reply);
-  if (m.kind == co::SdoKind::kAbort) {
-    u.code = m.value;
-  } else if (m.kind == co::SdoKind::kUploadReply && m.index == index && m.sub == sub) {
-    u.code = 0;
-    u.value = m.value;
-    u.size = m.size;
-  }
-  return u;
-}
-
-std::uint32_t masked(std::int64_t v, std::uint8_t size) {
-  const auto u = static_cast<std::uint32_t>(v);
-  return size >= 4 ? u : u & ((1u << (8u * size)) - 1u);
-}
-
-std::string name(const fd::EdsObject& o) {
-  char b[16];
-  std::snprintf(b, sizeof(b), "0x%04X:%02X", o.index, o.sub);
-  return b;
+  return eds_walk::upload_outcome(n.sdo->raw(co::encode_sdo_upload_request(n.id, index, sub)), index, sub);
 }
 
 struct Case {
