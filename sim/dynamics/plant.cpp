@@ -42,6 +42,17 @@ void add_scaled(const PlantState& s, const D& k, double h, PlantState& out) {
   }
 }
 
+// The friction vectors are empty or hold N finite values >= 0; the velocity scale is > 0.
+void check_friction(const DriveConfig& d, Eigen::Index n) {
+  for (const Eigen::VectorXd* v : {&d.friction_viscous, &d.friction_coulomb}) {
+    if (v->size() == 0) continue;
+    if (v->size() != n || !v->allFinite() || (v->array() < 0.0).any())
+      throw std::invalid_argument("Plant: friction_viscous and friction_coulomb must be empty or hold N values >= 0");
+  }
+  if (d.friction_coulomb.size() != 0 && !(d.friction_velocity_scale > 0.0 && std::isfinite(d.friction_velocity_scale)))
+    throw std::invalid_argument("Plant: friction_velocity_scale must be > 0");
+}
+
 // tau := clamp(tau, ±limit); an empty limit means none.
 void clamp_torque(Eigen::VectorXd& tau, const Eigen::VectorXd& limit) {
   if (limit.size() == 0) return;
@@ -102,6 +113,8 @@ Plant::Plant(PlantModel model, PlantConfig config, PlantState initial)
       throw std::invalid_argument("Plant: the PI drive needs pi_kp and pi_ki of size N");
     }
   }
+  check_friction(d, n);
+  friction_ = d.friction_viscous.size() != 0 || d.friction_coulomb.size() != 0;
   applied_torque_ = Eigen::VectorXd::Zero(n);
   pi_integral_ = Eigen::VectorXd::Zero(n);
   Workspace& w = ws_;
@@ -115,6 +128,7 @@ Plant::Plant(PlantModel model, PlantConfig config, PlantState initial)
   w.err = Eigen::VectorXd::Zero(n);
   w.raw = Eigen::VectorXd::Zero(n);
   w.tau_sum = Eigen::VectorXd::Zero(n);
+  w.tau_joint = Eigen::VectorXd::Zero(n);
 }
 
 void Plant::set_drive_kind(DriveKind kind) {
@@ -155,11 +169,27 @@ void Plant::advance(double duration, const Eigen::VectorXd& command) {
   time_ = static_cast<double>(step_count_) * dt;
 }
 
+void Plant::add_friction(const Eigen::VectorXd& tau, const Eigen::VectorXd& dq, Eigen::VectorXd& out) const {
+  const DriveConfig& d = config_.drive;
+  const Eigen::Index n = tau.size();
+  const bool viscous = d.friction_viscous.size() != 0;
+  const bool coulomb = d.friction_coulomb.size() != 0;
+  const double inv_vs = coulomb ? 1.0 / d.friction_velocity_scale : 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double t = tau(i);
+    if (viscous) t -= d.friction_viscous(i) * dq(i);
+    if (coulomb) t -= d.friction_coulomb(i) * std::tanh(dq(i) * inv_vs);
+    out(i) = t;
+  }
+}
+
 void Plant::rk4_torque_step(double h) {
-  // The torque drives: tau (ws_.tau) held over a physics step.
+  // The torque drives: tau (ws_.tau) held over a physics step; the friction at each stage's dq
+  // adds to it (without friction the drive torque is the joint torque, as it always was).
   Workspace& w = ws_;
   rk4_step(h, [this, &w](const PlantState& x, Derivative& k) {
-    dynamics_.forward_dynamics(x, w.tau, w.acc);
+    if (friction_) add_friction(w.tau, x.dq, w.tau_joint);
+    dynamics_.forward_dynamics(x, friction_ ? w.tau_joint : w.tau, w.acc);
     k.d_position = x.base_velocity;
     k.d_attitude = quaternion_rate(x.base_attitude, x.base_angular_velocity);
     k.d_velocity = w.acc.base_linear;
@@ -185,6 +215,11 @@ void Plant::advance_velocity_ideal(long long steps, const Eigen::VectorXd& comma
   Eigen::VectorXd c_star;
   dynamics_.reduced_dynamics(state_, h_star, c_star);
   applied_torque_ = h_star * (command - state_.dq) / interval + c_star;
+  if (friction_) {  // the drive also overcomes the friction at the velocity it holds
+    w.tau_joint.setZero();
+    add_friction(w.tau_joint, command, w.tau_joint);
+    applied_torque_ -= w.tau_joint;
+  }
   const Momentum m0 = dynamics_.momentum(state_);
   state_.dq = command;
   // The stage state is never ws_.stage itself here: rk4_step evaluates at state_ and at

@@ -3,4 +3,5 @@ ff_add_test(NAME sim_tests LABELS unit
     test_robots.cpp
     test_floating_base.cpp
     test_plant.cpp
+    test_plant_friction.cpp
   LIBS ff_sim)

@@ -25,6 +25,20 @@ struct DriveConfig {
   // at the integrator's; the PI drive integrates in steps of this (each a whole divisor of the
   // interval advanced), whatever physics_dt is. <= 0: physics_dt.
   double pi_period = 1e-4;
+  // Joint friction, per joint (empty: none, and the drives compute exactly what they did without
+  // it). The friction torque on joint i is
+  //   tau_f,i = -b_i dq_i - f_c,i tanh(dq_i / v_s)
+  // with b = friction_viscous (N·m·s/rad, >= 0), f_c = friction_coulomb (N·m, >= 0) and
+  // v_s = friction_velocity_scale (rad/s, > 0). The Coulomb term is sign(dq) regularised by tanh:
+  // an exact sign is discontinuous at dq = 0, and RK4 steps across it chatter around rest with an
+  // amplitude of f_c h / H; tanh makes the vector field smooth (0 at dq = 0 exactly, within 1 % of
+  // ±f_c beyond |dq| = 2.65 v_s), so RK4 keeps its order as long as h f_c / (v_s H*) stays well below
+  // 2.8 (1e-4 s · 10 N·m / (1e-3 rad/s · 100 kg·m²) = 0.01 for the paper's robot). The cost: no
+  // stiction; a torque |tau| < f_c on a joint at rest makes it creep at v_s atanh(|tau| / f_c).
+  // Either vector may be empty while the other is not (the empty one is zero).
+  Eigen::VectorXd friction_viscous;
+  Eigen::VectorXd friction_coulomb;
+  double friction_velocity_scale = 1e-3;
 };
 
 struct PlantConfig {
@@ -52,6 +66,12 @@ class Plant {
   //                  integral persists across advance() calls. applied_torque(): mean over the
   //                  interval.
   // An empty torque_limit means no limit.
+  // Friction (DriveConfig::friction_*): in kTorque and kVelocityPi the joints move under the drive
+  // torque plus tau_f(dq), evaluated at every RK4 stage; applied_torque() stays the drive's torque
+  // (the command, clamped; the PI output). In kVelocityIdeal the velocity is imposed, so friction
+  // does not change the motion; the drive overcomes it, and applied_torque() is the torque above
+  // minus tau_f at the velocity held over the interval:
+  //   H*(dq_new - dq_old)/duration + C* + b dq_new + f_c tanh(dq_new / v_s).
   void advance(double duration, const Eigen::VectorXd& command);
 
   // Changes the drive model from the next advance() on (used by the CAN bus runner, whose drives
@@ -92,6 +112,7 @@ class Plant {
     PlantState stage;
     PlantAcceleration acc;
     Eigen::VectorXd tau, err, raw, tau_sum;
+    Eigen::VectorXd tau_joint;  // tau + friction, at the stage being evaluated
   };
   // One RK4 step of state_ by h; `f(x, k)` writes the derivative at state x into k.
   template <typename F>
@@ -102,6 +123,9 @@ class Plant {
   void advance_torque(long long steps, const Eigen::VectorXd& command);
   void advance_velocity_ideal(long long steps, const Eigen::VectorXd& command);
   void advance_velocity_pi(double duration, long long steps, const Eigen::VectorXd& command);
+  // out = tau + tau_f(dq) (the friction above; out may not alias dq).
+  void add_friction(const Eigen::VectorXd& tau, const Eigen::VectorXd& dq, Eigen::VectorXd& out) const;
+  bool friction_ = false;  // a friction vector is not empty
   Workspace ws_;
 };
 
