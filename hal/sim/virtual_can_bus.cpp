@@ -28,7 +28,15 @@ Status VirtualCanBus::Endpoint::send(const CanFrame& frame) {
   }
   Pending p{frame, arbitration_key(frame), bus_.seq_++};
   p.frame.stamp_ns = bus_.now_ns_;
-  tx_.push_back(p);
+  if (bus_.config_.jitter_ns == 0) {
+    tx_.push_back(p);
+    return Status::kOk;
+  }
+  // Ready after the jitter; the queue stays in ready order (within capacity: no allocation).
+  p.frame.stamp_ns += bus_.jitter_rng_.uniform_to(bus_.config_.jitter_ns);
+  const auto later = std::upper_bound(tx_.begin(), tx_.end(), p.frame.stamp_ns,
+                                      [](std::uint64_t t, const Pending& q) { return t < q.frame.stamp_ns; });
+  tx_.insert(later, p);
   return Status::kOk;
 }
 
@@ -65,7 +73,8 @@ bool VirtualCanBus::Endpoint::push_rx(const CanFrame& f) {
 // ---------------------------------------------------------------------------------------------
 // Bus
 
-VirtualCanBus::VirtualCanBus(const VirtualCanBusConfig& config) : config_(config) {}
+VirtualCanBus::VirtualCanBus(const VirtualCanBusConfig& config)
+    : config_(config), jitter_rng_(config.jitter_seed) {}
 VirtualCanBus::~VirtualCanBus() = default;
 
 VirtualCanBus::Endpoint& VirtualCanBus::add_endpoint(std::string name) {

@@ -1,6 +1,9 @@
 // The in-process virtual CAN bus: arbitration, timing, delivery, queues, filters, trace.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <iostream>
 #include <vector>
 
 #include "ff/hal/sim/virtual_can_bus.hpp"
@@ -331,6 +334,119 @@ TEST(VirtualCanBus, FdFramesUseTheDataRate) {
   EXPECT_TRUE(r.is_fd());
   EXPECT_EQ(r.len, 64u);
   EXPECT_EQ(r.data[63], 64u);
+}
+
+// Frame jitter: each frame is ready a uniform [0, J] later than it was sent.
+TEST(VirtualCanBus, JitterDelaysEveryFrameWithinItsBound) {
+  VirtualCanBusConfig c = worst_case_1m();
+  c.jitter_ns = 50'000;
+  c.jitter_seed = 1;
+  VirtualCanBus bus(c);
+  auto& a = bus.add_endpoint("a");
+  bus.add_endpoint("b");
+  const int frames = 4000;
+  double sum = 0.0;
+  std::uint64_t lo = ~0ull, hi = 0;
+  for (int k = 0; k < frames; ++k) {  // one frame per idle millisecond: it starts when it is ready
+    const auto t = static_cast<std::uint64_t>(k) * 1'000'000u;
+    bus.advance_to(t);
+    ASSERT_EQ(a.send(frame(0x181, 8)), Status::kOk);
+    bus.deliver_all();
+    const BusTraceEntry& e = bus.trace().back();
+    ASSERT_EQ(e.start_ns, e.queued_ns);
+    const std::uint64_t d = e.start_ns - t;
+    ASSERT_LE(d, c.jitter_ns);
+    lo = std::min(lo, d);
+    hi = std::max(hi, d);
+    sum += static_cast<double>(d);
+  }
+  const double mean = sum / frames;
+  std::cout << "[ jitter ] J = 50 us: delay min " << lo << " ns, max " << hi << " ns, mean " << mean
+            << " ns (J/2 = 25000)\n";
+  EXPECT_LT(lo, 500u);  // 1 % of J: 4000 draws reach both ends
+  EXPECT_GT(hi, 49'500u);
+  EXPECT_NEAR(mean, 25'000.0, 5.0 * 50'000.0 / std::sqrt(12.0 * frames));
+  // A bound of 2 ns: every one of 0, 1, 2 is drawn.
+  c.jitter_ns = 2;
+  VirtualCanBus small(c);
+  auto& s = small.add_endpoint("s");
+  small.add_endpoint("r");
+  std::vector<int> seen(3, 0);
+  for (int k = 0; k < 300; ++k) {
+    const auto t = static_cast<std::uint64_t>(k) * 1'000'000u;
+    small.advance_to(t);
+    ASSERT_EQ(s.send(frame(0x080)), Status::kOk);
+    small.deliver_all();
+    ++seen[static_cast<std::size_t>(small.trace().back().start_ns - t)];
+  }
+  EXPECT_GT(seen[0], 0);
+  EXPECT_GT(seen[1], 0);
+  EXPECT_GT(seen[2], 0);
+}
+
+// 20 cycles of 2 ms: a SYNC, two TPDOs from each of three drives, three RPDOs (1.15 ms of frames
+// without jitter), on a bus with the given jitter.
+std::vector<BusTraceEntry> cycle_trace(std::uint64_t jitter_ns, std::uint64_t seed, bool fifo) {
+  VirtualCanBusConfig c = worst_case_1m();
+  c.jitter_ns = jitter_ns;
+  c.jitter_seed = seed;
+  c.fifo_per_endpoint = fifo;
+  VirtualCanBus bus(c);
+  auto& master = bus.add_endpoint("master");
+  VirtualCanBus::Endpoint* drives[3] = {&bus.add_endpoint("d1"), &bus.add_endpoint("d2"), &bus.add_endpoint("d3")};
+  for (int cycle = 0; cycle < 20; ++cycle) {
+    const auto t = static_cast<std::uint64_t>(cycle) * 2'000'000u;
+    bus.advance_to(t);
+    EXPECT_EQ(master.send(frame(0x080)), Status::kOk);
+    bus.deliver_all();
+    for (std::uint32_t n = 0; n < 3; ++n) {
+      CanFrame f;
+      while (drives[n]->receive(f)) {
+      }
+      EXPECT_EQ(drives[n]->send(frame(0x181 + n, 8)), Status::kOk);
+      EXPECT_EQ(drives[n]->send(frame(0x281 + n, 8)), Status::kOk);
+    }
+    bus.deliver_all();
+    for (std::uint32_t n = 0; n < 3; ++n) EXPECT_EQ(master.send(frame(0x201 + n, 4)), Status::kOk);
+    bus.deliver_all();
+  }
+  return bus.trace();
+}
+
+bool same_trace(const std::vector<BusTraceEntry>& a, const std::vector<BusTraceEntry>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].queued_ns != b[i].queued_ns || a[i].start_ns != b[i].start_ns || a[i].end_ns != b[i].end_ns ||
+        a[i].id != b[i].id || a[i].sender != b[i].sender)
+      return false;
+  return true;
+}
+
+TEST(VirtualCanBus, ZeroJitterKeepsTheTimelineWhateverTheSeed) {
+  const std::vector<BusTraceEntry> plain = cycle_trace(0, 0, false);
+  ASSERT_EQ(plain.size(), 20u * 10u);
+  EXPECT_EQ(plain[9].end_ns, 55'000u + 6u * 135'000u + 3u * 95'000u);
+  EXPECT_TRUE(same_trace(cycle_trace(0, 12345, false), plain));
+  EXPECT_TRUE(same_trace(cycle_trace(0, 12345, true), cycle_trace(0, 0, true)));
+}
+
+TEST(VirtualCanBus, JitteredTimelineIsSeededAndStillArbitratesTheReadyFrames) {
+  for (const bool fifo : {false, true}) {
+    const std::vector<BusTraceEntry> a = cycle_trace(40'000, 5, fifo);
+    EXPECT_TRUE(same_trace(a, cycle_trace(40'000, 5, fifo)));
+    EXPECT_FALSE(same_trace(a, cycle_trace(40'000, 6, fifo)));
+    EXPECT_FALSE(same_trace(a, cycle_trace(0, 5, fifo)));
+    ASSERT_EQ(a.size(), 200u);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_GE(a[i].start_ns, a[i].queued_ns);  // never on the wire before it is ready
+      if (i == 0) continue;
+      EXPECT_GE(a[i].start_ns, a[i - 1].end_ns);
+      // The bus idles only until the next frame is ready: a gap ends with a frame that just got ready.
+      if (a[i].start_ns > a[i - 1].end_ns) {
+        EXPECT_EQ(a[i].start_ns, a[i].queued_ns);
+      }
+    }
+  }
 }
 
 }  // namespace

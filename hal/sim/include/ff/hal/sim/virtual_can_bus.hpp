@@ -13,6 +13,14 @@
 // end time, into the receive queue of every other endpoint whose filters accept it (the sender
 // does not receive its own frames, as SocketCAN's default; set_receive_own() changes that).
 //
+// Frame jitter (config jitter_ns > 0): a frame handed to send() at bus time t becomes ready, and
+// so pending, at t + d, with d drawn uniform in [0, jitter_ns] ns (whole nanoseconds) from the
+// bus's own generator (random.hpp, seeded with jitter_seed): the sending node's software latency
+// between deciding to send and its controller having the frame. An endpoint's pending frames are
+// kept in ready order (a frame with the shorter delay may overtake one sent before it; frames
+// ready at the same instant stay in send order), and arbitration is as above among the frames
+// ready. With jitter_ns = 0 nothing is drawn and every frame is ready when it is sent.
+//
 // A frame whose arbitration would start exactly at the target time of advance_to(t) waits for the
 // next call, so frames sent at that same instant (after the call) still take part in it.
 //
@@ -29,6 +37,7 @@
 
 #include "ff/hal/can_port.hpp"
 #include "ff/hal/canopen/can_timing.hpp"
+#include "ff/hal/sim/random.hpp"
 
 namespace ff::hal::sim {
 
@@ -41,11 +50,13 @@ struct VirtualCanBusConfig {
   // SocketCAN socket's queue).
   bool fifo_per_endpoint = false;
   bool trace = false;                  // keep a trace of every frame
+  std::uint64_t jitter_ns = 0;         // a sent frame is ready up to this much later (see above)
+  std::uint64_t jitter_seed = 0;       // seeds the bus's jitter generator
 };
 
 // One frame's passage over the bus.
 struct BusTraceEntry {
-  std::uint64_t queued_ns = 0;  // when send() was called
+  std::uint64_t queued_ns = 0;  // when the frame became ready: send() time (plus its jitter)
   std::uint64_t start_ns = 0;   // start of frame (won arbitration)
   std::uint64_t end_ns = 0;     // end of the inter-frame space: delivery time
   std::uint32_t id = 0;         // identifier with CanFrame flags
@@ -178,6 +189,7 @@ class VirtualCanBus {
   std::uint64_t frames_ = 0;
   std::vector<BusTraceEntry> trace_;
   BusMonitor* monitor_ = nullptr;
+  Xoshiro256 jitter_rng_;  // draws the frames' jitter; untouched while jitter_ns is 0
 };
 
 }  // namespace ff::hal::sim
