@@ -19,6 +19,7 @@ target_link_libraries(ff_sim_faults PRIVATE ff_warnings)
 # The CANopen node emulators: CiA 402 joint drives, the navigation sensor, and the bus-side plant
 # runner, and the fault-injecting port. Consumers include "ff/sim/drives/cia402_drive.hpp",
 # "ff/sim/drives/bus_plant.hpp", "ff/sim/sensors/navigation_sensor.hpp", "ff/sim/faults/faulty_port.hpp".
+# ff_hal_sim: the portable generator of the navigation node's error model (ff/hal/sim/random.hpp).
 add_library(ff_emulators STATIC
   drives/canopen_slave.cpp
   drives/cia402_drive.cpp
@@ -28,4 +29,4 @@ add_library(ff_emulators STATIC
 )
 target_include_directories(ff_emulators PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/drives/include
   ${CMAKE_CURRENT_SOURCE_DIR}/sensors/include)
-target_link_libraries(ff_emulators PUBLIC ff_sim ff_sim_faults ff_canopen_protocol ff_hal PRIVATE ff_warnings)
+target_link_libraries(ff_emulators PUBLIC ff_sim ff_sim_faults ff_canopen_protocol ff_hal ff_hal_sim PRIVATE ff_warnings)

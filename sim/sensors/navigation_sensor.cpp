@@ -6,6 +6,63 @@ namespace ff::sim {
 
 namespace co = hal::canopen;
 
+bool NavigationErrorModel::noisy() const {
+  return position_noise_density != 0.0 || attitude_noise_density != 0.0 || velocity_noise_density != 0.0 ||
+         angular_velocity_noise_density != 0.0;
+}
+
+bool NavigationErrorModel::active() const {
+  const auto nonzero = [](const std::array<double, 3>& a) { return a[0] != 0.0 || a[1] != 0.0 || a[2] != 0.0; };
+  return noisy() || nonzero(position_bias) || nonzero(attitude_bias) || nonzero(velocity_bias) ||
+         nonzero(angular_velocity_bias);
+}
+
+namespace {
+
+// q ⊗ exp(d) for a rotation vector d, quaternions as (w, x, y, z); the result has w >= 0.
+std::array<double, 4> compose_rotation(const std::array<double, 4>& q, const std::array<double, 3>& d) {
+  const double angle = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  double e[4] = {1.0, 0.0, 0.0, 0.0};
+  if (angle > 0.0) {
+    const double s = std::sin(0.5 * angle) / angle;
+    e[0] = std::cos(0.5 * angle);
+    e[1] = s * d[0];
+    e[2] = s * d[1];
+    e[3] = s * d[2];
+  }
+  std::array<double, 4> r{q[0] * e[0] - q[1] * e[1] - q[2] * e[2] - q[3] * e[3],
+                          q[0] * e[1] + q[1] * e[0] + q[2] * e[3] - q[3] * e[2],
+                          q[0] * e[2] - q[1] * e[3] + q[2] * e[0] + q[3] * e[1],
+                          q[0] * e[3] + q[1] * e[2] - q[2] * e[1] + q[3] * e[0]};
+  if (r[0] < 0.0)
+    for (double& c : r) c = -c;
+  return r;
+}
+
+}  // namespace
+
+hal::BaseNavState apply_nav_error(const hal::BaseNavState& sample, const NavigationErrorModel& m,
+                                  hal::sim::Xoshiro256& rng) {
+  std::array<double, 12> n{};  // standard normal deviates, zero without noise
+  if (m.noisy())
+    for (std::size_t i = 0; i < n.size(); i += 2) rng.normal_pair(n[i], n[i + 1]);
+  const double root_rate = std::sqrt(m.sample_rate_hz);
+  const double sp = m.position_noise_density * root_rate;
+  const double sa = m.attitude_noise_density * root_rate;
+  const double sv = m.velocity_noise_density * root_rate;
+  const double sw = m.angular_velocity_noise_density * root_rate;
+  hal::BaseNavState out = sample;
+  std::array<double, 3> d{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    out.position_m[i] += m.position_bias[i] + sp * n[i];
+    d[i] = m.attitude_bias[i] + sa * n[3 + i];
+    out.velocity_m_s[i] += m.velocity_bias[i] + sv * n[6 + i];
+    out.angular_velocity_rad_s[i] += m.angular_velocity_bias[i] + sw * n[9 + i];
+  }
+  out.attitude_wxyz = compose_rotation(sample.attitude_wxyz, d);
+  return out;
+}
+
 NavFrames encode_nav_frames(const hal::BaseNavState& s, std::uint8_t sample_counter, std::uint8_t node) {
   NavFrames out;
   bool saturated = false;
@@ -65,7 +122,9 @@ NavFrames encode_nav_frames(const hal::BaseNavState& s, std::uint8_t sample_coun
 }
 
 NavigationSensor::NavigationSensor(hal::CanPort& port, const NavigationSensorConfig& config)
-    : CanopenSlave(port, config.node_id, kDeviceTypeNavigation, config.identity) {
+    : CanopenSlave(port, config.node_id, kDeviceTypeNavigation, config.identity),
+      error_(config.error),
+      rng_(config.error.seed) {
   set_fd_pdos(config.fd_pdos);
 }
 
@@ -87,6 +146,7 @@ void NavigationSensor::publish(const hal::BaseNavState& state, std::uint64_t now
   if (k == 0) {
     hal::BaseNavState stamped = state;
     stamped.stamp_ns = now_ns;
+    if (error_.active()) stamped = apply_nav_error(stamped, error_, rng_);
     frames_ = encode_nav_frames(stamped, sample_counter_, node_id());
     ++sample_counter_;
     ++samples_;

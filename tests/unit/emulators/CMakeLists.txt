@@ -2,6 +2,7 @@ ff_add_test(NAME emulator_tests LABELS unit
   SOURCES
     test_cia402_drive.cpp
     test_navigation_sensor.cpp
+    test_navigation_error.cpp
     test_bus_plant.cpp
     test_faulty_port.cpp
     ${CMAKE_SOURCE_DIR}/tests/unit/sim/test_robots.cpp

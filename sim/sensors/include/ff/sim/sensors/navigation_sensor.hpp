@@ -21,6 +21,7 @@
 
 #include "ff/hal/canopen/profile.hpp"
 #include "ff/hal/navigation.hpp"
+#include "ff/hal/sim/random.hpp"
 #include "ff/sim/drives/canopen_slave.hpp"
 
 namespace ff::sim {
@@ -43,10 +44,46 @@ struct NavFrames {
 NavFrames encode_nav_frames(const hal::BaseNavState& state, std::uint8_t sample_counter,
                             std::uint8_t node = hal::canopen::kNavNode);
 
+// Errors of the navigation solution the node reports: a constant bias and white noise on each
+// axis, added to every sample before encode_nav_frames() quantises it. Per sample and axis
+//   position          p + b_p + sigma_p n          (Σ_I, m)
+//   velocity          v + b_v + sigma_v n          (Σ_I, m/s)
+//   angular velocity  w + b_w + sigma_w n          (Σ_I, rad/s)
+//   attitude          q ⊗ exp(b_a + sigma_a n)     (the error rotation vector in Σ_B, rad;
+//                                                  exp(d) = (cos |d|/2, sin |d|/2 · d/|d|);
+//                                                  the result is flipped to w >= 0)
+// with n a standard normal deviate, independent per axis and sample, and the per-sample standard
+// deviation sigma = density · sqrt(sample_rate_hz) (white noise of one-sided density D [unit/√Hz],
+// sampled at f_s, has variance D² f_s): 100 Hz, one sample per outer period, gives sigma = 10 D.
+// The deviates come from a Xoshiro256 seeded with `seed` (hal/sim/random.hpp), 12 per sample in
+// the order position x y z, attitude, velocity, angular velocity (six Box-Muller pairs), drawn only
+// if a density is not zero. A model with every value zero changes nothing and draws nothing.
+struct NavigationErrorModel {
+  std::array<double, 3> position_bias{};          // m
+  std::array<double, 3> attitude_bias{};          // rad, rotation vector in Σ_B
+  std::array<double, 3> velocity_bias{};          // m/s
+  std::array<double, 3> angular_velocity_bias{};  // rad/s
+  double position_noise_density = 0.0;            // m/√Hz
+  double attitude_noise_density = 0.0;            // rad/√Hz
+  double velocity_noise_density = 0.0;            // m/s/√Hz
+  double angular_velocity_noise_density = 0.0;    // rad/s/√Hz
+  double sample_rate_hz = 100.0;                  // the node's sample rate
+  std::uint64_t seed = 0;
+
+  [[nodiscard]] bool noisy() const;   // a density is not zero
+  [[nodiscard]] bool active() const;  // noisy, or a bias is not zero
+};
+
+// The sample with the model's errors added (the stamp and health as given); draws from `rng` only
+// if the model is noisy.
+hal::BaseNavState apply_nav_error(const hal::BaseNavState& sample, const NavigationErrorModel& model,
+                                  hal::sim::Xoshiro256& rng);
+
 struct NavigationSensorConfig {
   std::uint8_t node_id = hal::canopen::kNavNode;
   NodeIdentity identity{0x00000F1F, 0x0000A001, 0x00010000, 0};
   bool fd_pdos = false;  // its frames on CAN FD with bit-rate switch
+  NavigationErrorModel error;  // default: none
 };
 
 class NavigationSensor : public CanopenSlave {
@@ -79,6 +116,8 @@ class NavigationSensor : public CanopenSlave {
   std::uint64_t samples_ = 0;
   std::uint64_t flagged_samples_ = 0;
   std::uint64_t frames_sent_ = 0;
+  NavigationErrorModel error_;
+  hal::sim::Xoshiro256 rng_;  // the error model's deviates, one stream for the node's life
 };
 
 }  // namespace ff::sim
