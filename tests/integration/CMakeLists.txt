@@ -91,3 +91,10 @@ ff_add_test(NAME command_run_tests LABELS integration
   SOURCES command_run_test.cpp
   LIBS ff_description ff_runner)
 target_compile_definitions(command_run_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The plant dispersions (plant robot, friction, navigation errors, bus jitter) in paper runs,
+# direct and on the virtual bus.
+ff_add_test(NAME dispersion_run_tests LABELS integration
+  SOURCES dispersion_run_test.cpp
+  LIBS ff_description ff_runner)
+target_compile_definitions(dispersion_run_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

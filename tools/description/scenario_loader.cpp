@@ -387,13 +387,33 @@ void parse_drive_pi_gains(const Reader& rd, const YAML::Node& n, const RobotDesc
     rd.non_negative(d.pi_ki[i], "drives.pi_ki[" + std::to_string(i) + "]");
 }
 
+// drives.friction_viscous, drives.friction_coulomb (per joint, >= 0) and
+// drives.friction_velocity_scale (> 0): optional.
+void parse_drive_friction(const Reader& rd, const YAML::Node& n, const RobotDescription& robot, DriveSpec& d) {
+  for (const auto& [key, out] : {std::pair{"friction_viscous", &d.friction_viscous},
+                                 std::pair{"friction_coulomb", &d.friction_coulomb}}) {
+    const YAML::Node v = Reader::child(n, key);
+    if (!Reader::present(v)) continue;
+    const std::string field = std::string("drives.") + key;
+    *out = rd.per_joint(v, field, robot);
+    for (std::size_t i = 0; i < out->size(); ++i) rd.non_negative((*out)[i], field + "[" + std::to_string(i) + "]");
+  }
+  const YAML::Node vs = Reader::child(n, "friction_velocity_scale");
+  if (Reader::present(vs)) {
+    d.friction_velocity_scale = rd.number(vs, "drives.friction_velocity_scale");
+    rd.positive(d.friction_velocity_scale, "drives.friction_velocity_scale");
+  }
+}
+
 // drives: optional
 void parse_drives(const Reader& rd, const YAML::Node& doc, Scenario& s) {
   DriveSpec& d = s.drives;
   d = DriveSpec{};
   const YAML::Node n = doc["drives"];
   if (Reader::present(n)) {
-    rd.expect_map(n, "drives", {"velocity_drive", "torque_limit", "pi_kp", "pi_ki"});
+    rd.expect_map(n, "drives",
+                  {"velocity_drive", "torque_limit", "pi_kp", "pi_ki", "friction_viscous", "friction_coulomb",
+                   "friction_velocity_scale"});
   }
   const YAML::Node vd = Reader::child(n, "velocity_drive");
   if (Reader::present(vd)) {
@@ -416,6 +436,59 @@ void parse_drives(const Reader& rd, const YAML::Node& doc, Scenario& s) {
     rd.positive(d.torque_limit[i], "drives.torque_limit[" + std::to_string(i) + "]");
   }
   parse_drive_pi_gains(rd, n, s.robot, d);
+  parse_drive_friction(rd, n, s.robot, d);
+}
+
+// The integer seeds of the dispersions: 0 .. 2^63 - 1 (decimal or hex).
+std::uint64_t seed_value(const Reader& rd, const YAML::Node& n, const std::string& field) {
+  return static_cast<std::uint64_t>(fault_integer(rd, n, field, 0, 0x7FFFFFFFFFFFFFFFll));
+}
+
+// navigation: optional, the navigation node's error model.
+void parse_navigation(const Reader& rd, const YAML::Node& doc, Scenario& s) {
+  NavigationErrorSpec& e = s.navigation;
+  e = NavigationErrorSpec{};
+  const YAML::Node n = Reader::child(doc, "navigation");
+  if (!Reader::present(n)) return;
+  rd.expect_map(n, "navigation",
+                {"position_bias", "attitude_bias", "velocity_bias", "angular_velocity_bias", "position_noise_density",
+                 "attitude_noise_density", "velocity_noise_density", "angular_velocity_noise_density", "seed"});
+  for (const auto& [key, out] :
+       {std::pair{"position_bias", &e.position_bias}, std::pair{"attitude_bias", &e.attitude_bias},
+        std::pair{"velocity_bias", &e.velocity_bias}, std::pair{"angular_velocity_bias", &e.angular_velocity_bias}}) {
+    const YAML::Node v = Reader::child(n, key);
+    if (Reader::present(v)) *out = rd.fixed<3>(v, std::string("navigation.") + key);
+  }
+  for (const auto& [key, out] :
+       {std::pair{"position_noise_density", &e.position_noise_density},
+        std::pair{"attitude_noise_density", &e.attitude_noise_density},
+        std::pair{"velocity_noise_density", &e.velocity_noise_density},
+        std::pair{"angular_velocity_noise_density", &e.angular_velocity_noise_density}}) {
+    const YAML::Node v = Reader::child(n, key);
+    if (!Reader::present(v)) continue;
+    const std::string field = std::string("navigation.") + key;
+    *out = rd.number(v, field);
+    rd.non_negative(*out, field);
+  }
+  const YAML::Node seed = Reader::child(n, "seed");
+  if (Reader::present(seed)) e.seed = seed_value(rd, seed, "navigation.seed");
+}
+
+// bus_jitter_us, bus_jitter_seed: optional, the virtual buses' frame jitter.
+void parse_bus_jitter(const Reader& rd, const YAML::Node& doc, Scenario& s) {
+  s.bus_jitter_s = 0.0;
+  s.bus_jitter_seed = 0;
+  const YAML::Node j = Reader::child(doc, "bus_jitter_us");
+  if (Reader::present(j)) {
+    const double us = rd.number(j, "bus_jitter_us");
+    const double max_us = s.rates.inner_period * 1e6;
+    if (!(us >= 0.0 && us <= max_us))
+      rd.fail("field 'bus_jitter_us' is " + fmt(us) + ", must be in [0, " + fmt(max_us) + "] (rates.inner_period)" +
+              Reader::line_of(j));
+    s.bus_jitter_s = us * 1e-6;
+  }
+  const YAML::Node seed = Reader::child(doc, "bus_jitter_seed");
+  if (Reader::present(seed)) s.bus_jitter_seed = seed_value(rd, seed, "bus_jitter_seed");
 }
 
 // `bus:`, or the default layout; its SYNC period and outer ratio must be the scenario's rates.
@@ -506,7 +579,8 @@ void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path&
   if (!doc.IsMap()) rd.fail("is not a scenario: the top level must be a YAML mapping");
   rd.expect_map(doc, "",
                 {"name", "robot", "end_effector", "initial", "path", "gains", "rates", "mode",
-                 "drives", "duration", "faults", "bus", "commands"});
+                 "drives", "duration", "faults", "bus", "commands", "navigation", "bus_jitter_us",
+                 "bus_jitter_seed"});
   s.name = rd.text(rd.need(doc, "", "name"), "name");
   parse_robot(rd, doc, yaml_path, s);
   parse_initial(rd, doc, s);
@@ -524,6 +598,8 @@ void parse(const Reader& rd, const YAML::Node& doc, const std::filesystem::path&
   parse_faults(rd, doc["faults"], s);
   parse_commands(rd, doc["commands"], s);
   parse_bus(rd, doc, yaml_path, s);
+  parse_navigation(rd, doc, s);
+  parse_bus_jitter(rd, doc, s);
 }
 
 }  // namespace
@@ -554,6 +630,39 @@ const char* to_string(Mode mode) { return mode == Mode::kTorque ? "torque" : "ve
 
 const char* to_string(VelocityDrive drive) {
   return drive == VelocityDrive::kIdeal ? "ideal" : "pi";
+}
+
+const char* NavigationErrorSpec::first_active_field() const {
+  const auto nonzero = [](const std::array<double, 3>& a) { return a[0] != 0.0 || a[1] != 0.0 || a[2] != 0.0; };
+  if (nonzero(position_bias)) return "navigation.position_bias";
+  if (nonzero(attitude_bias)) return "navigation.attitude_bias";
+  if (nonzero(velocity_bias)) return "navigation.velocity_bias";
+  if (nonzero(angular_velocity_bias)) return "navigation.angular_velocity_bias";
+  if (position_noise_density != 0.0) return "navigation.position_noise_density";
+  if (attitude_noise_density != 0.0) return "navigation.attitude_noise_density";
+  if (velocity_noise_density != 0.0) return "navigation.velocity_noise_density";
+  if (angular_velocity_noise_density != 0.0) return "navigation.angular_velocity_noise_density";
+  return nullptr;
+}
+
+const RobotDescription& plant_robot_of(const Scenario& s) { return s.plant_robot ? *s.plant_robot : s.robot; }
+
+bool check_plant_robot(const Scenario& s, std::string& error) {
+  if (!s.plant_robot) return true;
+  const RobotDescription& p = *s.plant_robot;
+  const std::string who = s.source_file + ": the plant's robot '" + p.name + "' (" + p.source_file + ")";
+  if (p.joints.size() != s.robot.joints.size()) {
+    error = who + " has " + std::to_string(p.joints.size()) + " joints, the firmware's robot '" + s.robot.name +
+            "' " + std::to_string(s.robot.joints.size()) + ": they must have the same joints";
+    return false;
+  }
+  for (std::size_t i = 0; i < p.joints.size(); ++i) {
+    if (p.joints[i].name == s.robot.joints[i].name) continue;
+    error = who + ": joint " + std::to_string(i + 1) + " is '" + p.joints[i].name + "', the firmware's robot '" +
+            s.robot.name + "' has '" + s.robot.joints[i].name + "' there: they must have the same joints";
+    return false;
+  }
+  return true;
 }
 
 bool apply_bus_file(Scenario& s, const std::string& path, std::string& error) {

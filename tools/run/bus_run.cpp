@@ -112,11 +112,14 @@ struct BusSlot {
 };
 
 // Classic CAN at the bus's bit rate, or FD with its data-phase rate; worst-case stuffing, as the
-// schedule check assumes.
-hal::sim::VirtualCanBusConfig virtual_bus_config(const description::BusSpec& spec) {
+// schedule check assumes. The scenario's frame jitter, bus b with its own stream of the seed.
+hal::sim::VirtualCanBusConfig virtual_bus_config(const description::BusSpec& spec, const description::Scenario& s,
+                                                 std::size_t b) {
   hal::sim::VirtualCanBusConfig c;
   c.timing.nominal_bit_rate = spec.bit_rate;
   c.timing.data_bit_rate = spec.fd ? spec.data_bit_rate : 0;
+  c.jitter_ns = static_cast<std::uint64_t>(std::llround(s.bus_jitter_s * 1e9));
+  c.jitter_seed = hal::sim::derive_seed(s.bus_jitter_seed, b);
   return c;
 }
 
@@ -207,7 +210,7 @@ void VirtualBusRun<N>::make_buses() {
   const description::BusLayout& layout = scenario_.bus;
   joint_ports_.assign(N, nullptr);
   for (std::size_t b = 0; b < layout.buses.size(); ++b) {
-    buses_.push_back(std::make_unique<BusSlot>(virtual_bus_config(layout.buses[b])));
+    buses_.push_back(std::make_unique<BusSlot>(virtual_bus_config(layout.buses[b], scenario_, b)));
     BusSlot& slot = *buses_.back();
     fw_ports_.push_back(&slot.fw_port);
     for (int j = 0; j < N; ++j)

@@ -306,6 +306,8 @@ std::unique_ptr<DirectRtLoop> DirectRtLoop::create(const description::Scenario& 
                                                    description::VelocityDrive drive, const rt::StatsConfig& sc,
                                                    std::string& error, const DirectLoopOptions& o) {
   std::unique_ptr<DirectRtLoop> loop;
+  error = direct_run_refusal(s);
+  if (!error.empty() || !description::check_plant_robot(s, error)) return loop;
   if (!with_joint_count(s.robot.joints.size(), [&](auto n) { loop = make_loop<n()>(s, mode, drive, sc, o, error); }))
     error = s.robot.source_file + ": " + std::to_string(s.robot.joints.size()) + " joints; " + supported_joint_counts();
   return loop;

@@ -36,6 +36,10 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
                    "--bus virtual or a SocketCAN interface, not --bus direct";
     return result;
   }
+  if (const std::string refused = direct_run_refusal(scenario); !refused.empty()) {
+    result.error = scenario.source_file + ": " + refused;
+    return result;
+  }
   model::ModelParams<N> params;
   if (!description::to_model_params<N>(scenario.robot, params, result.error)) return result;
   // The firmware objects are built once, before the loop, and never allocate after.
@@ -89,6 +93,7 @@ RunResult run_scenario(const Scenario& scenario, const RunOptions& options) {
   const Mode mode = options.mode.value_or(scenario.mode);
   const VelocityDrive drive = options.velocity_drive.value_or(scenario.drives.velocity_drive);
   RunResult r;
+  if (!description::check_plant_robot(scenario, r.error)) return r;
   const bool built = with_joint_count(scenario.robot.joints.size(), [&](auto n) {
     r = options.bus == Bus::kDirect ? run_direct<n()>(scenario, options, mode, drive)
                                     : run_virtual_bus<n()>(scenario, options, mode, drive);

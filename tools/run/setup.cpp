@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Geometry>
 
@@ -125,8 +127,33 @@ std::vector<sim::Cia402DriveConfig> drive_configs(const Scenario& s) {
   return out;
 }
 
+std::string direct_run_refusal(const Scenario& s) {
+  if (const char* field = s.navigation.first_active_field(); field != nullptr)
+    return std::string(field) + ": the navigation error model is the navigation node's, which only the CAN runs have: "
+                                "run with --bus virtual or a SocketCAN interface, not --bus direct";
+  if (s.bus_jitter_s > 0.0) return "bus_jitter_us: frame jitter is the virtual bus's: run with --bus virtual, not --bus direct";
+  return {};
+}
+
+sim::NavigationErrorModel nav_error_model(const Scenario& s) {
+  const description::NavigationErrorSpec& n = s.navigation;
+  sim::NavigationErrorModel e;
+  e.position_bias = n.position_bias;
+  e.attitude_bias = n.attitude_bias;
+  e.velocity_bias = n.velocity_bias;
+  e.angular_velocity_bias = n.angular_velocity_bias;
+  e.position_noise_density = n.position_noise_density;
+  e.attitude_noise_density = n.attitude_noise_density;
+  e.velocity_noise_density = n.velocity_noise_density;
+  e.angular_velocity_noise_density = n.angular_velocity_noise_density;
+  e.sample_rate_hz = 1.0 / s.rates.outer_period;
+  e.seed = n.seed;
+  return e;
+}
+
 sim::NavigationSensorConfig nav_config(const Scenario& s) {
   sim::NavigationSensorConfig c;
+  c.error = nav_error_model(s);
   const description::BusNode* node = s.bus.navigation_node();
   if (node == nullptr) return c;
   c.node_id = node->id;
@@ -178,11 +205,16 @@ sim::PlantConfig plant_config(const Scenario& s, Mode mode, VelocityDrive drive)
   c.drive.torque_limit = vec(s.drives.torque_limit, 1e9);
   c.drive.pi_kp = vec(s.drives.pi_kp, 0.0);
   c.drive.pi_ki = vec(s.drives.pi_ki, 0.0);
+  // Friction only where the scenario gives it: an empty vector keeps the frictionless arithmetic.
+  if (!s.drives.friction_viscous.empty()) c.drive.friction_viscous = vec(s.drives.friction_viscous, 0.0);
+  if (!s.drives.friction_coulomb.empty()) c.drive.friction_coulomb = vec(s.drives.friction_coulomb, 0.0);
+  c.drive.friction_velocity_scale = s.drives.friction_velocity_scale;
   return c;
 }
 
 std::unique_ptr<sim::Plant> make_plant(const Scenario& s, Mode mode, VelocityDrive drive) {
-  const sim::PlantModel model = description::to_plant_model(s.robot);
+  if (std::string error; !description::check_plant_robot(s, error)) throw std::invalid_argument(error);
+  const sim::PlantModel model = description::to_plant_model(description::plant_robot_of(s));
   const sim::FloatingBaseDynamics dyn(model);
   const auto n = static_cast<Eigen::Index>(s.robot.joints.size());
   sim::PlantState st;

@@ -11,6 +11,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -323,6 +324,17 @@ int SimulatorProcess::finish() {
 }  // namespace
 
 int run_simulator_process(const description::Scenario& scenario, const CanProcessOptions& options) {
+  std::string error;
+  bool ok = description::check_plant_robot(scenario, error);
+  if (ok && scenario.bus_jitter_s > 0.0) {
+    ok = false;
+    error = scenario.source_file + ": bus_jitter_us: frame jitter is the in-process virtual bus's; on SocketCAN the "
+                                   "kernel and the interface time the frames: run with --bus virtual";
+  }
+  if (!ok) {
+    std::fprintf(stderr, "freefloat-sim: error: %s\n", error.c_str());
+    return kExitBadInput;
+  }
   SimulatorProcess p(scenario, options);
   int code = p.open();
   if (code == kExitOk) code = p.run();

@@ -114,6 +114,7 @@ void StandaloneSimulator::build_plant() {
   pc.cycle_s = scenario_.rates.inner_period;
   pc.velocity_drive = o_.drive == "pi" ? sim::DriveKind::kVelocityPi : sim::DriveKind::kVelocityIdeal;
   pc.drives = drive_configs(scenario_);
+  pc.nav.error = nav_error_model(scenario_);
   std::vector<hal::CanPort*> joint_ports;
   for (int j = 0; j < n; ++j) {
     if (o_.sync_timeout_ms >= 0) pc.drives[static_cast<std::size_t>(j)].sync_timeout_ms = static_cast<std::uint32_t>(o_.sync_timeout_ms);

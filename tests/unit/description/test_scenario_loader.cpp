@@ -2,11 +2,13 @@
 // a temporary folder; robot fixtures in data/).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "ff/tools/description/scenario.hpp"
 
@@ -402,4 +404,130 @@ TEST(ScenarioFaults, BadFaultsNameTheFileTheItemAndTheKey) {
     EXPECT_CONTAINS(e, std::string(c.file) + ": faults");
     EXPECT_CONTAINS(e, c.message);
   }
+}
+
+// ---- the plant dispersions: friction, the navigation error model, the bus jitter ----
+
+TEST(ScenarioDispersions, NoneByDefault) {
+  const fd::Scenario s = load_ok(kScenarios + "/paper.yaml");
+  EXPECT_TRUE(s.drives.friction_viscous.empty());
+  EXPECT_TRUE(s.drives.friction_coulomb.empty());
+  EXPECT_EQ(s.drives.friction_velocity_scale, 1e-3);
+  EXPECT_EQ(s.navigation.first_active_field(), nullptr);
+  EXPECT_EQ(s.bus_jitter_s, 0.0);
+  EXPECT_EQ(s.bus_jitter_seed, 0u);
+  EXPECT_FALSE(s.plant_robot.has_value());
+  EXPECT_EQ(&fd::plant_robot_of(s), &s.robot);
+}
+
+TEST(ScenarioDispersions, EveryKeyLoads) {
+  const std::string path = paper_variant(
+      "dispersed.yaml", "duration: 15 ",
+      "duration: 15\n"
+      "navigation:\n"
+      "  position_bias: [0.01, -0.02, 0.0]\n"
+      "  attitude_bias: [0, 0, 1.0e-3]\n"
+      "  velocity_bias: [1.0e-4, 0, 0]\n"
+      "  angular_velocity_bias: [0, 2.0e-5, 0]\n"
+      "  position_noise_density: 1.0e-4\n"
+      "  attitude_noise_density: 2.0e-5\n"
+      "  velocity_noise_density: 1.0e-5\n"
+      "  angular_velocity_noise_density: 3.0e-6\n"
+      "  seed: 0x2A\n"
+      "bus_jitter_us: 25\n"
+      "bus_jitter_seed: 7\n");
+  std::string text = read(path);
+  const std::string pi = "  pi_kp:";
+  text.insert(text.find(pi), "  friction_viscous: [1.5, 2.0, 0]\n  friction_coulomb: 0.5\n  friction_velocity_scale: 0.01\n");
+  std::ofstream(path) << text;
+  const fd::Scenario s = load_ok(path);
+  EXPECT_EQ(s.drives.friction_viscous, (std::vector<double>{1.5, 2.0, 0.0}));
+  EXPECT_EQ(s.drives.friction_coulomb, (std::vector<double>{0.5, 0.5, 0.5}));
+  EXPECT_EQ(s.drives.friction_velocity_scale, 0.01);
+  const fd::NavigationErrorSpec& n = s.navigation;
+  EXPECT_EQ(n.position_bias, (std::array<double, 3>{0.01, -0.02, 0.0}));
+  EXPECT_EQ(n.attitude_bias[2], 1e-3);
+  EXPECT_EQ(n.velocity_bias[0], 1e-4);
+  EXPECT_EQ(n.angular_velocity_bias[1], 2e-5);
+  EXPECT_EQ(n.position_noise_density, 1e-4);
+  EXPECT_EQ(n.attitude_noise_density, 2e-5);
+  EXPECT_EQ(n.velocity_noise_density, 1e-5);
+  EXPECT_EQ(n.angular_velocity_noise_density, 3e-6);
+  EXPECT_EQ(n.seed, 42u);
+  EXPECT_STREQ(n.first_active_field(), "navigation.position_bias");
+  EXPECT_NEAR(s.bus_jitter_s, 25e-6, 1e-18);
+  EXPECT_EQ(s.bus_jitter_seed, 7u);
+}
+
+TEST(ScenarioDispersions, BadValuesNameTheFileAndTheField) {
+  const std::string end = "duration: 15 ";
+  const std::string pi = "  pi_kp: [1.441e6, 1.204e6, 4.20e5]";
+  const Variant variants[] = {
+      {"fv_neg.yaml", pi.c_str(), "  friction_viscous: [1, -2, 0]\n  pi_kp: [1.441e6, 1.204e6, 4.20e5]",
+       "field 'drives.friction_viscous[1]' is -2, must be >= 0"},
+      {"fv_size.yaml", pi.c_str(), "  friction_viscous: [1, 2]\n  pi_kp: [1.441e6, 1.204e6, 4.20e5]",
+       "drives.friction_viscous has 2 values but robot 'paper_planar' has 3 joints"},
+      {"fc_neg.yaml", pi.c_str(), "  friction_coulomb: -0.5\n  pi_kp: [1.441e6, 1.204e6, 4.20e5]",
+       "field 'drives.friction_coulomb[0]' is -0.5, must be >= 0"},
+      {"fc_text.yaml", pi.c_str(), "  friction_coulomb: [1, sticky, 1]\n  pi_kp: [1.441e6, 1.204e6, 4.20e5]",
+       "field 'drives.friction_coulomb[1]' must be a number, got 'sticky'"},
+      {"fvs_zero.yaml", pi.c_str(), "  friction_velocity_scale: 0\n  pi_kp: [1.441e6, 1.204e6, 4.20e5]",
+       "field 'drives.friction_velocity_scale' is 0, must be > 0"},
+      {"nav_pd.yaml", end.c_str(), "duration: 15\nnavigation:\n  position_noise_density: -1\n",
+       "field 'navigation.position_noise_density' is -1, must be >= 0"},
+      {"nav_ad.yaml", end.c_str(), "duration: 15\nnavigation:\n  attitude_noise_density: much\n",
+       "field 'navigation.attitude_noise_density' must be a number, got 'much'"},
+      {"nav_vd.yaml", end.c_str(), "duration: 15\nnavigation:\n  velocity_noise_density: -1.0e-5\n",
+       "field 'navigation.velocity_noise_density' is -1e-05, must be >= 0"},
+      {"nav_wd.yaml", end.c_str(), "duration: 15\nnavigation:\n  angular_velocity_noise_density: .inf\n",
+       "field 'navigation.angular_velocity_noise_density' must be finite"},
+      {"nav_pb.yaml", end.c_str(), "duration: 15\nnavigation:\n  position_bias: [1, 2]\n",
+       "field 'navigation.position_bias' has 2 values, expected 3"},
+      {"nav_ab.yaml", end.c_str(), "duration: 15\nnavigation:\n  attitude_bias: 0.1\n",
+       "field 'navigation.attitude_bias' must be a list of numbers"},
+      {"nav_vb.yaml", end.c_str(), "duration: 15\nnavigation:\n  velocity_bias: [0, x, 0]\n",
+       "field 'navigation.velocity_bias[1]' must be a number, got 'x'"},
+      {"nav_wb.yaml", end.c_str(), "duration: 15\nnavigation:\n  angular_velocity_bias: [0, 0, 0, 0]\n",
+       "field 'navigation.angular_velocity_bias' has 4 values, expected 3"},
+      {"nav_seed.yaml", end.c_str(), "duration: 15\nnavigation:\n  seed: -3\n",
+       "navigation.seed: is -3, must be in [0, "},
+      {"nav_seed_text.yaml", end.c_str(), "duration: 15\nnavigation:\n  seed: 1.5\n",
+       "navigation.seed: must be a whole number, got '1.5'"},
+      {"nav_key.yaml", end.c_str(), "duration: 15\nnavigation:\n  position_noise: 1\n",
+       "unknown field 'navigation.position_noise'"},
+      {"nav_map.yaml", end.c_str(), "duration: 15\nnavigation: [1, 2]\n", "field 'navigation' must be a mapping"},
+      {"jit_neg.yaml", end.c_str(), "duration: 15\nbus_jitter_us: -1\n",
+       "field 'bus_jitter_us' is -1, must be in [0, 1000] (rates.inner_period)"},
+      {"jit_big.yaml", end.c_str(), "duration: 15\nbus_jitter_us: 1500\n",
+       "field 'bus_jitter_us' is 1500, must be in [0, 1000]"},
+      {"jit_text.yaml", end.c_str(), "duration: 15\nbus_jitter_us: some\n",
+       "field 'bus_jitter_us' must be a number, got 'some'"},
+      {"jit_seed.yaml", end.c_str(), "duration: 15\nbus_jitter_seed: 0x8000000000000000\n",
+       "bus_jitter_seed: is 0x8000000000000000, must be in [0, 9223372036854775807]"},
+      {"jit_seed_text.yaml", end.c_str(), "duration: 15\nbus_jitter_seed: many\n",
+       "bus_jitter_seed: must be a whole number, got 'many'"},
+  };
+  for (const Variant& v : variants) {
+    const std::string path = paper_variant(v.file, v.from, v.to);
+    const std::string e = load_error(path);
+    EXPECT_CONTAINS(e, v.file);
+    EXPECT_CONTAINS(e, v.message);
+  }
+}
+
+TEST(ScenarioDispersions, PlantRobotMustHaveTheFirmwareRobotsJoints) {
+  fd::Scenario s = load_ok(kScenarios + "/paper.yaml");
+  std::string error;
+  EXPECT_TRUE(fd::check_plant_robot(s, error)) << error;
+  s.plant_robot = s.robot;
+  s.plant_robot->joints.back().body.mass *= 1.1;
+  EXPECT_TRUE(fd::check_plant_robot(s, error)) << error;
+  EXPECT_EQ(&fd::plant_robot_of(s), &*s.plant_robot);
+  s.plant_robot->joints[1].name = "elbow";
+  EXPECT_FALSE(fd::check_plant_robot(s, error));
+  EXPECT_CONTAINS(error, "paper.yaml: the plant's robot 'paper_planar'");
+  EXPECT_CONTAINS(error, "joint 2 is 'elbow', the firmware's robot 'paper_planar' has '" + s.robot.joints[1].name + "'");
+  s.plant_robot->joints.pop_back();
+  EXPECT_FALSE(fd::check_plant_robot(s, error));
+  EXPECT_CONTAINS(error, "has 2 joints, the firmware's robot 'paper_planar' 3");
 }

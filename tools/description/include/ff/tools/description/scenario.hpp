@@ -2,6 +2,7 @@
 // A scenario: robot, initial state, path, gains, rates, mode, drive model and duration, as read from
 // YAML. Host code. Every loader error names the file and the field that is wrong.
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -69,6 +70,31 @@ struct DriveSpec {
                                      // given, else 1e9 = no limit)
   std::vector<double> pi_kp;         // per joint, N·m·s/rad, > 0 (required for the PI drive)
   std::vector<double> pi_ki;         // per joint, N·m/rad, >= 0 (required for the PI drive)
+  // The plant's joint friction (sim::DriveConfig; the firmware does not know it), per joint; empty:
+  // none. YAML drives.friction_viscous (N·m·s/rad, >= 0), drives.friction_coulomb (N·m, >= 0),
+  // drives.friction_velocity_scale (rad/s, > 0: the tanh regularisation of the Coulomb term).
+  std::vector<double> friction_viscous;
+  std::vector<double> friction_coulomb;
+  double friction_velocity_scale = 1e-3;
+};
+
+// `navigation:` (optional): the navigation node's errors (sim::NavigationErrorModel, whose
+// equations apply): biases per axis, white-noise densities, the generator's seed. All zero: none.
+// Only the CAN runs have the navigation node; a --bus direct run refuses a model that is not zero.
+struct NavigationErrorSpec {
+  std::array<double, 3> position_bias{};          // m, Σ_I
+  std::array<double, 3> attitude_bias{};          // rad, rotation vector in Σ_B
+  std::array<double, 3> velocity_bias{};          // m/s, Σ_I
+  std::array<double, 3> angular_velocity_bias{};  // rad/s, Σ_I
+  double position_noise_density = 0.0;            // m/√Hz, >= 0
+  double attitude_noise_density = 0.0;            // rad/√Hz, >= 0
+  double velocity_noise_density = 0.0;            // m/s/√Hz, >= 0
+  double angular_velocity_noise_density = 0.0;    // rad/s/√Hz, >= 0
+  std::uint64_t seed = 0;
+
+  // The YAML field of the first value that is not zero ("navigation.position_bias", ...), or
+  // nullptr if the model is all zero (the seed not counted).
+  [[nodiscard]] const char* first_active_field() const;
 };
 
 struct Scenario {
@@ -90,7 +116,26 @@ struct Scenario {
   std::vector<sim::FaultSpec> faults;
   // `bus:` (optional): the CAN bus layout; without it default_bus_layout() of the robot's joints.
   BusLayout bus;
+  // `bus_jitter_us:` and `bus_jitter_seed:` (optional, top level: they apply to whichever layout
+  // the run has, `bus:`, --bus-file or the default): every frame a node hands to a virtual bus is
+  // ready a delay uniform in [0, bus_jitter_s] later (hal::sim::VirtualCanBusConfig::jitter_ns),
+  // each bus with its own stream derived from the seed. 0: none. In [0, rates.inner_period].
+  // Only the in-process virtual bus models it: other runs refuse a nonzero jitter.
+  double bus_jitter_s = 0.0;
+  std::uint64_t bus_jitter_seed = 0;
+  NavigationErrorSpec navigation;
+  // The plant's own robot, when it differs from the firmware's model (a dispersed plant: masses,
+  // inertias, lengths): the simulator builds its dynamics from this, the firmware its model, fault
+  // limits and configuration from `robot`. Set in code (no YAML key); it must have robot's joints,
+  // by count and name in order (check_plant_robot()). Empty: the plant is `robot`.
+  std::optional<RobotDescription> plant_robot;
 };
+
+// The robot the simulated plant is built from: plant_robot if set, else robot.
+const RobotDescription& plant_robot_of(const Scenario& s);
+// plant_robot, if set, has robot's joint count and joint names in order; else false and `error`
+// names the scenario, the robot and the first difference.
+bool check_plant_robot(const Scenario& s, std::string& error);
 
 // "torque" / "velocity" and "ideal" / "pi", as in the YAML (e.g. for a --mode option).
 bool parse_mode(const std::string& text, Mode& out);
@@ -119,6 +164,15 @@ const char* to_string(VelocityDrive drive);
 // Integers may be written in hex (0x...). A key a type does not use, an unknown key, or a bad value
 // is an error naming the file, the item and the key: "paper.yaml: faults[2].rate: must be in [0, 1]".
 // On any error returns false and sets `error` to a message naming the file and the field.
+//
+// The plant dispersions (docs/notes/plant-dispersions.md), all optional:
+//   drives.friction_viscous, drives.friction_coulomb   per joint, >= 0 (one number: every joint)
+//   drives.friction_velocity_scale                     rad/s, > 0 (default 1e-3)
+//   navigation: {position_bias, attitude_bias, velocity_bias, angular_velocity_bias: [x, y, z];
+//                position_noise_density, attitude_noise_density, velocity_noise_density,
+//                angular_velocity_noise_density: >= 0; seed: integer >= 0}
+//   bus_jitter_us                                      µs, in [0, rates.inner_period]
+//   bus_jitter_seed                                    integer >= 0
 bool load_scenario(const std::string& path, Scenario& out, std::string& error);
 
 // `commands:` (optional) is a list of mappings in time order, each with

@@ -2,8 +2,9 @@
 // From a scenario to the objects of a run: the executive's configuration, the plant, the bus
 // master's configuration. Shared by the one-process runner and the two processes of a CAN run.
 #include <memory>
-#include <vector>
 #include <span>
+#include <string>
+#include <vector>
 
 #include "ff/firmware/app/controller.hpp"
 #include "ff/firmware/executive/executive.hpp"
@@ -35,8 +36,12 @@ app::ControllerConfig<N> controller_config(const description::Scenario& s, descr
 // The scenario's `commands:` as the controller's timeline: each at its frame (at / T1, rounded
 // up), from the scenario's link, numbered 1, 2, ... (0 is the scenario's path).
 std::vector<app::TimedCommand> command_timeline(const description::Scenario& s);
+// The plant's physics step and drive model: the scenario's torque limits, PI gains and joint
+// friction (drives.friction_*; none when the scenario gives none).
 sim::PlantConfig plant_config(const description::Scenario& s, description::Mode mode, description::VelocityDrive drive);
-// The plant at the scenario's initial state (zero momentum unless the base twist is given).
+// The plant at the scenario's initial state (zero momentum unless the base twist is given), built
+// from plant_robot_of(s): the scenario's plant_robot when set. Throws std::invalid_argument if
+// that robot's joints are not the firmware robot's (check_plant_robot()).
 std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, description::Mode mode,
                                        description::VelocityDrive drive);
 
@@ -44,8 +49,15 @@ std::unique_ptr<sim::Plant> make_plant(const description::Scenario& s, descripti
 // frames on an FD bus), the profile's defaults, and a fail-safe holding brake (engaged whenever the
 // power stage is off), as space-arm joints have.
 std::vector<sim::Cia402DriveConfig> drive_configs(const description::Scenario& s);
-// The navigation node of a CAN run, at its node-id of the layout.
+// The navigation node of a CAN run, at its node-id of the layout, with the scenario's `navigation:`
+// error model (sampled once per outer period: sample_rate_hz = 1 / rates.outer_period).
 sim::NavigationSensorConfig nav_config(const description::Scenario& s);
+// Why a run without a bus (--bus direct, the real-time direct loop) cannot model the scenario:
+// "<field>: ..." for a navigation error model that is not zero (the navigation node's, which only
+// the CAN runs have) or a frame jitter (the virtual bus's); empty if it can.
+std::string direct_run_refusal(const description::Scenario& s);
+// The scenario's `navigation:` as the node's error model (see nav_config()).
+sim::NavigationErrorModel nav_error_model(const description::Scenario& s);
 // Which bus carries which node, from the layout (for the master).
 canopen::BusAssignment bus_assignment(const description::BusLayout& layout, int joints);
 // The controller's own CANopen node (ControllerConfig::node) from the layout's controller node:
