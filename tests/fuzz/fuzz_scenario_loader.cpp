@@ -7,6 +7,7 @@
 // the file ("<file>: ..."); it never crashes, hangs or throws.
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "ff/tools/description/scenario.hpp"
 #include "fuzz_common.hpp"
@@ -38,6 +39,27 @@ bool finite3(const std::array<double, 3>& a) { return std::isfinite(a[0]) && std
 bool whole(double a, double b) {
   const double r = a / b;
   return std::isfinite(r) && std::abs(r - std::round(r)) <= 1e-9 * std::round(r) && std::round(r) >= 1.0;
+}
+
+// The plant dispersions: friction per joint (or none), >= 0; the navigation error model finite with
+// densities >= 0; the bus jitter within one inner period; no plant robot from YAML.
+void check_dispersions(const d::Scenario& s) {
+  const std::size_t n = s.robot.joints.size();
+  for (const std::vector<double>* f : {&s.drives.friction_viscous, &s.drives.friction_coulomb}) {
+    FF_PROPERTY(f->empty() || f->size() == n, "friction size");
+    for (const double v : *f) FF_PROPERTY(v >= 0 && std::isfinite(v), "friction");
+  }
+  const double vs = s.drives.friction_velocity_scale;
+  FF_PROPERTY(vs > 0 && std::isfinite(vs), "friction_velocity_scale");
+  const d::NavigationErrorSpec& e = s.navigation;
+  FF_PROPERTY(finite3(e.position_bias) && finite3(e.attitude_bias) && finite3(e.velocity_bias) &&
+                  finite3(e.angular_velocity_bias),
+              "non-finite navigation bias");
+  for (const double v : {e.position_noise_density, e.attitude_noise_density, e.velocity_noise_density,
+                         e.angular_velocity_noise_density})
+    FF_PROPERTY(v >= 0 && std::isfinite(v), "navigation noise density");
+  FF_PROPERTY(s.bus_jitter_s >= 0 && s.bus_jitter_s <= s.rates.inner_period, "bus_jitter_us");
+  FF_PROPERTY(!s.plant_robot, "a plant robot from YAML");
 }
 
 void check(const d::Scenario& s) {
@@ -77,6 +99,7 @@ void check(const d::Scenario& s) {
   for (const double k : s.drives.pi_kp) FF_PROPERTY(k > 0 && std::isfinite(k), "pi_kp");
   for (const double k : s.drives.pi_ki) FF_PROPERTY(k >= 0 && std::isfinite(k), "pi_ki");
   FF_PROPERTY(s.duration > 0 && std::isfinite(s.duration), "duration");
+  check_dispersions(s);
 }
 
 }  // namespace

@@ -233,6 +233,11 @@ int run_standalone_simulator(int argc, char** argv) {
     std::fprintf(stderr, "%s: error: %s\n", kName, error.c_str());
     return kExitBadInput;
   }
+  if (scenario.bus_jitter_s > 0.0) {
+    std::fprintf(stderr, "%s: error: %s: bus_jitter_us: frame jitter is the in-process virtual bus's; on SocketCAN the "
+                         "kernel and the interface time the frames\n", kName, scenario.source_file.c_str());
+    return kExitBadInput;
+  }
   NodeSelection nodes;
   if (!select_nodes(o, static_cast<int>(scenario.robot.joints.size()), nodes, error)) {
     std::fprintf(stderr, "%s: error: %s\n", kName, error.c_str());
