@@ -47,3 +47,10 @@ target_compile_definitions(freefloat-jitter PRIVATE
   FF_DEFAULT_SCENARIO="${PROJECT_SOURCE_DIR}/sim/scenarios/paper.yaml"
   FF_JITTER_PLOT="${CMAKE_CURRENT_SOURCE_DIR}/jitter_plot.py")
 target_link_libraries(freefloat-jitter PRIVATE ff_rt_direct ff_json CLI11::CLI11 ff_warnings)
+
+# freefloat-summary-bench [--reps R] [--bus virtual|direct]: the paper run in one process,
+# summary-only (no file) beside the full-log run, both inputs; medians and real-time factors
+# (tools/bench/summary_run_bench.sh).
+add_executable(freefloat-summary-bench summary_bench.cpp)
+target_compile_definitions(freefloat-summary-bench PRIVATE ${_ff_bench_defs})
+target_link_libraries(freefloat-summary-bench PRIVATE ff_runner ff_description ff_warnings)
