@@ -9,6 +9,12 @@ ff_add_test(NAME paper_scenario_tests LABELS integration WHOLE
   LIBS ff_description ff_runner)
 target_compile_definitions(paper_scenario_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# A summary-only run's summary against the full run's, field by field (virtual bus, both inputs).
+ff_add_test(NAME summary_only_tests LABELS integration
+  SOURCES summary_only_test.cpp
+  LIBS ff_description ff_runner)
+target_compile_definitions(summary_only_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 ff_add_test(NAME cli_tests LABELS integration
   SOURCES cli_test.cpp
   LIBS ff_description ff_json)

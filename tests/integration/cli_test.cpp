@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -150,6 +151,25 @@ TEST_F(BadInput, UnknownMode) {
   const Outcome r = run_freefloat("run " + (dir_ / "x.yaml").string() + " --mode sideways --out " + (dir_ / "out").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("--mode"), std::string::npos) << r.output;
+}
+
+// --summary-only: summary.json and no other file; over SocketCAN (two processes) it is refused.
+TEST_F(BadInput, SummaryOnlyWritesOnlyTheSummary) {
+  write_file(dir_ / "scenario.yaml", replaced(scenario_, "duration: 15", "duration: 0.05"));
+  const std::string scenario = (dir_ / "scenario.yaml").string();
+  for (const char* bus : {"virtual", "direct"}) {
+    const fs::path out = dir_ / (std::string("out-") + bus);
+    const Outcome r = run_freefloat("run " + scenario + " --bus " + bus + " --summary-only --out " + out.string());
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(out)) files.push_back(e.path().filename().string());
+    EXPECT_EQ(files, std::vector<std::string>{"summary.json"}) << bus;
+    const nlohmann::json j = nlohmann::json::parse(read_file(out / "summary.json"), nullptr, false);
+    EXPECT_EQ(j.value("frames", 0), 50) << bus;
+  }
+  const Outcome can = run_freefloat("run " + scenario + " --bus vcan0 --summary-only --out " + (dir_ / "out-can").string());
+  EXPECT_EQ(can.exit_code, 2) << can.output;
+  EXPECT_NE(can.output.find("--summary-only"), std::string::npos) << can.output;
 }
 
 TEST_F(BadInput, AnOutputDirectoryWithARunIsNotOverwritten) {

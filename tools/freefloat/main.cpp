@@ -1,5 +1,6 @@
 // The freefloat command line.
 //   freefloat run <scenario.yaml> [--mode torque|velocity] [--drive ideal|pi] [--bus B] [--bus-file F] --out DIR [--force]
+//                 [--summary-only]
 //   freefloat busload [--joints N ...] | --bus-file F --joints N [--mode ...]
 //   freefloat config <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --out FILE
 // Exit codes: 0 success, 1 the run failed, 2 bad input (usage, scenario, robot, an --out directory
@@ -79,8 +80,38 @@ bool prepare_layout(ff::description::Scenario& scenario, const std::string& bus,
   return bus == "direct" || ff::tools::check_bus_schedule(scenario, mode, ff::tools::RunOptions{}.compute_budget_us, error);
 }
 
-int run_command(const std::string& scenario_path, const std::string& mode, const std::string& drive,
-                const std::string& bus, const std::string& bus_file, const std::string& out_dir, bool force) {
+struct RunArgs {
+  std::string scenario, mode, drive, bus_name = "virtual", bus_file, out_dir;
+  bool force = false;
+  bool summary_only = false;
+};
+
+// The run's figures on stdout, and the files it wrote.
+void print_run(const ff::tools::RunSummary& s, const std::string& out_dir, bool summary_only) {
+  std::printf("%s, %s input (%s drive): max |e_P| %.3f mm, |e_P| at t_f %.3f mm, at end %.4f mm, max e_O %.4f deg,\n"
+              "  base rotation %.3f deg, momentum drift %.2e N s / %.2e N m s, wall %.2f s (%.0fx real time)\n",
+              s.scenario.c_str(), s.mode.c_str(), s.drive.c_str(), 1e3 * s.max_position_error,
+              1e3 * s.position_error_at_tf, 1e3 * s.position_error_at_end, s.max_orientation_error * 57.29577951308232,
+              s.base_rotation * 57.29577951308232, s.linear_momentum_drift, s.angular_momentum_drift, s.wall_time,
+              s.real_time_factor);
+  if (s.bus != "direct")
+    std::printf("  CAN (%s bus): start-up %.0f ms, load %.1f %%, last TPDO at %.0f us and last RPDO at %.0f us after SYNC "
+                "(compute modelled as %.0f us), %llu frames\n",
+                s.bus.c_str(), s.startup_ms, 100.0 * s.bus_load, s.max_last_tpdo_us, s.max_last_rpdo_us,
+                s.compute_budget_us, s.can_frames);
+  if (summary_only)
+    std::printf("  wrote %s/summary.json\n", out_dir.c_str());
+  else if (!out_dir.empty())
+    std::printf("  wrote %s/log.csv, skeleton.csv, summary.json%s\n", out_dir.c_str(), s.candump.empty() ? "" : ", candump.log");
+}
+
+int run_command(const RunArgs& a) {
+  const std::string& scenario_path = a.scenario;
+  const std::string& mode = a.mode;
+  const std::string& drive = a.drive;
+  const std::string& bus = a.bus_name;
+  const std::string& bus_file = a.bus_file;
+  const std::string& out_dir = a.out_dir;
   ff::description::Scenario scenario;
   std::string error, interfaces;
   ff::description::Mode run_mode{};
@@ -92,7 +123,8 @@ int run_command(const std::string& scenario_path, const std::string& mode, const
   }
   ff::tools::RunOptions options;
   options.out_dir = out_dir;
-  options.force = force;
+  options.force = a.force;
+  options.summary_only = a.summary_only;
   options.progress = true;
   options.bus = bus == "direct" ? ff::tools::Bus::kDirect : ff::tools::Bus::kVirtual;
   if (mode == "torque") options.mode = ff::description::Mode::kTorque;
@@ -105,28 +137,20 @@ int run_command(const std::string& scenario_path, const std::string& mode, const
                  scenario_path.c_str());
     return kExitBadInput;
   }
-  if (bus != "direct" && bus != "virtual")
+  if (bus != "direct" && bus != "virtual") {
+    if (a.summary_only) {
+      std::fprintf(stderr, "freefloat: error: --summary-only: only with --bus direct or virtual (in one process)\n");
+      return kExitBadInput;
+    }
     return run_can_processes(scenario, scenario_path, options, interfaces, bus_file, out_dir);
+  }
   const ff::tools::RunResult r = ff::tools::run_scenario(scenario, options);
   if (!r.ok) {
     std::fprintf(stderr, "freefloat: error: %s\n", r.error.c_str());
     return r.summary.frames == 0 ? kExitBadInput : kExitRunFailed;
   }
-  const ff::tools::RunSummary& s = r.summary;
-  std::printf("%s, %s input (%s drive): max |e_P| %.3f mm, |e_P| at t_f %.3f mm, at end %.4f mm, max e_O %.4f deg,\n"
-              "  base rotation %.3f deg, momentum drift %.2e N s / %.2e N m s, wall %.2f s (%.0fx real time)\n",
-              s.scenario.c_str(), s.mode.c_str(), s.drive.c_str(), 1e3 * s.max_position_error,
-              1e3 * s.position_error_at_tf, 1e3 * s.position_error_at_end, s.max_orientation_error * 57.29577951308232,
-              s.base_rotation * 57.29577951308232, s.linear_momentum_drift, s.angular_momentum_drift, s.wall_time,
-              s.real_time_factor);
-  if (s.bus != "direct")
-    std::printf("  CAN (%s bus): start-up %.0f ms, load %.1f %%, last TPDO at %.0f us and last RPDO at %.0f us after SYNC "
-                "(compute modelled as %.0f us), %llu frames\n",
-                s.bus.c_str(), s.startup_ms, 100.0 * s.bus_load, s.max_last_tpdo_us, s.max_last_rpdo_us,
-                s.compute_budget_us, s.can_frames);
-  if (!out_dir.empty())
-    std::printf("  wrote %s/log.csv, skeleton.csv, summary.json%s\n", out_dir.c_str(), s.candump.empty() ? "" : ", candump.log");
-  return report_outcome(s);
+  print_run(r.summary, out_dir, a.summary_only);
+  return report_outcome(r.summary);
 }
 
 // freefloat config: the scenario's stored configuration, the binary block a target's firmware reads.
@@ -164,11 +188,6 @@ int config_command(const std::string& scenario_path, const std::string& mode_tex
   return kExitOk;
 }
 
-struct RunArgs {
-  std::string scenario, mode, drive, bus_name = "virtual", bus_file, out_dir;
-  bool force = false;
-};
-
 CLI::App* add_run(CLI::App& app, RunArgs& a) {
   auto* run = app.add_subcommand("run", "run a scenario in one process (firmware + simulator in lockstep)");
   run->add_option("scenario", a.scenario, "scenario YAML file")->required();
@@ -184,6 +203,9 @@ CLI::App* add_run(CLI::App& app, RunArgs& a) {
       ->check(CLI::ExistingFile);
   run->add_option("--out", a.out_dir, "output directory for log.csv, skeleton.csv and summary.json")->required();
   run->add_flag("--force", a.force, "overwrite a run already in the --out directory (else the run is refused)");
+  run->add_flag("--summary-only", a.summary_only,
+                "write only summary.json (no log.csv, skeleton.csv, candump.log or telemetry); the summary's figures "
+                "are those of the full run (in one process: --bus direct or virtual)");
   return run;
 }
 
@@ -306,8 +328,7 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitBadInput;
   }
   if (*run)
-    return run_command(run_args.scenario, run_args.mode, run_args.drive, run_args.bus_name, run_args.bus_file,
-                       run_args.out_dir, run_args.force);
+    return run_command(run_args);
   if (*config) return config_command(config_args.scenario, config_args.mode, config_args.drive, config_args.out);
   if (*busload) return busload_command(busload_args);
   return kExitBadInput;

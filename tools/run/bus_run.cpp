@@ -260,7 +260,7 @@ bool VirtualBusRun<N>::open_outputs() {
     BusSlot& slot = *buses_[b];
     const std::string name = layout.buses[b].name;
     summary().bus_names.push_back(name);
-    if (!options_.out_dir.empty()) {
+    if (!options_.out_dir.empty() && !options_.summary_only) {
       const std::string path = options_.out_dir + (buses_.size() == 1 ? "/candump.log" : "/candump-" + name + ".log");
       if (!slot.candump.open(path, "vbus" + std::to_string(b))) return fail(path + ": " + slot.candump.error());
       if (b == 0) summary().candump = path;
@@ -271,7 +271,7 @@ bool VirtualBusRun<N>::open_outputs() {
   for (int j = 0; j < N; ++j) summary().node_bus.push_back(layout.buses[static_cast<std::size_t>(std::max(0, layout.bus_of_joint(j)))].name);
   summary().node_bus.push_back(layout.bus_of_navigation() < 0 ? "" : layout.buses[static_cast<std::size_t>(layout.bus_of_navigation())].name);
   progress_.emplace(options_.progress, summary(), scenario_.duration);
-  return telemetry_.open(options_.out_dir, result_.error);
+  return telemetry_.open(options_.summary_only ? std::string() : options_.out_dir, result_.error);
 }
 
 // One tick per millisecond; the emulators answer within the same millisecond.

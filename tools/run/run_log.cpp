@@ -89,6 +89,7 @@ bool RunLog::open(const sim::Plant& plant, std::string& error) {
   if (!options_.force && !check_out_dir(options_.out_dir, error)) return false;
   std::error_code ec;
   std::filesystem::create_directories(options_.out_dir, ec);
+  if (options_.summary_only) return true;
   log_.reset(std::fopen((options_.out_dir + "/log.csv").c_str(), "w"));
   skeleton_.reset(std::fopen((options_.out_dir + "/skeleton.csv").c_str(), "w"));
   if (!log_ || !skeleton_) {

@@ -53,7 +53,7 @@ RunResult run_direct(const Scenario& scenario, const RunOptions& options, Mode m
   Progress progress(options.progress, log.result().summary, scenario.duration);
   const double t1 = scenario.rates.inner_period;
   FaultTelemetry telemetry(t1, -1.0);
-  if (!telemetry.open(options.out_dir, result.error)) return result;
+  if (!telemetry.open(options.summary_only ? std::string() : options.out_dir, result.error)) return result;
 
   const auto frames = static_cast<long>(std::lround(scenario.duration / t1));
   const auto t1_ns = static_cast<std::uint64_t>(std::llround(t1 * 1e9));

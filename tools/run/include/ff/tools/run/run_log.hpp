@@ -27,8 +27,8 @@ class RunLog {
   RunLog(const RunLog&) = delete;
   RunLog& operator=(const RunLog&) = delete;
 
-  // Opens the files (if there is an output directory) and latches the path's start at the plant's
-  // initial Σ_E, as the firmware does at its first frame.
+  // Opens the files (if there is an output directory and the run is not summary-only) and latches
+  // the path's start at the plant's initial Σ_E, as the firmware does at its first frame.
   bool open(const sim::Plant& plant, std::string& error);
   // A scenario with `commands:`: the reference follows each goto (and hold) the controller starts,
   // read from its command log after the frame's step (before the physics step), as the host's own

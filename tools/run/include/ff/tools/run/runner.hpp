@@ -20,6 +20,9 @@ struct RunOptions {
   std::optional<description::Mode> mode;                    // overrides the scenario's mode
   std::optional<description::VelocityDrive> velocity_drive; // overrides the scenario's drive
   std::string out_dir;   // where log.csv, skeleton.csv and summary.json go; empty: write nothing
+  // Only summary.json goes into out_dir (no log.csv, skeleton.csv, candump, telemetry): no row is
+  // formatted, and the summary's figures are exactly those of the full run.
+  bool summary_only = false;
   bool force = false;    // overwrite a run already in out_dir (else the run is refused, bad input)
   bool progress = false; // show progress on stderr once the run has taken more than a second
   bool keep_series = false;  // keep t and dq of every row in RunResult (for tests)
