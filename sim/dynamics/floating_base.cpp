@@ -128,9 +128,22 @@ FloatingBaseDynamics::FloatingBaseDynamics(PlantModel model) : model_(std::move(
   w.body.assign(nb, BodyVars{});
   w.twist_cache_q = Eigen::VectorXd::Zero(n);
   w.twist_cache_dq = Eigen::VectorXd::Zero(n);
+  w.momentum_key.assign(static_cast<std::size_t>(13 + 2 * n), 0.0);
+  w.state_key.assign(static_cast<std::size_t>(13 + 2 * n), 0.0);
   w.tau = Eigen::VectorXd::Zero(n);
   w.h_inv = Eigen::MatrixXd::Zero(n, n);
   w.acc.ddq = Eigen::VectorXd::Zero(n);
+}
+
+void FloatingBaseDynamics::set_joint_rotation(std::size_t b, double q) const {
+  BodyVars& x = ws_.body[b];
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &q, sizeof bits);
+  if (x.jr_valid && bits == x.jr_q_bits) return;
+  const Body& c = bodies_[b];
+  x.jr.set(q, c.fixed_rot, c.fixed_identity);
+  x.jr_q_bits = bits;
+  x.jr_valid = true;
 }
 
 void FloatingBaseDynamics::compute_kinematics(const PlantState& s, bool base_identity, bool zero_base_twist,
@@ -163,7 +176,7 @@ void FloatingBaseDynamics::compute_kinematics(const PlantState& s, bool base_ide
     BodyVars& x = k.body[b];
     const BodyVars& p = k.body[c.parent];
     const auto j = static_cast<Eigen::Index>(b - 1);
-    x.jr.set(s.q(j), c.fixed_rot, c.fixed_identity);
+    set_joint_rotation(b, s.q(j));
     if (velocities) {
       x.w = x.jr.to_child(p.w);
       x.v = x.jr.to_child(p.v - c.t.cross(p.w));
@@ -199,7 +212,7 @@ void FloatingBaseDynamics::aba_velocity_pass(const PlantState& s) const {
       v.noalias() = k.r0.transpose() * s.base_velocity;
     } else {
       const BodyVars& p = k.body[c.parent];
-      x.jr.set(q[b - 1], c.fixed_rot, c.fixed_identity);
+      set_joint_rotation(b, q[b - 1]);
       const Vector3d pw = p.w;
       w = x.jr.to_child(pw);
       v = x.jr.to_child(p.v - c.t.cross(pw));
@@ -388,18 +401,51 @@ void FloatingBaseDynamics::subtree_momenta() const {
   }
 }
 
-Momentum FloatingBaseDynamics::momentum(const PlantState& s) const {
-  check_state(model_, s);
-  compute_kinematics(s, false, false, true, false);
+bool FloatingBaseDynamics::momentum_cached(const PlantState& s) const {
+  Workspace& k = ws_;
+  double* key = k.state_key.data();
+  const auto put = [&key](const double* v, Eigen::Index n) {
+    std::memcpy(key, v, static_cast<std::size_t>(n) * sizeof(double));
+    key += n;
+  };
+  put(s.base_position.data(), 3);
+  put(s.base_attitude.coeffs().data(), 4);
+  put(s.base_velocity.data(), 3);
+  put(s.base_angular_velocity.data(), 3);
+  put(s.q.data(), s.q.size());
+  put(s.dq.data(), s.dq.size());
+  return k.momentum_valid &&
+         std::memcmp(k.state_key.data(), k.momentum_key.data(), k.state_key.size() * sizeof(double)) == 0;
+}
+
+Momentum FloatingBaseDynamics::momentum_of_kinematics(const PlantState& s) const {
   subtree_momenta();
-  const Workspace& k = ws_;
+  Workspace& k = ws_;
   const BodyVars& x0 = k.body[0];
   // Base coordinates at the base origin -> Σ_I at its origin.
   Momentum m;
   m.linear.noalias() = k.r0 * x0.pf;
   m.angular.noalias() = k.r0 * x0.pn;
   m.angular += s.base_position.cross(m.linear);
+  k.momentum = m;
+  k.momentum_key.swap(k.state_key);
+  k.momentum_valid = true;
   return m;
+}
+
+Momentum FloatingBaseDynamics::momentum(const PlantState& s) const {
+  check_state(model_, s);
+  if (momentum_cached(s)) return ws_.momentum;
+  compute_kinematics(s, false, false, true, false);
+  return momentum_of_kinematics(s);
+}
+
+void FloatingBaseDynamics::pose_and_momentum(const PlantState& s, FramePose& pose, Momentum& m) const {
+  check_state(model_, s);
+  momentum_cached(s);
+  compute_kinematics(s, false, false, true, true);
+  pose = end_effector_pose_of_kinematics();
+  m = momentum_of_kinematics(s);
 }
 
 double FloatingBaseDynamics::kinetic_energy(const PlantState& s) const {
@@ -482,14 +528,18 @@ void FloatingBaseDynamics::set_base_twist_for_momentum(PlantState& s, const Mome
   s.base_velocity.noalias() = r * vel;
 }
 
-FramePose FloatingBaseDynamics::end_effector_pose(const PlantState& s) const {
-  check_state(model_, s);
-  compute_kinematics(s, false, true, false, true);
+FramePose FloatingBaseDynamics::end_effector_pose_of_kinematics() const {
   const BodyVars& x = ws_.body[static_cast<std::size_t>(model_.end_effector.body + 1)];
   FramePose pose;
   pose.rotation.noalias() = x.prot * ee_rot_;
   pose.position = x.ppos + x.prot * ee_pos_;
   return pose;
+}
+
+FramePose FloatingBaseDynamics::end_effector_pose(const PlantState& s) const {
+  check_state(model_, s);
+  compute_kinematics(s, false, true, false, true);
+  return end_effector_pose_of_kinematics();
 }
 
 void FloatingBaseDynamics::end_effector_twist(const PlantState& s, Eigen::Vector3d& v,

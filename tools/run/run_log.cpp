@@ -146,11 +146,10 @@ void RunLog::record(long k, const sim::Plant& plant, const Eigen::VectorXd& comm
   const int n = result_.summary.joints;
   Sample x;
   x.t = static_cast<double>(k) * scenario_.rates.inner_period;
-  x.ee = dyn.end_effector_pose(st);
+  dyn.pose_and_momentum(st, x.ee, x.momentum);
   x.desired = path_.sample(x.t - path_t0_);
   x.e_p = (x.desired.position - x.ee.position).norm();
   x.e_o = rotation_angle(x.ee.rotation, x.desired.rotation);
-  x.momentum = dyn.momentum(st);
   const bool no_torque = k == 0 || plant.applied_torque().size() != n;
   if (no_torque) zero_torque_.setZero(n);
   const Eigen::VectorXd& tau = no_torque ? zero_torque_ : plant.applied_torque();

@@ -3,6 +3,7 @@
 // Host code: dynamic sizes and the heap are allowed here, but not in the per-step paths: every
 // query works in a workspace preallocated by the constructor, so the const member functions of one
 // object must not be called from several threads at once. No gravity, no external forces.
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -52,12 +53,16 @@ class FloatingBaseDynamics {
   // The same into `out`, without allocating once out.ddq has N elements.
   void forward_dynamics(const PlantState& s, const Eigen::VectorXd& tau, PlantAcceleration& out) const;
 
+  // The momentum of the last state asked for is kept: the same state again (bit for bit) returns
+  // it without recomputing (the run log and the ideal velocity drive ask at the same state).
   [[nodiscard]] Momentum momentum(const PlantState& s) const;
   [[nodiscard]] double kinetic_energy(const PlantState& s) const;
   // Sets the base twist so that the system has momentum m, given q and dq.
   void set_base_twist_for_momentum(PlantState& s, const Momentum& m) const;
 
   [[nodiscard]] FramePose end_effector_pose(const PlantState& s) const;
+  // end_effector_pose(s) and momentum(s) together, from one kinematics pass (the same numbers).
+  void pose_and_momentum(const PlantState& s, FramePose& pose, Momentum& m) const;
   // Linear and angular velocity of Σ_E in Σ_I.
   void end_effector_twist(const PlantState& s, Eigen::Vector3d& v, Eigen::Vector3d& w) const;
   // Position and velocity of the base CoM in Σ_I.
@@ -94,6 +99,8 @@ class FloatingBaseDynamics {
   // Per-evaluation quantities of body b, in its aligned frame.
   struct BodyVars {
     spatial::JointRotation jr;                              // fixed_rot Rz(q)
+    std::uint64_t jr_q_bits = 0;                            // the q of jr, bit for bit, if jr_valid
+    bool jr_valid = false;
     Eigen::Vector3d w = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();    // spatial velocity
     Eigen::Vector3d cw = Eigen::Vector3d::Zero(), cv = Eigen::Vector3d::Zero();  // v x S dq
     Sym3 ia_a, ia_c;                                        // articulated inertia [A B; B^T C]
@@ -122,6 +129,10 @@ class FloatingBaseDynamics {
     Eigen::Vector3d sys_h = Eigen::Vector3d::Zero();
     double jc_ld[3][3] = {}, jc_dinv[3] = {};
     Eigen::Vector3d h_dq_n = Eigen::Vector3d::Zero(), h_dq_f = Eigen::Vector3d::Zero();
+    // momentum()'s cache: the last state's numbers (state_key) and its momentum.
+    bool momentum_valid = false;
+    std::vector<double> momentum_key, state_key;
+    Momentum momentum;
     Eigen::VectorXd tau;                 // reduced_dynamics' torques and matrices
     Eigen::MatrixXd h_inv;
     PlantAcceleration acc;
@@ -148,6 +159,15 @@ class FloatingBaseDynamics {
   void aba_torque_bias(const Eigen::VectorXd& tau) const;
   // Momentum of every subtree about its root's origin, in its coordinates, into pn/pf; needs v.
   void subtree_momenta() const;
+  // The system's momentum in Σ_I from the velocities of the last kinematics at s, kept in the
+  // momentum cache under ws_.state_key (which momentum_cached(s) has set to s).
+  Momentum momentum_of_kinematics(const PlantState& s) const;
+  // True if momentum() was last computed at s, bit for bit; sets ws_.state_key to s.
+  bool momentum_cached(const PlantState& s) const;
+  // Σ_E's pose from the poses of the last kinematics.
+  FramePose end_effector_pose_of_kinematics() const;
+  // x.jr = fixed_rot Rz(q) of body b, unless it holds that q already.
+  void set_joint_rotation(std::size_t b, double q) const;
   // set_base_twist_for_momentum's cache (Workspace::sys_mass .. twist_cache_valid) for s's q and dq.
   void cache_composite_inertia(const PlantState& s) const;
 
