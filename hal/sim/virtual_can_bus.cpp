@@ -29,13 +29,14 @@ Status VirtualCanBus::Endpoint::send(const CanFrame& frame) {
   Pending p{frame, arbitration_key(frame), bus_.seq_++};
   p.frame.stamp_ns = bus_.now_ns_;
   tx_.push_back(p);
+  ++bus_.pending_;
   return Status::kOk;
 }
 
 bool VirtualCanBus::Endpoint::receive(CanFrame& out) {
   if (rx_count_ == 0) return false;
   out = rx_[rx_head_];
-  rx_head_ = (rx_head_ + 1) % rx_.size();
+  if (++rx_head_ == rx_.size()) rx_head_ = 0;  // a ring: no division per frame
   --rx_count_;
   return true;
 }
@@ -56,7 +57,9 @@ bool VirtualCanBus::Endpoint::push_rx(const CanFrame& f) {
     ++counters_.rx_overflows;
     return false;
   }
-  rx_[(rx_head_ + rx_count_) % rx_.size()] = f;
+  std::size_t tail = rx_head_ + rx_count_;
+  if (tail >= rx_.size()) tail -= rx_.size();
+  rx_[tail] = f;
   ++rx_count_;
   ++counters_.rx_frames;
   return true;
@@ -101,15 +104,13 @@ std::uint64_t VirtualCanBus::arbitration_key(const CanFrame& f) {
 
 std::uint64_t VirtualCanBus::earliest_ready() const {
   std::uint64_t t = std::numeric_limits<std::uint64_t>::max();
+  if (pending_ == 0) return t;
   for (const auto& e : endpoints_)
     if (!e->tx_.empty()) t = std::min(t, e->tx_.front().frame.stamp_ns);  // queue order = time order
   return t;
 }
 
-bool VirtualCanBus::idle() const {
-  if (busy_) return false;
-  return std::all_of(endpoints_.begin(), endpoints_.end(), [](const auto& e) { return e->tx_.empty(); });
-}
+bool VirtualCanBus::idle() const { return !busy_ && pending_ == 0; }
 
 std::uint64_t VirtualCanBus::next_event_ns() const {
   if (busy_) return wire_.end_ns;
@@ -156,6 +157,7 @@ bool VirtualCanBus::start_next(std::uint64_t limit, bool inclusive) {
   wire_.start_ns = start;
   wire_.end_ns = start + canopen::frame_duration_ns(wire_.frame, config_.timing);
   winner->tx_.erase(winner->tx_.begin() + static_cast<std::ptrdiff_t>(winner_pos));
+  --pending_;
   busy_ = true;
   return true;
 }

@@ -174,6 +174,7 @@ class VirtualCanBus {
   bool busy_ = false;
   OnWire wire_{};
   std::uint64_t seq_ = 0;
+  std::size_t pending_ = 0;        // frames queued on every endpoint together (send() to start_next())
   std::uint64_t busy_ns_ = 0;
   std::uint64_t frames_ = 0;
   std::vector<BusTraceEntry> trace_;
