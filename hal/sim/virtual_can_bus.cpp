@@ -30,6 +30,7 @@ Status VirtualCanBus::Endpoint::send(const CanFrame& frame) {
   p.frame.stamp_ns = bus_.now_ns_;
   tx_.push_back(p);
   ++bus_.pending_;
+  bus_.earliest_ = std::min(bus_.earliest_, tx_.back().frame.stamp_ns);  // exact unless dirty
   return Status::kOk;
 }
 
@@ -103,10 +104,13 @@ std::uint64_t VirtualCanBus::arbitration_key(const CanFrame& f) {
 }
 
 std::uint64_t VirtualCanBus::earliest_ready() const {
+  if (!earliest_dirty_) return earliest_;
   std::uint64_t t = std::numeric_limits<std::uint64_t>::max();
-  if (pending_ == 0) return t;
-  for (const auto& e : endpoints_)
-    if (!e->tx_.empty()) t = std::min(t, e->tx_.front().frame.stamp_ns);  // queue order = time order
+  if (pending_ != 0)
+    for (const auto& e : endpoints_)
+      if (!e->tx_.empty()) t = std::min(t, e->tx_.front().frame.stamp_ns);  // queue order = time order
+  earliest_ = t;
+  earliest_dirty_ = false;
   return t;
 }
 
@@ -158,6 +162,7 @@ bool VirtualCanBus::start_next(std::uint64_t limit, bool inclusive) {
   wire_.end_ns = start + canopen::frame_duration_ns(wire_.frame, config_.timing);
   winner->tx_.erase(winner->tx_.begin() + static_cast<std::ptrdiff_t>(winner_pos));
   --pending_;
+  earliest_dirty_ = true;
   busy_ = true;
   return true;
 }

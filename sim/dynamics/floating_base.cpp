@@ -120,6 +120,10 @@ FloatingBaseDynamics::FloatingBaseDynamics(PlantModel model) : model_(std::move(
     body.h = jt.child.mass * c;
     body.ibar = inertia_about_origin(jt.child.mass, c, qb.transpose() * jt.child.inertia_com * qb);
   }
+  for (Body& c : bodies_) {
+    c.h_skew << 0.0, -c.h.z(), c.h.y(), c.h.z(), 0.0, -c.h.x(), -c.h.y(), c.h.x(), 0.0;
+    c.mass_sym = Sym3{c.mass, 0.0, 0.0, c.mass, 0.0, c.mass};
+  }
   const Matrix3d& qe = bodies_[static_cast<std::size_t>(model_.end_effector.body + 1)].align;
   ee_rot_ = qe.transpose() * model_.end_effector.rotation;
   ee_pos_ = qe.transpose() * model_.end_effector.translation;
@@ -229,8 +233,8 @@ void FloatingBaseDynamics::aba_velocity_pass(const PlantState& s) const {
     x.pn = w.cross(spatial::mul(c.ibar, w)) + c.h.cross(wv);
     x.pf = c.mass * wv - (w.squaredNorm() * c.h - w.dot(c.h) * w);
     x.ia_a = c.ibar;
-    x.ia_b << 0.0, -c.h.z(), c.h.y(), c.h.z(), 0.0, -c.h.x(), -c.h.y(), c.h.x(), 0.0;
-    x.ia_c = Sym3{c.mass, 0.0, 0.0, c.mass, 0.0, c.mass};
+    x.ia_b = c.h_skew;
+    x.ia_c = c.mass_sym;
   }
 }
 

@@ -175,6 +175,9 @@ class VirtualCanBus {
   OnWire wire_{};
   std::uint64_t seq_ = 0;
   std::size_t pending_ = 0;        // frames queued on every endpoint together (send() to start_next())
+  // earliest_ready()'s value, kept until a frame leaves a queue (send() can only lower it).
+  mutable std::uint64_t earliest_ = UINT64_MAX;
+  mutable bool earliest_dirty_ = false;
   std::uint64_t busy_ns_ = 0;
   std::uint64_t frames_ = 0;
   std::vector<BusTraceEntry> trace_;

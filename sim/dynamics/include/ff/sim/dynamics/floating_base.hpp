@@ -90,6 +90,9 @@ class FloatingBaseDynamics {
     double mass = 0.0;
     Eigen::Vector3d h = Eigen::Vector3d::Zero();  // mass * CoM, aligned frame
     Sym3 ibar;                                    // rotational inertia about the frame origin
+    // The rigid-body inertia's other blocks as the ABA starts from them: B = h~ and C = m 1.
+    Eigen::Matrix3d h_skew = Eigen::Matrix3d::Zero();
+    Sym3 mass_sym;
     // Rotation of the (aligned) child frame in the parent's aligned frame: fixed_rot * Rz(q).
     Eigen::Matrix3d fixed_rot = Eigen::Matrix3d::Identity();
     bool fixed_identity = true;                   // fixed_rot is exactly the identity
