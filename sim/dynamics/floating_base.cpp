@@ -136,6 +136,10 @@ FloatingBaseDynamics::FloatingBaseDynamics(PlantModel model) : model_(std::move(
   w.state_key.assign(static_cast<std::size_t>(13 + 2 * n), 0.0);
   w.tau = Eigen::VectorXd::Zero(n);
   w.h_inv = Eigen::MatrixXd::Zero(n, n);
+  w.h_sym = Eigen::MatrixXd::Zero(n, n);
+  w.h_tmp = Eigen::MatrixXd::Zero(n, n);
+  w.ddq0 = Eigen::VectorXd::Zero(n);
+  w.h_ldlt = Eigen::LDLT<Eigen::MatrixXd>(n);
   w.acc.ddq = Eigen::VectorXd::Zero(n);
 }
 
@@ -587,7 +591,7 @@ void FloatingBaseDynamics::reduced_dynamics(const PlantState& s, Eigen::MatrixXd
   w.tau.setZero();
   aba_inertias(s, w.tau);
   aba_accelerations(true, w.acc.ddq);
-  const Eigen::VectorXd ddq0 = w.acc.ddq;
+  w.ddq0 = w.acc.ddq;
   // Column j of H*^-1: the accelerations under a unit torque at joint j alone, through the same
   // articulated inertias (no velocity terms).
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -597,11 +601,15 @@ void FloatingBaseDynamics::reduced_dynamics(const PlantState& s, Eigen::MatrixXd
     aba_accelerations(false, w.acc.ddq);
     w.h_inv.col(j) = w.acc.ddq;
   }
-  // H*^{-1} is symmetric in exact arithmetic; symmetrise away the round-off.
-  const Eigen::MatrixXd h_inv_sym = 0.5 * (w.h_inv + w.h_inv.transpose());
-  h_star = h_inv_sym.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
-  h_star = 0.5 * (h_star + h_star.transpose()).eval();
-  c_star = -h_star * ddq0;
+  // H*^{-1} is symmetric in exact arithmetic; symmetrise away the round-off. The workspace's
+  // matrices and factorisation are the temporaries of `0.5 * (A + A^T)`, `.ldlt()` and `.eval()`:
+  // the same operations, without allocating.
+  w.h_sym = 0.5 * (w.h_inv + w.h_inv.transpose());
+  w.h_ldlt.compute(w.h_sym);
+  h_star = w.h_ldlt.solve(Eigen::MatrixXd::Identity(n, n));
+  w.h_tmp = h_star + h_star.transpose();
+  h_star = 0.5 * w.h_tmp;
+  c_star = -h_star * w.ddq0;
 }
 
 }  // namespace ff::sim

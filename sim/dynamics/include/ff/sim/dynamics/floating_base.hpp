@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -137,7 +138,9 @@ class FloatingBaseDynamics {
     std::vector<double> momentum_key, state_key;
     Momentum momentum;
     Eigen::VectorXd tau;                 // reduced_dynamics' torques and matrices
-    Eigen::MatrixXd h_inv;
+    Eigen::MatrixXd h_inv, h_sym, h_tmp;
+    Eigen::VectorXd ddq0;
+    Eigen::LDLT<Eigen::MatrixXd> h_ldlt;
     PlantAcceleration acc;
   };
 
