@@ -7,6 +7,8 @@
 #   simspeed    real-time factor of the paper scenario in one process, direct port and virtual CAN
 #               bus, both inputs, best of 3 (freefloat run); over vcan0 (lockstep, two processes)
 #               natively if this kernel has CAN, else inside user-mode Linux (paper_vcan_tests);
+#   summaryrun  the paper run summary-only (in one process, no file) beside the full-log run, virtual
+#               bus, both inputs, 9 alternating repetitions (summary_run_bench.sh; printed, not in the report);
 #   jitter      freefloat-jitter --duration JITTER_S beside cyclictest, if that program is built, and
 #               again with --plant inline (the simulator on the real-time thread) unless JITTER_INLINE=0;
 #   ground      the ground link's cost on the loop (ground_link_bench.py: runs without and with
@@ -48,7 +50,7 @@ ff_install_missing
 
 stage build
 cmake -S "$FF_ROOT" -B "$FF_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-targets=(freefloat freefloat-microbench freefloat-steps)
+targets=(freefloat freefloat-microbench freefloat-steps freefloat-summary-bench)
 have_jitter_target=0
 if cmake --build "$FF_BUILD" --target help | grep -q '^freefloat-jitter:'; then
   targets+=(freefloat-jitter)
@@ -128,6 +130,10 @@ else
     echo "no CAN in this kernel, and user-mode Linux did not run it (see $out/sim/uml.log)" | tee "$out/sim/vcan0.txt"
   fi
 fi
+
+# The summary-only run (a Monte Carlo campaign's, no file) beside the full-log run, virtual bus.
+stage summaryrun
+FF_BUILD=$FF_BUILD "$here/summary_run_bench.sh" 9 virtual | tee "$out/sim/summary-run.txt"
 
 stage jitter
 jitter=$FF_BUILD/tools/bench/freefloat-jitter
