@@ -8,8 +8,9 @@
 // full-log run (log.csv, skeleton.csv, candump.log, the telemetry and summary.json into DIR,
 // default a fresh directory under /tmp). The configurations alternate so that a change of machine
 // load falls on all of them alike. Prints every run's wall time (the whole run_scenario() call,
-// building the firmware and the plant included), then the median and the real-time factor
-// (simulated time / median wall time) of each configuration. --only runs one configuration (e.g.
+// building the firmware and the plant included) and CPU time (the thread's: on a shared machine the
+// wall time also holds what other tenants took), then per configuration the medians and the
+// real-time factors (simulated time / median time) of both. --only runs one configuration (e.g.
 // torque-summary, for a profiler).
 #include <algorithm>
 #include <chrono>
@@ -18,6 +19,8 @@
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include <time.h>
 
 #include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/runner.hpp"
@@ -28,8 +31,14 @@ struct Config {
   const char* name;
   ff::description::Mode mode;
   bool summary_only;
-  std::vector<double> wall;
+  std::vector<double> wall, cpu;
 };
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -37,18 +46,20 @@ double median(std::vector<double> v) {
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// One run; its wall time in seconds, or a negative number if it failed.
+// One run; its wall time in seconds (and its CPU time into cpu), or a negative number if it failed.
 double run_once(const ff::description::Scenario& scenario, const Config& c, ff::tools::Bus bus,
-                const std::string& out_dir) {
+                const std::string& out_dir, double& cpu) {
   ff::tools::RunOptions o;
   o.bus = bus;
   o.mode = c.mode;
   o.velocity_drive = ff::description::VelocityDrive::kIdeal;
   o.force = true;
   if (!c.summary_only) o.out_dir = out_dir + "/" + c.name;
+  const double c0 = thread_cpu_s();
   const auto t0 = std::chrono::steady_clock::now();
   const ff::tools::RunResult r = ff::tools::run_scenario(scenario, o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  cpu = thread_cpu_s() - c0;
   if (!r.ok) {
     std::fprintf(stderr, "freefloat-summary-bench: %s: %s\n", c.name, r.error.c_str());
     return -1.0;
@@ -83,10 +94,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "freefloat-summary-bench: %s\n", error.c_str());
     return 2;
   }
-  std::vector<Config> configs = {{"torque-summary", ff::description::Mode::kTorque, true, {}},
-                                 {"torque-full", ff::description::Mode::kTorque, false, {}},
-                                 {"velocity-summary", ff::description::Mode::kVelocity, true, {}},
-                                 {"velocity-full", ff::description::Mode::kVelocity, false, {}}};
+  std::vector<Config> configs = {{"torque-summary", ff::description::Mode::kTorque, true, {}, {}},
+                                 {"torque-full", ff::description::Mode::kTorque, false, {}, {}},
+                                 {"velocity-summary", ff::description::Mode::kVelocity, true, {}, {}},
+                                 {"velocity-full", ff::description::Mode::kVelocity, false, {}, {}}};
   if (!only.empty()) {
     std::erase_if(configs, [&](const Config& c) { return only != c.name; });
     if (configs.empty()) {
@@ -99,18 +110,23 @@ int main(int argc, char** argv) {
   for (int r = 0; r < reps; ++r) {
     std::printf("rep %2d:", r + 1);
     for (Config& c : configs) {
-      const double s = run_once(scenario, c, bus, out_dir);
+      double cpu = 0.0;
+      const double s = run_once(scenario, c, bus, out_dir, cpu);
       if (s < 0) return 1;
       c.wall.push_back(s);
-      std::printf("  %s %.4f s", c.name, s);
+      c.cpu.push_back(cpu);
+      std::printf("  %s %.4f s (cpu %.4f)", c.name, s, cpu);
     }
     std::printf("\n");
   }
-  std::printf("\n%-18s %10s %10s %10s %12s\n", "configuration", "median s", "min s", "max s", "real time x");
+  std::printf("\n%-18s %10s %10s %10s %12s %10s %12s\n", "configuration", "median s", "min s", "max s", "real time x",
+              "cpu med s", "cpu real x");
   for (const Config& c : configs) {
     const double m = median(c.wall);
-    std::printf("%-18s %10.4f %10.4f %10.4f %12.0f\n", c.name, m, *std::min_element(c.wall.begin(), c.wall.end()),
-                *std::max_element(c.wall.begin(), c.wall.end()), scenario.duration / m);
+    const double mc = median(c.cpu);
+    std::printf("%-18s %10.4f %10.4f %10.4f %12.0f %10.4f %12.0f\n", c.name, m,
+                *std::min_element(c.wall.begin(), c.wall.end()), *std::max_element(c.wall.begin(), c.wall.end()),
+                scenario.duration / m, mc, scenario.duration / mc);
   }
   return 0;
 }
