@@ -127,9 +127,13 @@ FloatingBaseDynamics::FloatingBaseDynamics(PlantModel model) : model_(std::move(
   const Matrix3d& qe = bodies_[static_cast<std::size_t>(model_.end_effector.body + 1)].align;
   ee_rot_ = qe.transpose() * model_.end_effector.rotation;
   ee_pos_ = qe.transpose() * model_.end_effector.translation;
+  allocate_workspace();
+}
 
+void FloatingBaseDynamics::allocate_workspace() {
+  const Eigen::Index n = joint_count();
   Workspace& w = ws_;
-  w.body.assign(nb, BodyVars{});
+  w.body.assign(bodies_.size(), BodyVars{});
   w.twist_cache_q = Eigen::VectorXd::Zero(n);
   w.twist_cache_dq = Eigen::VectorXd::Zero(n);
   w.momentum_key.assign(static_cast<std::size_t>(13 + 2 * n), 0.0);

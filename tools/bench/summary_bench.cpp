@@ -67,6 +67,19 @@ double run_once(const ff::description::Scenario& scenario, const Config& c, ff::
   return s;
 }
 
+// Per configuration: the median, fastest and slowest wall time, and the medians' real-time factors.
+void print_table(const std::vector<Config>& configs, double duration) {
+  std::printf("\n%-18s %10s %10s %10s %12s %10s %12s\n", "configuration", "median s", "min s", "max s", "real time x",
+              "cpu med s", "cpu real x");
+  for (const Config& c : configs) {
+    const double m = median(c.wall);
+    const double mc = median(c.cpu);
+    std::printf("%-18s %10.4f %10.4f %10.4f %12.0f %10.4f %12.0f\n", c.name, m,
+                *std::min_element(c.wall.begin(), c.wall.end()), *std::max_element(c.wall.begin(), c.wall.end()),
+                duration / m, mc, duration / mc);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -119,14 +132,6 @@ int main(int argc, char** argv) {
     }
     std::printf("\n");
   }
-  std::printf("\n%-18s %10s %10s %10s %12s %10s %12s\n", "configuration", "median s", "min s", "max s", "real time x",
-              "cpu med s", "cpu real x");
-  for (const Config& c : configs) {
-    const double m = median(c.wall);
-    const double mc = median(c.cpu);
-    std::printf("%-18s %10.4f %10.4f %10.4f %12.0f %10.4f %12.0f\n", c.name, m,
-                *std::min_element(c.wall.begin(), c.wall.end()), *std::max_element(c.wall.begin(), c.wall.end()),
-                scenario.duration / m, mc, scenario.duration / mc);
-  }
+  print_table(configs, scenario.duration);
   return 0;
 }

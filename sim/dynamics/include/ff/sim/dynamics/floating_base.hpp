@@ -172,6 +172,8 @@ class FloatingBaseDynamics {
   bool momentum_cached(const PlantState& s) const;
   // Σ_E's pose from the poses of the last kinematics.
   FramePose end_effector_pose_of_kinematics() const;
+  // Sizes the workspace for the model's joints (the constructor's last step).
+  void allocate_workspace();
   // x.jr = fixed_rot Rz(q) of body b, unless it holds that q already.
   void set_joint_rotation(std::size_t b, double q) const;
   // set_base_twist_for_momentum's cache (Workspace::sys_mass .. twist_cache_valid) for s's q and dq.
