@@ -120,17 +120,42 @@ FloatingBaseDynamics::FloatingBaseDynamics(PlantModel model) : model_(std::move(
     body.h = jt.child.mass * c;
     body.ibar = inertia_about_origin(jt.child.mass, c, qb.transpose() * jt.child.inertia_com * qb);
   }
+  for (Body& c : bodies_) {
+    c.h_skew << 0.0, -c.h.z(), c.h.y(), c.h.z(), 0.0, -c.h.x(), -c.h.y(), c.h.x(), 0.0;
+    c.mass_sym = Sym3{c.mass, 0.0, 0.0, c.mass, 0.0, c.mass};
+  }
   const Matrix3d& qe = bodies_[static_cast<std::size_t>(model_.end_effector.body + 1)].align;
   ee_rot_ = qe.transpose() * model_.end_effector.rotation;
   ee_pos_ = qe.transpose() * model_.end_effector.translation;
+  allocate_workspace();
+}
 
+void FloatingBaseDynamics::allocate_workspace() {
+  const Eigen::Index n = joint_count();
   Workspace& w = ws_;
-  w.body.assign(nb, BodyVars{});
+  w.body.assign(bodies_.size(), BodyVars{});
   w.twist_cache_q = Eigen::VectorXd::Zero(n);
   w.twist_cache_dq = Eigen::VectorXd::Zero(n);
+  w.momentum_key.assign(static_cast<std::size_t>(13 + 2 * n), 0.0);
+  w.state_key.assign(static_cast<std::size_t>(13 + 2 * n), 0.0);
   w.tau = Eigen::VectorXd::Zero(n);
   w.h_inv = Eigen::MatrixXd::Zero(n, n);
+  w.h_sym = Eigen::MatrixXd::Zero(n, n);
+  w.h_tmp = Eigen::MatrixXd::Zero(n, n);
+  w.ddq0 = Eigen::VectorXd::Zero(n);
+  w.h_ldlt = Eigen::LDLT<Eigen::MatrixXd>(n);
   w.acc.ddq = Eigen::VectorXd::Zero(n);
+}
+
+void FloatingBaseDynamics::set_joint_rotation(std::size_t b, double q) const {
+  BodyVars& x = ws_.body[b];
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &q, sizeof bits);
+  if (x.jr_valid && bits == x.jr_q_bits) return;
+  const Body& c = bodies_[b];
+  x.jr.set(q, c.fixed_rot, c.fixed_identity);
+  x.jr_q_bits = bits;
+  x.jr_valid = true;
 }
 
 void FloatingBaseDynamics::compute_kinematics(const PlantState& s, bool base_identity, bool zero_base_twist,
@@ -163,7 +188,7 @@ void FloatingBaseDynamics::compute_kinematics(const PlantState& s, bool base_ide
     BodyVars& x = k.body[b];
     const BodyVars& p = k.body[c.parent];
     const auto j = static_cast<Eigen::Index>(b - 1);
-    x.jr.set(s.q(j), c.fixed_rot, c.fixed_identity);
+    set_joint_rotation(b, s.q(j));
     if (velocities) {
       x.w = x.jr.to_child(p.w);
       x.v = x.jr.to_child(p.v - c.t.cross(p.w));
@@ -199,7 +224,7 @@ void FloatingBaseDynamics::aba_velocity_pass(const PlantState& s) const {
       v.noalias() = k.r0.transpose() * s.base_velocity;
     } else {
       const BodyVars& p = k.body[c.parent];
-      x.jr.set(q[b - 1], c.fixed_rot, c.fixed_identity);
+      set_joint_rotation(b, q[b - 1]);
       const Vector3d pw = p.w;
       w = x.jr.to_child(pw);
       v = x.jr.to_child(p.v - c.t.cross(pw));
@@ -216,8 +241,8 @@ void FloatingBaseDynamics::aba_velocity_pass(const PlantState& s) const {
     x.pn = w.cross(spatial::mul(c.ibar, w)) + c.h.cross(wv);
     x.pf = c.mass * wv - (w.squaredNorm() * c.h - w.dot(c.h) * w);
     x.ia_a = c.ibar;
-    x.ia_b << 0.0, -c.h.z(), c.h.y(), c.h.z(), 0.0, -c.h.x(), -c.h.y(), c.h.x(), 0.0;
-    x.ia_c = Sym3{c.mass, 0.0, 0.0, c.mass, 0.0, c.mass};
+    x.ia_b = c.h_skew;
+    x.ia_c = c.mass_sym;
   }
 }
 
@@ -388,18 +413,51 @@ void FloatingBaseDynamics::subtree_momenta() const {
   }
 }
 
-Momentum FloatingBaseDynamics::momentum(const PlantState& s) const {
-  check_state(model_, s);
-  compute_kinematics(s, false, false, true, false);
+bool FloatingBaseDynamics::momentum_cached(const PlantState& s) const {
+  Workspace& k = ws_;
+  double* key = k.state_key.data();
+  const auto put = [&key](const double* v, Eigen::Index n) {
+    std::memcpy(key, v, static_cast<std::size_t>(n) * sizeof(double));
+    key += n;
+  };
+  put(s.base_position.data(), 3);
+  put(s.base_attitude.coeffs().data(), 4);
+  put(s.base_velocity.data(), 3);
+  put(s.base_angular_velocity.data(), 3);
+  put(s.q.data(), s.q.size());
+  put(s.dq.data(), s.dq.size());
+  return k.momentum_valid &&
+         std::memcmp(k.state_key.data(), k.momentum_key.data(), k.state_key.size() * sizeof(double)) == 0;
+}
+
+Momentum FloatingBaseDynamics::momentum_of_kinematics(const PlantState& s) const {
   subtree_momenta();
-  const Workspace& k = ws_;
+  Workspace& k = ws_;
   const BodyVars& x0 = k.body[0];
   // Base coordinates at the base origin -> Σ_I at its origin.
   Momentum m;
   m.linear.noalias() = k.r0 * x0.pf;
   m.angular.noalias() = k.r0 * x0.pn;
   m.angular += s.base_position.cross(m.linear);
+  k.momentum = m;
+  k.momentum_key.swap(k.state_key);
+  k.momentum_valid = true;
   return m;
+}
+
+Momentum FloatingBaseDynamics::momentum(const PlantState& s) const {
+  check_state(model_, s);
+  if (momentum_cached(s)) return ws_.momentum;
+  compute_kinematics(s, false, false, true, false);
+  return momentum_of_kinematics(s);
+}
+
+void FloatingBaseDynamics::pose_and_momentum(const PlantState& s, FramePose& pose, Momentum& m) const {
+  check_state(model_, s);
+  momentum_cached(s);
+  compute_kinematics(s, false, false, true, true);
+  pose = end_effector_pose_of_kinematics();
+  m = momentum_of_kinematics(s);
 }
 
 double FloatingBaseDynamics::kinetic_energy(const PlantState& s) const {
@@ -482,14 +540,18 @@ void FloatingBaseDynamics::set_base_twist_for_momentum(PlantState& s, const Mome
   s.base_velocity.noalias() = r * vel;
 }
 
-FramePose FloatingBaseDynamics::end_effector_pose(const PlantState& s) const {
-  check_state(model_, s);
-  compute_kinematics(s, false, true, false, true);
+FramePose FloatingBaseDynamics::end_effector_pose_of_kinematics() const {
   const BodyVars& x = ws_.body[static_cast<std::size_t>(model_.end_effector.body + 1)];
   FramePose pose;
   pose.rotation.noalias() = x.prot * ee_rot_;
   pose.position = x.ppos + x.prot * ee_pos_;
   return pose;
+}
+
+FramePose FloatingBaseDynamics::end_effector_pose(const PlantState& s) const {
+  check_state(model_, s);
+  compute_kinematics(s, false, true, false, true);
+  return end_effector_pose_of_kinematics();
 }
 
 void FloatingBaseDynamics::end_effector_twist(const PlantState& s, Eigen::Vector3d& v,
@@ -533,7 +595,7 @@ void FloatingBaseDynamics::reduced_dynamics(const PlantState& s, Eigen::MatrixXd
   w.tau.setZero();
   aba_inertias(s, w.tau);
   aba_accelerations(true, w.acc.ddq);
-  const Eigen::VectorXd ddq0 = w.acc.ddq;
+  w.ddq0 = w.acc.ddq;
   // Column j of H*^-1: the accelerations under a unit torque at joint j alone, through the same
   // articulated inertias (no velocity terms).
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -543,11 +605,15 @@ void FloatingBaseDynamics::reduced_dynamics(const PlantState& s, Eigen::MatrixXd
     aba_accelerations(false, w.acc.ddq);
     w.h_inv.col(j) = w.acc.ddq;
   }
-  // H*^{-1} is symmetric in exact arithmetic; symmetrise away the round-off.
-  const Eigen::MatrixXd h_inv_sym = 0.5 * (w.h_inv + w.h_inv.transpose());
-  h_star = h_inv_sym.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
-  h_star = 0.5 * (h_star + h_star.transpose()).eval();
-  c_star = -h_star * ddq0;
+  // H*^{-1} is symmetric in exact arithmetic; symmetrise away the round-off. The workspace's
+  // matrices and factorisation are the temporaries of `0.5 * (A + A^T)`, `.ldlt()` and `.eval()`:
+  // the same operations, without allocating.
+  w.h_sym = 0.5 * (w.h_inv + w.h_inv.transpose());
+  w.h_ldlt.compute(w.h_sym);
+  h_star = w.h_ldlt.solve(Eigen::MatrixXd::Identity(n, n));
+  w.h_tmp = h_star + h_star.transpose();
+  h_star = 0.5 * w.h_tmp;
+  c_star = -h_star * w.ddq0;
 }
 
 }  // namespace ff::sim

@@ -89,6 +89,7 @@ bool RunLog::open(const sim::Plant& plant, std::string& error) {
   if (!options_.force && !check_out_dir(options_.out_dir, error)) return false;
   std::error_code ec;
   std::filesystem::create_directories(options_.out_dir, ec);
+  if (options_.summary_only) return true;
   log_.reset(std::fopen((options_.out_dir + "/log.csv").c_str(), "w"));
   skeleton_.reset(std::fopen((options_.out_dir + "/skeleton.csv").c_str(), "w"));
   if (!log_ || !skeleton_) {
@@ -145,11 +146,10 @@ void RunLog::record(long k, const sim::Plant& plant, const Eigen::VectorXd& comm
   const int n = result_.summary.joints;
   Sample x;
   x.t = static_cast<double>(k) * scenario_.rates.inner_period;
-  x.ee = dyn.end_effector_pose(st);
+  dyn.pose_and_momentum(st, x.ee, x.momentum);
   x.desired = path_.sample(x.t - path_t0_);
   x.e_p = (x.desired.position - x.ee.position).norm();
   x.e_o = rotation_angle(x.ee.rotation, x.desired.rotation);
-  x.momentum = dyn.momentum(st);
   const bool no_torque = k == 0 || plant.applied_torque().size() != n;
   if (no_torque) zero_torque_.setZero(n);
   const Eigen::VectorXd& tau = no_torque ? zero_torque_ : plant.applied_torque();
