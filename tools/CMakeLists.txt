@@ -1,6 +1,7 @@
 add_subdirectory(realtime)
 add_subdirectory(description)
 add_subdirectory(run)
+add_subdirectory(campaign)
 add_subdirectory(freefloat)
 add_subdirectory(buscheck)
 add_subdirectory(dictionary)

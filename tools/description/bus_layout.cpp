@@ -11,7 +11,7 @@
 #include <string>
 
 #include "ff/hal/canopen/profile.hpp"
-#include "yaml_reader.hpp"
+#include "ff/tools/description/yaml_reader.hpp"
 
 namespace ff::description {
 

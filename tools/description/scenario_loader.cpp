@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "ff/tools/description/scenario.hpp"
-#include "yaml_reader.hpp"
+#include "ff/tools/description/yaml_reader.hpp"
 
 namespace ff::description {
 namespace {
@@ -184,6 +184,26 @@ void parse_fault_values(const Reader& rd, const YAML::Node& n, const std::string
   fault_integer_if(rd, n, item, "seed", 0, 0x7FFFFFFFFFFFFFFFll, f.seed);
 }
 
+}  // namespace
+
+sim::FaultSpec detail::parse_fault_item(const Reader& rd, const YAML::Node& n, const std::string& item,
+                                const RobotDescription& robot) {
+  if (!n.IsMap()) rd.fail(item + ": must be a mapping (type, node, at, ...)" + Reader::line_of(n));
+  sim::FaultSpec f;
+  f.type = fault_type(rd, n, item);
+  check_fault_keys(rd, n, item, f.type);
+  parse_fault_node(rd, n, item, robot, f);
+  parse_fault_values(rd, n, item, f);
+  std::string key, problem;
+  if (!sim::validate_fault(f, key, problem)) {
+    const YAML::Node at = Reader::child(n, key);
+    rd.fail(item + "." + key + ": " + problem + (Reader::present(at) ? Reader::line_of(at) : std::string()));
+  }
+  return f;
+}
+
+namespace {
+
 void parse_faults(const Reader& rd, const YAML::Node& list, Scenario& s) {
   s.faults.clear();
   if (!Reader::present(list)) return;
@@ -191,17 +211,7 @@ void parse_faults(const Reader& rd, const YAML::Node& list, Scenario& s) {
   for (std::size_t i = 0; i < list.size(); ++i) {
     const std::string item = "faults[" + std::to_string(i) + "]";
     const YAML::Node n = list[i];
-    if (!n.IsMap()) rd.fail(item + ": must be a mapping (type, node, at, ...)" + Reader::line_of(n));
-    sim::FaultSpec f;
-    f.type = fault_type(rd, n, item);
-    check_fault_keys(rd, n, item, f.type);
-    parse_fault_node(rd, n, item, s.robot, f);
-    parse_fault_values(rd, n, item, f);
-    std::string key, problem;
-    if (!sim::validate_fault(f, key, problem)) {
-      const YAML::Node at = Reader::child(n, key);
-      rd.fail(item + "." + key + ": " + problem + (Reader::present(at) ? Reader::line_of(at) : std::string()));
-    }
+    const sim::FaultSpec f = parse_fault_item(rd, n, item, s.robot);
     if (f.at_s >= s.duration)
       rd.fail(item + ".at: " + fmt(f.at_s) + " s is not before the end of the run (duration " + fmt(s.duration) +
               " s)" + Reader::line_of(n["at"]));

@@ -194,7 +194,8 @@ struct BodyGroup {
 
 class Loader {
  public:
-  Loader(std::string path, std::string& error) : path_(std::move(path)), error_(error) {}
+  Loader(std::string path, std::string& error, const std::vector<InertialEdit>* edits = nullptr)
+      : path_(std::move(path)), error_(error), edits_(edits) {}
 
   bool fail(const std::string& what) {
     error_ = path_ + ": " + what;
@@ -207,7 +208,8 @@ class Loader {
     has_mass = false;
     out = Inertial{};
     if (!link.inertial) return true;
-    const urdf::Inertial& in = *link.inertial;
+    urdf::Inertial in = *link.inertial;
+    if (!apply_edit(link.name, in)) return false;
     if (!std::isfinite(in.mass) || in.mass < 0.0) {
       return fail("link '" + link.name + "' has mass " + fmt(in.mass) + " (must be > 0)");
     }
@@ -230,6 +232,44 @@ class Loader {
       }
     } else if (!I.isZero(0.0)) {
       has_mass = true;  // a massless link with rotational inertia still counts
+    }
+    return true;
+  }
+
+  // The campaign's edit of this link's inertial, if there is one (InertialEdit).
+  bool apply_edit(const std::string& link, urdf::Inertial& in) {
+    if (edits_ == nullptr) return true;
+    for (const InertialEdit& e : *edits_) {
+      if (e.link != link) continue;
+      in.mass *= e.mass_factor;
+      const Eigen::Vector3d& f = e.inertia_factor;
+      if (!(f.minCoeff() > 0.0)) return fail("link '" + link + "': inertia factor " + fmt(f.minCoeff()) + " (must be > 0)");
+      in.ixx *= f.x();
+      in.iyy *= f.y();
+      in.izz *= f.z();
+      in.ixy *= std::sqrt(f.x() * f.y());
+      in.ixz *= std::sqrt(f.x() * f.z());
+      in.iyz *= std::sqrt(f.y() * f.z());
+      in.origin.position.x += e.com_offset.x();
+      in.origin.position.y += e.com_offset.y();
+      in.origin.position.z += e.com_offset.z();
+      Eigen::Matrix3d I;
+      I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+      const Eigen::Vector3d l = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();  // ascending
+      if (l(0) + l(1) < l(2) * (1.0 - 1e-12))
+        return fail("link '" + link + "': the edited inertia's principal moments " + fmt(l(0)) + ", " + fmt(l(1)) +
+                    ", " + fmt(l(2)) + " break the triangle inequality (I1 + I2 >= I3)");
+    }
+    return true;
+  }
+
+  // Every edit names a link with an <inertial>.
+  bool check_edits() {
+    if (edits_ == nullptr) return true;
+    for (const InertialEdit& e : *edits_) {
+      const urdf::LinkConstSharedPtr l = model_->getLink(e.link);
+      if (!l) return fail("no link '" + e.link + "' to disperse");
+      if (!l->inertial) return fail("link '" + e.link + "' has no <inertial> to disperse");
     }
     return true;
   }
@@ -316,6 +356,7 @@ class Loader {
     if (!parse_model(text)) return false;
     const urdf::LinkConstSharedPtr root = model_->getRoot();
     if (!root) return fail("is not valid URDF: no root link");
+    if (!check_edits()) return false;
 
     out = RobotDescription{};
     out.name = model_->getName();
@@ -510,6 +551,7 @@ class Loader {
 
   std::string path_;
   std::string& error_;
+  const std::vector<InertialEdit>* edits_;
   urdf::ModelInterfaceSharedPtr model_;
 };
 
@@ -524,8 +566,13 @@ Eigen::Matrix3d rpy_to_rotation(double roll, double pitch, double yaw) {
 
 bool load_urdf(const std::string& path, const std::string& end_effector, RobotDescription& out,
                std::string& error) {
+  return load_urdf(path, end_effector, {}, out, error);
+}
+
+bool load_urdf(const std::string& path, const std::string& end_effector, const std::vector<InertialEdit>& edits,
+               RobotDescription& out, std::string& error) {
   try {
-    Loader loader(path, error);
+    Loader loader(path, error, edits.empty() ? nullptr : &edits);
     return loader.run(end_effector, out);
   } catch (const std::exception& e) {
     error = path + ": " + e.what();

@@ -3,6 +3,7 @@
 //                 [--summary-only]
 //   freefloat busload [--joints N ...] | --bus-file F --joints N [--mode ...]
 //   freefloat config <scenario.yaml> --mode torque|velocity [--drive ideal|pi] --out FILE
+//   freefloat campaign plan|run|report|rerun|slurm ...   (tools/campaign)
 // Exit codes: 0 success, 1 the run failed, 2 bad input (usage, scenario, robot, an --out directory
 // that holds a run already), 3 the run ended in safe hold or disabled without an injected fault.
 #include <CLI/CLI.hpp>
@@ -19,6 +20,7 @@
 #include <climits>
 
 #include "ff/hal/canopen/profile.hpp"
+#include "ff/tools/campaign/campaign_cli.hpp"
 #include "ff/tools/description/scenario.hpp"
 #include "ff/tools/run/bus_schedule.hpp"
 #include "ff/tools/run/can_process.hpp"
@@ -321,6 +323,8 @@ int main(int argc, char** argv) {
   CLI::App* run = add_run(app, run_args);
   CLI::App* config = add_config(app, config_args);
   CLI::App* busload = add_busload(app, busload_args);
+  ff::campaign::CampaignArgs campaign_args;
+  CLI::App* campaign = ff::campaign::add_campaign(app, campaign_args);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -331,5 +335,6 @@ int main(int argc, char** argv) {
     return run_command(run_args);
   if (*config) return config_command(config_args.scenario, config_args.mode, config_args.drive, config_args.out);
   if (*busload) return busload_command(busload_args);
+  if (*campaign) return ff::campaign::campaign_command(campaign_args);
   return kExitBadInput;
 }

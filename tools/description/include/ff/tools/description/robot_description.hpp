@@ -53,6 +53,23 @@ struct RobotDescription {
 bool load_urdf(const std::string& path, const std::string& end_effector, RobotDescription& out,
                std::string& error);
 
+// A change to one URDF link's <inertial>, made before the links are merged into bodies: a plant
+// that differs from the model the firmware is given (a Monte Carlo campaign's dispersions). The
+// principal moments scale as D^1/2 I D^1/2 with D = diag(inertia_factor) in the inertial frame (a
+// factor applied to ixx, iyy, izz and sqrt(fi fj) to the products), which keeps I symmetric and
+// positive definite for positive factors; the centre of mass moves by com_offset in the link frame.
+struct InertialEdit {
+  std::string link;
+  double mass_factor = 1.0;
+  Eigen::Vector3d inertia_factor = Eigen::Vector3d::Ones();
+  Eigen::Vector3d com_offset = Eigen::Vector3d::Zero();  // m
+};
+// load_urdf with every edit applied. An edit naming a link the URDF does not have, or one without
+// <inertial>, is an error naming the link; so is an edited inertia whose principal moments break
+// the triangle inequality (I1 + I2 >= I3), which no rigid body has.
+bool load_urdf(const std::string& path, const std::string& end_effector, const std::vector<InertialEdit>& edits,
+               RobotDescription& out, std::string& error);
+
 // URDF's rpy convention: R = Rz(yaw) * Ry(pitch) * Rx(roll).
 Eigen::Matrix3d rpy_to_rotation(double roll, double pitch, double yaw);
 

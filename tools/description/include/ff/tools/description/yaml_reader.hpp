@@ -1,7 +1,8 @@
 #pragma once
-// The YAML reading helpers the description loaders share (scenario, bus file): typed access to
-// fields with errors that name the file, the field and the line. Private to tools/description.
-// yaml-cpp throws; a loader catches LoadError and yaml-cpp's exceptions at its entry point.
+// The YAML reading helpers the description loaders share (scenario, bus file, and the campaign
+// file of tools/campaign): typed access to fields with errors that name the file, the field and
+// the line. Host tools only. yaml-cpp throws; a loader catches LoadError and yaml-cpp's exceptions
+// at its entry point.
 #include <yaml-cpp/yaml.h>
 
 #include <array>
@@ -14,6 +15,7 @@
 
 #include <filesystem>
 
+#include "ff/sim/faults/fault_spec.hpp"
 #include "ff/tools/description/bus_layout.hpp"
 #include "ff/tools/description/robot_description.hpp"
 
@@ -182,6 +184,12 @@ class Reader {
  private:
   std::string file_;
 };
+
+// One fault of a `faults:` list (`item` names it in errors, e.g. "faults[2]"), checked as the
+// scenario loader checks it, except for its time against the run's duration. Defined in
+// scenario_loader.cpp; throws LoadError.
+sim::FaultSpec parse_fault_item(const Reader& rd, const YAML::Node& n, const std::string& item,
+                                const RobotDescription& robot);
 
 // Reads the YAML file at `path` into `doc`; false with `error` set ("<path>: cannot open the file",
 // "<path>: is not valid YAML: ... (line N)") if it cannot.
