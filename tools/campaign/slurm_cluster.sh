@@ -95,13 +95,17 @@ starttime() {  # starttime PID: the process's start time in clock ticks, empty i
 }
 
 alive() {  # alive PID STARTTIME: the recorded process still runs (not a reused pid, not a zombie)
-  local st state threads
+  local st t state
   st=$(starttime "$1")
   [ -n "$st" ] && [ "$st" = "$2" ] || return 1
-  state=$(sed -n 's/^State:[[:space:]]*\([A-Z]\).*/\1/p' "/proc/$1/status" 2>/dev/null)
-  threads=$(sed -n 's/^Threads:[[:space:]]*\([0-9]*\).*/\1/p' "/proc/$1/status" 2>/dev/null)
-  # A daemon whose main thread has returned shows State Z while its other threads still run.
-  [ "$state" != Z ] || [ "${threads:-1}" -gt 1 ]
+  # Any thread not yet dead counts: a daemon whose main thread has returned shows State Z while
+  # its other threads still run.
+  for t in /proc/"$1"/task/*/stat; do
+    state=$(cat "$t" 2>/dev/null) || continue
+    state=${state##*) }
+    case ${state%% *} in Z | X) ;; *) return 0 ;; esac
+  done
+  return 1
 }
 
 record() {  # record NAME PIDFILE: appends the daemon's NAME PID STARTTIME to DIR/pids
@@ -370,7 +374,13 @@ do_stop() {
     kill -KILL "$pid" 2>/dev/null || true
   done
   sleep 0.2
+  # A daemon that the loop above took for ended but that runs now gets SIGKILL and 3 s more
+  # before it counts as left.
   while read -r name pid st; do
+    alive "$pid" "$st" || continue
+    echo "slurm_cluster: $name (pid $pid) still runs; SIGKILL" >&2
+    kill -KILL "$pid" 2>/dev/null || true
+    for i in $(seq 30); do alive "$pid" "$st" || break; sleep 0.1; done
     alive "$pid" "$st" && left+=("$name:$pid")
   done <"$PIDS"
   for pid in $(stray_steps) $(stray_job_processes); do
