@@ -6,7 +6,7 @@ FF_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 FF_BUILD=${FF_BUILD:-$FF_ROOT/build/host}
 FF_PACKAGES=(cmake ninja-build g++ libeigen3-dev libgtest-dev libgmock-dev liburdfdom-dev
              libyaml-cpp-dev libcli11-dev nlohmann-json3-dev python3-matplotlib python3-numpy python3-can python3-yaml
-             clang-tidy-14 cppcheck gcovr)
+             clang-tidy-14 cppcheck gcovr slurmctld slurmd slurm-client munge)
 
 ff_stage_name=""
 ff_stage_start=0

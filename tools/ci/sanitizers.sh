@@ -63,7 +63,7 @@ run_asan() {
   ff_stage asan-test
   # arm7_buses (twelve 8-11 s runs of the 7-joint arm, the README's measurement) takes minutes
   # under ASan; bus_runs_tests runs the same multi-bus and FD paths for 0.3 s each.
-  ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" -LE vcan -E '^arm7_buses$'
+  ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" -LE 'vcan|slurm' -E '^arm7_buses$'
 }
 
 run_tsan() {
