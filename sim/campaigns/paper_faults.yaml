@@ -3,7 +3,8 @@
 # modes, on the virtual bus. Each run must detect its fault within the kind's stated bound (from
 # the fault's start) and reach the kind's reaction: disabled (safe hold, then the drives off) for
 # the faults that stop the arm, degraded for the CAN controller's error-warning and error-passive,
-# nominal for reordered frames (harmless). Any miss is listed in report.md with its run's index.
+# nominal for reordered frames (harmless), without a joint past its velocity limit on the way. Any
+# miss is listed in report.md with its run's index.
 #   freefloat campaign plan sim/campaigns/paper_faults.yaml --runs 2000 --seed 1 --out out/campaigns/faults
 #   freefloat campaign run out/campaigns/faults --jobs 2
 #   freefloat campaign report out/campaigns/faults
@@ -29,10 +30,13 @@ fault_kinds:
   - {name: node_death, fault: {type: node_death, node: joint1}, detect: tpdo_missing, within_ms: 1, final_mode: disabled}
   - {name: babbling_node, fault: {type: babbling_node, node: joint3, frames_per_cycle: 12}, detect: tpdo_missing, within_ms: 2, final_mode: disabled}
   - {name: nav_dropout, fault: {type: nav_dropout, node: navigation}, detect: navigation_stale, within_ms: 36, final_mode: disabled}
-  - {name: nav_nan, fault: {type: nav_nan, node: navigation}, detect: invalid_measurement, within_ms: 11, final_mode: disabled}
+  # The next sample is up to 10 ms after the fault's start, its flags travel in its frame 3 (3 ms
+  # after the sample), and the frame that reads them is the next: 14 ms.
+  - {name: nav_nan, fault: {type: nav_nan, node: navigation}, detect: invalid_measurement, within_ms: 14, final_mode: disabled}
   - {name: bus_error_warning, fault: {type: bus_error_warning, node: firmware}, detect: bus_error_warning, within_ms: 1, final_mode: degraded}
   - {name: bus_error_passive, fault: {type: bus_error_passive, node: firmware}, detect: bus_error_passive, within_ms: 1, final_mode: degraded}
   - {name: bus_off, fault: {type: bus_off, node: firmware}, detect: bus_off, within_ms: 1, final_mode: disabled}
   - {name: tx_timeout, fault: {type: tx_timeout, node: firmware}, detect: tx_timeout, within_ms: 1, final_mode: disabled}
 requirements:
-  torque_within_limits: true
+  torque_within_limits: true           # torque input (the ideal velocity drive's torque is not limited)
+  velocity_within_limits: true         # no fault may drive a joint past its velocity limit

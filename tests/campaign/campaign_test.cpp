@@ -172,7 +172,7 @@ TEST_F(Campaign, ARerunEqualsItsRowAndWritesTheFullLog) {
   std::vector<std::string> all = lines(fs::path(dir) / "results.csv");
   std::ofstream f(fs::path(dir) / "results.csv");
   for (std::string& l : all) {
-    if (l.rfind("4,torque,ok,", 0) == 0) l.replace(l.find(",ok,") + 4, 1, "7");
+    if (l.rfind("4,torque,ok,torque,", 0) == 0) l.replace(l.find(",ok,torque,") + 11, 1, "7");
     f << l << "\n";
   }
   f.close();

@@ -16,8 +16,11 @@ Requirements (campaign.yaml, `requirements:`), checked on every run:
   max_position_error_m     max |e_P| over the motion   } only in runs without an injected fault:
   position_error_at_tf_m   |e_P| at t_f                } a fault stops the arm on purpose
   position_error_at_end_m  |e_P| at the end            }
-  torque_within_limits     max_i |tau_i| / limit_i <= 1
-  velocity_within_limits   max_i |dq_i| / limit_i <= 1 (runs without an injected fault)
+  torque_within_limits     max_i |tau_i| / limit_i <= 1, where the drive bounds its torque: torque
+                           input and the PI velocity drive (the ideal velocity drive's torque is
+                           whatever the velocity step takes, and is not limited)
+  velocity_within_limits   max_i |dq_i| / limit_i <= 1, in every run: a fault must not drive a joint
+                           past its limit either
   final_mode               the mode the run ends in (a fault kind's final_mode replaces it)
   a fault kind's detect / within_ms: the fault is detected, within the bound from its start
 """
@@ -73,9 +76,10 @@ def check(row, req):
                                 ('position_error_at_end_m', 'position_error_at_end_m', '|e_P| at the end')):
             if key in req and not num(row[col]) <= float(req[key]):
                 miss.append(f'{label} {fmt(1e3 * num(row[col]))} mm > {fmt(1e3 * float(req[key]))} mm')
-    if req.get('torque_within_limits') and not num(row['max_torque_ratio']) <= 1.0:
+    bounded = row['drive'] != 'velocity-ideal'
+    if req.get('torque_within_limits') and bounded and not num(row['max_torque_ratio']) <= 1.0:
         miss.append(f"torque {fmt(num(row['max_torque_ratio']))} x its limit")
-    if req.get('velocity_within_limits') and not faulted and not num(row['max_velocity_ratio']) <= 1.0:
+    if req.get('velocity_within_limits') and not num(row['max_velocity_ratio']) <= 1.0:
         miss.append(f"joint velocity {fmt(num(row['max_velocity_ratio']))} x its limit")
     if row['expected_fault']:
         latency = num(row['expected_latency_ms'])

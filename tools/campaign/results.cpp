@@ -67,7 +67,7 @@ std::string detections(const tools::RunSummary& s) {
 }  // namespace
 
 std::string results_header() {
-  return "index,mode,status,exit_code,final_mode,max_position_error_m,position_error_at_tf_m,position_error_at_end_m,"
+  return "index,mode,status,drive,exit_code,final_mode,max_position_error_m,position_error_at_tf_m,position_error_at_end_m,"
          "max_orientation_error_rad,base_rotation_rad,max_torque_ratio,max_velocity_ratio,max_abs_torque_nm,"
          "max_abs_velocity_rad_s,linear_momentum_drift_ns,angular_momentum_drift_nms,fault_kind,expected_fault,"
          "expected_latency_ms,within_ms,expected_final_mode,detections,tpdo_missing,commands_clamped,frames,error";
@@ -84,6 +84,7 @@ std::string result_row(const CampaignSpec& c, const RunDraw& d, description::Mod
         latency = det.latency_ms;
   const std::string expected_mode = kind != nullptr && !kind->final_mode.empty() ? kind->final_mode : c.requirements.final_mode;
   std::string row = std::to_string(d.index) + "," + description::to_string(mode) + "," + (r.ok ? "ok" : "failed") + ",";
+  row += m.drive + ",";
   row += std::to_string(r.ok ? tools::outcome_exit_code(m) : 1) + "," + (r.ok ? m.final_mode : "") + ",";
   row += num(m.max_position_error) + "," + num(m.position_error_at_tf) + "," + num(m.position_error_at_end) + ",";
   row += num(m.max_orientation_error) + "," + num(m.base_rotation) + ",";
@@ -99,11 +100,11 @@ std::string result_row(const CampaignSpec& c, const RunDraw& d, description::Mod
 }
 
 std::string lost_row(const RunDraw& d, description::Mode mode, const std::string& status, const std::string& why) {
-  // index, mode, status, exit code 1, every figure empty, the reason in the last column (error).
-  std::string row = std::to_string(d.index) + "," + description::to_string(mode) + "," + status + ",1";
+  // index, mode, status, no drive, exit code 1, every figure empty, the reason in the last column.
+  std::string row = std::to_string(d.index) + "," + description::to_string(mode) + "," + status + ",,1";
   const std::string header = results_header();
   const auto columns = std::count(header.begin(), header.end(), ',') + 1;
-  row.append(static_cast<std::size_t>(columns - 4), ',');
+  row.append(static_cast<std::size_t>(columns - 5), ',');
   return row + cell_text(why);
 }
 
