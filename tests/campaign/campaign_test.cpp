@@ -151,6 +151,20 @@ TEST_F(Campaign, AStoppedShardSaysSoAndFinishesOnRestart) {
   EXPECT_EQ(sorted_rows(dir).size(), 24u);
 }
 
+TEST_F(Campaign, ARunOverItsTimeoutLeavesATimeoutRowAndTheShardGoesOn) {
+  const std::string dir = (root_ / "timeout").string();
+  ASSERT_EQ(freefloat("campaign plan " + source("tests/data/campaign/long.yaml") + " --runs 3 --seed 1 --out " + dir).exit_code, 0);
+  const Outcome o = freefloat("campaign run " + dir + " --jobs 2 --timeout 1");
+  ASSERT_EQ(o.exit_code, 0) << o.output;
+  EXPECT_NE(o.output.find("3 lost (crashed or timeout rows)"), std::string::npos) << o.output;
+  const std::vector<std::string> rows = sorted_rows(dir);
+  ASSERT_EQ(rows.size(), 3u);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].rfind(std::to_string(i) + ",torque,timeout,,1,", 0), 0u) << rows[i];
+    EXPECT_NE(rows[i].find("Alarm clock"), std::string::npos) << rows[i];
+  }
+}
+
 TEST_F(Campaign, ARerunEqualsItsRowAndWritesTheFullLog) {
   const std::string dir = plan("rerun", 6);
   ASSERT_EQ(freefloat("campaign run " + dir + " --jobs 2").exit_code, 0);

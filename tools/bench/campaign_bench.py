@@ -15,6 +15,11 @@ timing.csv (each run's own time in run_scenario, the worker's whole life, its pe
 Slurm part (--slurm-runs): a one-node cluster (tools/campaign/slurm_cluster.sh), the same campaign
 in torque input only, M runs, submitted as arrays of each shard count (one CPU per task); the time
 from submission until the report job has finished.
+
+  campaign_bench.py --insert DOC --from-output LOCAL.txt [SLURM.txt]
+
+writes docs/benchmarks.md's campaign section from what earlier runs printed (their output is
+saved to a file: the two parts can run at different times).
 """
 import argparse
 import csv
@@ -112,7 +117,58 @@ def slurm(ff, runs, shard_counts, tmp):
         subprocess.run(['bash', script, 'stop', cluster])
 
 
+SECTION = '## 8. Campaigns (`tools/bench/campaign_bench.py`)'
+
+
+def section(local_text, slurm_text):
+    """The benchmarks.md section from the printed output of the local and Slurm parts."""
+    get = lambda pat, text=local_text: re.search(pat, text).group(1)
+    runs = get(r'\n(\d+) summary-only runs')
+    reps = get(r'medians of (\d+)')
+    v = {k: get(pat) for k, pat in (
+        ('run', r'one run: ([0-9.]+ ms)'), ('rtf', r'ms \((\d+)x real time'),
+        ('per_core', r'runs per core-second \(jobs 1\): ([0-9.]+)'),
+        ('overhead', r'own time \(jobs 1\): ([0-9.-]+ %)'), ('in_worker', r'outside run_scenario: ([0-9.-]+ %)'),
+        ('efficiency', r'2 cores: ([0-9.]+)'), ('rss_median', r'median ([0-9.]+ MiB)'), ('rss_max', r'max ([0-9.]+ MiB)'))}
+    lines = [SECTION, '',
+             f'The shipped model-error campaign (`sim/campaigns/paper_model_error.yaml`: the paper run, 15 s '
+             f'simulated, both inputs, a dispersed plant and navigation noise) planned twice with one seed, '
+             f'{runs} summary-only runs each, run side by side with `--jobs 1` and `--jobs 2`, medians of {reps} '
+             f'alternating repetitions. A run is one forked worker process; its own time is what `run_scenario` '
+             f"takes (timing.csv); the machinery is everything else: the fork, building the run's scenario (the "
+             f"plant's URDF loaded with its edits), writing its rows under flock, the parent's scheduling.", '',
+             '| quantity | measured | goal |', '|---|---:|---:|',
+             f"| one summary-only run (median) | {v['run']} ({v['rtf']}x real time) | 300x real time |",
+             f"| runs per core-second (`--jobs 1`) | {v['per_core']} | |",
+             f"| the machinery's overhead against the runs' own time | {v['overhead']} "
+             f"(in the worker, outside the run: {v['in_worker']}) | <= 5 % |",
+             f"| parallel efficiency, 2 workers on 2 cores | {v['efficiency']} | >= 0.9 |",
+             f"| a worker's peak memory (RSS) | median {v['rss_median']}, max {v['rss_max']} | |",
+             '']
+    if slurm_text:
+        n = re.search(r'\n(\d+) runs \(torque input\)', slurm_text).group(1)
+        lines += [f'A {n}-run campaign (the same, torque input only) on the one-node Slurm cluster '
+                  f'(`tools/campaign/slurm_cluster.sh`: slurmctld + slurmd on this machine, `CR_CPU`, one CPU per '
+                  f'array task), from `campaign slurm --submit` until the report job has left the queue:', '',
+                  '| shards (array tasks) | wall time | runs/s | speed-up over 1 shard |', '|---:|---:|---:|---:|']
+        for m in re.finditer(r'(\d+) shard\(s\): ([0-9.]+) s, ([0-9.]+) runs/s, speed-up ([0-9.]+)', slurm_text):
+            lines.append(f'| {m.group(1)} | {m.group(2)} s | {m.group(3)} | x{m.group(4)} |')
+        lines += ['', 'Two CPUs run two tasks at a time: more shards than CPUs only queue; on a cluster the '
+                  'shards spread over its nodes.', '']
+    return '\n'.join(lines) + '\n'
+
+
 def main():
+    if '--insert' in sys.argv:
+        ap = argparse.ArgumentParser()
+        ap.add_argument('--insert', required=True)
+        ap.add_argument('--from-output', nargs='+', required=True)
+        a = ap.parse_args()
+        texts = [open(f).read() for f in a.from_output]
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from doc_sections import insert_section
+        insert_section(a.insert, SECTION, section(texts[0], texts[1] if len(texts) > 1 else ''))
+        return 0
     ap = argparse.ArgumentParser()
     ap.add_argument('build')
     ap.add_argument('--runs', type=int, default=200)

@@ -1,22 +1,28 @@
-// A shard's runs on J workers: one forked process per (run, mode), so that a run that crashes
-// or hangs costs only its own row, and the parent holds nothing a run could corrupt.
+// A shard's runs on J forked worker processes. Each worker takes the next (run, mode) from a
+// counter the shard shares with it (an anonymous shared mapping) until none is left, so a worker
+// is forked once, not once per run. A worker that crashes or hangs costs only the run it was on:
+// the parent sees it die, writes that run's crashed/timeout row (the run each worker is on is in
+// the shared mapping) and starts another worker. A worker dies with its parent
+// (PR_SET_PDEATHSIG), so a killed shard leaves nothing running that could write a row twice.
 #include "ff/tools/campaign/engine.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <set>
 #include <sstream>
 
@@ -53,11 +59,8 @@ struct Job {
   description::Mode mode = description::Mode::kTorque;
 };
 
-// The worker: runs one (run, mode), appends its rows, exits. Exit code 0: the row is written.
-[[noreturn]] void work(const std::string& dir, const Planned& p, const Job& job, const ShardOptions& o) {
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  ::alarm(static_cast<unsigned>(o.timeout_s));
+// Runs one (run, mode) and appends its rows; false if the row could not be written.
+bool run_one(const std::string& dir, const Planned& p, const Job& job, const ShardOptions& o) {
   const auto t0 = Clock::now();
   description::Scenario s;
   tools::RunResult r;
@@ -82,9 +85,41 @@ struct Job {
                   description::to_string(job.mode), o.shard, run_s, seconds_since(t0), ru.ru_maxrss);
     append_line(dir + "/timing.csv", timing);
   }
-  const bool ok = append_line(dir + "/results.csv", result_row(p.campaign, *job.draw, job.mode, s, r));
+  return append_line(dir + "/results.csv", result_row(p.campaign, *job.draw, job.mode, s, r));
+}
+
+constexpr int kMaxWorkers = 1024;
+
+// What the shard's parent and its workers share.
+struct Shared {
+  std::atomic<std::uint64_t> next{0};      // the next job to take
+  std::atomic<std::uint64_t> finished{0};  // jobs whose rows are written
+  std::atomic<int> stop{0};                // the parent was told to stop: take no new job
+  std::atomic<std::int64_t> current[kMaxWorkers];  // the job each worker slot is on, -1: none
+};
+
+// A worker in slot `w`: takes jobs until none is left or the shard stops. Exit 0, or 1 if a row
+// could not be written (its job then stays in current[w]).
+[[noreturn]] void worker(const std::string& dir, const Planned& p, const std::vector<Job>& jobs, const ShardOptions& o,
+                         Shared& sh, int w, pid_t parent) {
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (::getppid() != parent) ::_exit(1);  // the parent died before the line above
+  for (;;) {
+    if (sh.stop.load() != 0) break;
+    const std::uint64_t i = sh.next.fetch_add(1);
+    if (i >= jobs.size()) break;
+    sh.current[w].store(static_cast<std::int64_t>(i));
+    ::alarm(static_cast<unsigned>(o.timeout_s));
+    const bool ok = run_one(dir, p, jobs[i], o);
+    ::alarm(0);
+    if (!ok) ::_exit(1);
+    sh.current[w].store(-1);
+    sh.finished.fetch_add(1);
+  }
   std::fflush(nullptr);
-  ::_exit(ok ? 0 : 1);
+  ::_exit(0);
 }
 
 // The (run, mode) pairs of the shard that results.csv does not hold yet.
@@ -163,6 +198,39 @@ bool read_done(const std::string& path, std::vector<std::pair<std::uint64_t, std
   return true;
 }
 
+namespace {
+
+// Forks the worker of slot w; its pid, or -1 with `error`.
+pid_t spawn(const std::string& dir, const Planned& p, const std::vector<Job>& jobs, const ShardOptions& o, Shared& sh,
+            int w, std::string& error) {
+  sh.current[w].store(-1);
+  std::fflush(nullptr);
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid == 0) worker(dir, p, jobs, o, sh, w, parent);
+  if (pid < 0) error = std::string("fork: ") + std::strerror(errno);
+  return pid;
+}
+
+// A worker of `slot` ended with `status`: the row of the run it was on, if it died on it.
+void worker_ended(const std::string& dir, const std::vector<Job>& jobs, Shared& sh, int slot, int status,
+                  ShardStats& stats) {
+  const std::int64_t cur = sh.current[slot].load();
+  if (cur < 0) return;  // between runs: nothing lost
+  std::string why;
+  const std::string lost = lost_status(status, why);
+  if (lost.empty()) {
+    stats.interrupted = true;  // stopped by a signal from outside: the run is repeated on restart
+    return;
+  }
+  const Job& job = jobs[static_cast<std::size_t>(cur)];
+  append_line(dir + "/results.csv", lost_row(*job.draw, job.mode, lost, why));
+  ++stats.lost;
+  sh.finished.fetch_add(1);
+}
+
+}  // namespace
+
 bool run_shard(const std::string& dir, const ShardOptions& o, ShardStats& stats, std::string& error) {
   Planned p;
   if (!load_directory(dir, p, error)) return false;
@@ -170,42 +238,48 @@ bool run_shard(const std::string& dir, const ShardOptions& o, ShardStats& stats,
   if (!read_done(dir + "/results.csv", done, error)) return false;
   stats = ShardStats{};
   const std::vector<Job> jobs = pending_jobs(p, o, done, stats);
+  void* mem = ::mmap(nullptr, sizeof(Shared), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (mem == MAP_FAILED) {
+    error = std::string("mmap: ") + std::strerror(errno);
+    return false;
+  }
+  Shared& sh = *new (mem) Shared;
   g_stop = 0;
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
-  std::map<pid_t, Job> running;
+  const int workers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(std::min(o.jobs, kMaxWorkers)), jobs.size()));
+  std::vector<pid_t> slot_pid(static_cast<std::size_t>(workers), -1);
   const auto t0 = Clock::now();
   auto last_report = t0;
-  std::size_t next = 0;
-  while ((next < jobs.size() && g_stop == 0) || !running.empty()) {
-    while (g_stop == 0 && next < jobs.size() && static_cast<int>(running.size()) < o.jobs) {
-      std::fflush(nullptr);
-      const pid_t pid = ::fork();
-      if (pid == 0) work(dir, p, jobs[next], o);
-      if (pid < 0) {
-        error = std::string("fork: ") + std::strerror(errno);
-        g_stop = 1;
-        break;
-      }
-      running[pid] = jobs[next++];
-    }
+  int live = 0;
+  for (int w = 0; w < workers && error.empty(); ++w)
+    if ((slot_pid[static_cast<std::size_t>(w)] = spawn(dir, p, jobs, o, sh, w, error)) > 0) ++live;
+  while (live > 0) {
+    if (g_stop != 0) sh.stop.store(1);
     int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
-    if (pid < 0) continue;  // EINTR (a stop signal): the loop stops starting workers
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    std::string why;
-    const std::string lost = lost_status(status, why);
-    if (!lost.empty()) append_line(dir + "/results.csv", lost_row(*it->second.draw, it->second.mode, lost, why));
-    if (lost.empty() && !WIFEXITED(status)) stats.interrupted = true;
-    else ++stats.ran;
-    if (!lost.empty()) ++stats.lost;
-    running.erase(it);
-    if (seconds_since(last_report) > 10.0) {
-      progress(o, stats, jobs.size(), t0, false);
-      last_report = Clock::now();
+    const pid_t pid = ::waitpid(-1, &status, WNOHANG);
+    if (pid <= 0) {
+      ::usleep(50000);
+      if (seconds_since(last_report) > 10.0) {
+        stats.ran = sh.finished.load();
+        progress(o, stats, jobs.size(), t0, false);
+        last_report = Clock::now();
+      }
+      continue;
     }
+    const auto it = std::find(slot_pid.begin(), slot_pid.end(), pid);
+    if (it == slot_pid.end()) continue;
+    const int slot = static_cast<int>(it - slot_pid.begin());
+    --live;
+    *it = -1;
+    worker_ended(dir, jobs, sh, slot, status, stats);
+    const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (!clean && sh.stop.load() == 0 && sh.next.load() < jobs.size() && (*it = spawn(dir, p, jobs, o, sh, slot, error)) > 0)
+      ++live;
   }
+  stats.ran = sh.finished.load();
+  sh.~Shared();
+  ::munmap(mem, sizeof(Shared));
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   stats.interrupted = stats.interrupted || g_stop != 0;
