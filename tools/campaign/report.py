@@ -71,9 +71,9 @@ def check(row, req):
         return [f"status {row['status']}: {row['error']}".strip()]
     faulted = row['fault_kind'] != ''
     if not faulted:
-        for key, col, label in (('max_position_error_m', 'max_position_error_m', 'max |e_P|'),
-                                ('position_error_at_tf_m', 'position_error_at_tf_m', '|e_P| at t_f'),
-                                ('position_error_at_end_m', 'position_error_at_end_m', '|e_P| at the end')):
+        for key, col, label in (('max_position_error_m', 'max_position_error_m', 'max ‖e_P‖'),
+                                ('position_error_at_tf_m', 'position_error_at_tf_m', '‖e_P‖ at t_f'),
+                                ('position_error_at_end_m', 'position_error_at_end_m', '‖e_P‖ at the end')):
             if key in req and not num(row[col]) <= float(req[key]):
                 miss.append(f'{label} {fmt(1e3 * num(row[col]))} mm > {fmt(1e3 * float(req[key]))} mm')
     bounded = row['drive'] != 'velocity-ideal'
@@ -108,12 +108,12 @@ def mode_rows(results, mode):
     return [r for r in results if r['mode'] == mode]
 
 
-METRICS = (('max_position_error_m', 'max |e_P| over the motion', 'mm', 1e3),
-           ('position_error_at_tf_m', '|e_P| at t_f', 'mm', 1e3),
+METRICS = (('max_position_error_m', 'max ‖e_P‖ over the motion', 'mm', 1e3),
+           ('position_error_at_tf_m', '‖e_P‖ at t_f', 'mm', 1e3),
            ('max_orientation_error_rad', 'max e_O', 'deg', 180 / math.pi),
            ('base_rotation_rad', 'base rotation at the end', 'deg', 180 / math.pi),
-           ('max_torque_ratio', 'max |tau| / limit', '', 1.0),
-           ('max_velocity_ratio', 'max |dq| / limit', '', 1.0))
+           ('max_torque_ratio', 'torque / its limit, max over joints', '', 1.0),
+           ('max_velocity_ratio', 'joint velocity / its limit, max over joints', '', 1.0))
 
 
 def percentile_table(results, modes):
@@ -137,7 +137,7 @@ def worst_runs(results, runs, modes, params, count=5):
                       key=lambda r: (-num(r['max_position_error_m']), int(r['index'])))[:count]
         if not rows:
             continue
-        out += [f'**{mode}**, by max |e_P|:', '', '| run | max |e_P| [mm] | |e_P| at t_f [mm] | ' +
+        out += [f'**{mode}**, by max ‖e_P‖:', '', '| run | max ‖e_P‖ [mm] | ‖e_P‖ at t_f [mm] | ' +
                 ' | '.join(params) + ' |', '|---:|---:|---:|' + '---:|' * len(params)]
         for r in rows:
             draw = runs.get(int(r['index']), {})
@@ -161,7 +161,7 @@ def mode_difference(results, modes):
     out = ['| difference (velocity − torque), run by run | runs | p1 | p50 | p99 | max abs | run of max abs |',
            '|---|---:|---:|---:|---:|---:|---:|']
     diffs = {}
-    for col, label in (('max_position_error_m', 'max |e_P| [mm]'), ('position_error_at_tf_m', '|e_P| at t_f [mm]')):
+    for col, label in (('max_position_error_m', 'max ‖e_P‖ [mm]'), ('position_error_at_tf_m', '‖e_P‖ at t_f [mm]')):
         d = [(1e3 * (num(v[i][col]) - num(t[i][col])), i) for i in both]
         vals = [x for x, _ in d]
         worst = max(d, key=lambda x: (abs(x[0]), -int(x[1])))
@@ -170,7 +170,7 @@ def mode_difference(results, modes):
         diffs[col] = vals
     rel = [abs(num(v[i]['max_position_error_m']) - num(t[i]['max_position_error_m'])) /
            max(num(t[i]['max_position_error_m']), 1e-12) for i in both]
-    out += ['', f'The relative difference of max |e_P| between the modes: median {fmt(100 * percentile(rel, 50))} %, '
+    out += ['', f'The relative difference of max ‖e_P‖ between the modes: median {fmt(100 * percentile(rel, 50))} %, '
             f'99th percentile {fmt(100 * percentile(rel, 99))} %, at most {fmt(100 * max(rel))} %.']
     return out, diffs
 
@@ -205,8 +205,8 @@ def figures(dir_, results, runs, modes, params, diffs):
     os.makedirs(fig_dir, exist_ok=True)
     made = []
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, (col, label) in zip(axes, (('max_position_error_m', 'max |e_P| over the motion [mm]'),
-                                       ('position_error_at_tf_m', '|e_P| at t_f [mm]'))):
+    for ax, (col, label) in zip(axes, (('max_position_error_m', 'max ‖e_P‖ over the motion [mm]'),
+                                       ('position_error_at_tf_m', '‖e_P‖ at t_f [mm]'))):
         for mode in modes:
             vals = [1e3 * num(r[col]) for r in mode_rows(results, mode) if r['status'] == 'ok']
             if vals:
@@ -220,28 +220,31 @@ def figures(dir_, results, runs, modes, params, diffs):
     made.append('histograms.png')
     numeric = [p for p in params if all(not math.isnan(num(r.get(p))) for r in runs.values())]
     numeric = [p for p in numeric if len({r[p] for r in runs.values()}) > 1]
-    if numeric:
+    for col, label, name in (('max_position_error_m', 'max ‖e_P‖ [mm]', 'scatter.png'),
+                             ('position_error_at_tf_m', '‖e_P‖ at t_f [mm]', 'scatter_tf.png')):
+        if not numeric:
+            break
         cols = min(3, len(numeric))
         rows_n = math.ceil(len(numeric) / cols)
         fig, axes = plt.subplots(rows_n, cols, figsize=(4.2 * cols, 3.4 * rows_n), squeeze=False)
         for ax, p in zip(axes.flat, numeric):
             for mode in modes:
                 rs = [r for r in mode_rows(results, mode) if r['status'] == 'ok']
-                ax.scatter([num(runs[int(r['index'])][p]) for r in rs], [1e3 * num(r['max_position_error_m']) for r in rs],
+                ax.scatter([num(runs[int(r['index'])][p]) for r in rs], [1e3 * num(r[col]) for r in rs],
                            s=3, alpha=0.4, label=mode)
             ax.set_xlabel(p)
-            ax.set_ylabel('max |e_P| [mm]')
+            ax.set_ylabel(label)
         for ax in list(axes.flat)[len(numeric):]:
             ax.axis('off')
         axes.flat[0].legend(markerscale=4)
         fig.tight_layout()
-        fig.savefig(os.path.join(fig_dir, 'scatter.png'), dpi=110)
+        fig.savefig(os.path.join(fig_dir, name), dpi=110)
         plt.close(fig)
-        made.append('scatter.png')
+        made.append(name)
     if diffs:
         fig, ax = plt.subplots(figsize=(6, 4))
         ax.hist(diffs['max_position_error_m'], bins=60)
-        ax.set_xlabel('max |e_P|, velocity input − torque input, run by run [mm]')
+        ax.set_xlabel('max ‖e_P‖, velocity input − torque input, run by run [mm]')
         ax.set_ylabel('runs')
         fig.tight_layout()
         fig.savefig(os.path.join(fig_dir, 'mode_difference.png'), dpi=110)
