@@ -32,6 +32,7 @@ import sys
 import yaml
 
 MODES = ('torque', 'velocity')
+SCATTER_POINTS = 1500  # per mode and plot
 
 
 def read_csv(path):
@@ -230,6 +231,7 @@ def figures(dir_, results, runs, modes, params, diffs):
         for ax, p in zip(axes.flat, numeric):
             for mode in modes:
                 rs = [r for r in mode_rows(results, mode) if r['status'] == 'ok']
+                rs = rs[::max(1, len(rs) // SCATTER_POINTS)]  # every k-th run: the plot, not the file, shows the cloud
                 ax.scatter([num(runs[int(r['index'])][p]) for r in rs], [1e3 * num(r[col]) for r in rs],
                            s=3, alpha=0.4, label=mode)
             ax.set_xlabel(p)
@@ -238,9 +240,26 @@ def figures(dir_, results, runs, modes, params, diffs):
             ax.axis('off')
         axes.flat[0].legend(markerscale=4)
         fig.tight_layout()
-        fig.savefig(os.path.join(fig_dir, name), dpi=110)
+        fig.savefig(os.path.join(fig_dir, name), dpi=80)
         plt.close(fig)
         made.append(name)
+    kinds = sorted({r['fault_kind'] for r in results if r['fault_kind'] and r['expected_fault']})
+    if kinds:
+        fig, ax = plt.subplots(figsize=(8, 0.45 * len(kinds) + 1.5))
+        for y, k in enumerate(kinds):
+            rs = [r for r in results if r['fault_kind'] == k and num(r['expected_latency_ms']) >= 0]
+            ax.scatter([num(r['expected_latency_ms']) for r in rs], [y] * len(rs), s=6, alpha=0.3)
+            bound = num(rs[0]['within_ms']) if rs and rs[0]['within_ms'] else math.nan
+            if not math.isnan(bound):
+                ax.plot([bound, bound], [y - 0.35, y + 0.35], color='red')
+        ax.set_yticks(range(len(kinds)), kinds)
+        ax.set_xscale('symlog', linthresh=1.0)
+        ax.set_xlim(left=0)
+        ax.set_xlabel('detection latency from the fault\'s start [ms] (red: the bound)')
+        fig.tight_layout()
+        fig.savefig(os.path.join(fig_dir, 'detection.png'), dpi=110)
+        plt.close(fig)
+        made.append('detection.png')
     if diffs:
         fig, ax = plt.subplots(figsize=(6, 4))
         ax.hist(diffs['max_position_error_m'], bins=60)
