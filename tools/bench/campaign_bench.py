@@ -134,9 +134,11 @@ def section(local_text, slurm_text):
              f'The shipped model-error campaign (`sim/campaigns/paper_model_error.yaml`: the paper run, 15 s '
              f'simulated, both inputs, a dispersed plant and navigation noise) planned twice with one seed, '
              f'{runs} summary-only runs each, run side by side with `--jobs 1` and `--jobs 2`, medians of {reps} '
-             f'alternating repetitions. A run is one forked worker process; its own time is what `run_scenario` '
-             f"takes (timing.csv); the machinery is everything else: the fork, building the run's scenario (the "
-             f"plant's URDF loaded with its edits), writing its rows under flock, the parent's scheduling.", '',
+             f'alternating repetitions. J forked worker processes take the runs from a counter they share with '
+             f"the shard; a run's own time is what `run_scenario` takes (timing.csv); the machinery is everything "
+             f"else: the forks, building each run's scenario (the plant's URDF loaded with its edits), writing its "
+             f"rows under flock, the parent's scheduling. The one-run time is the wall time of loaded workers; "
+             f'`tools/bench/summary_run_bench.sh` times one run alone (docs/notes/summary-run-speed.md).', '',
              '| quantity | measured | goal |', '|---|---:|---:|',
              f"| one summary-only run (median) | {v['run']} ({v['rtf']}x real time) | 300x real time |",
              f"| runs per core-second (`--jobs 1`) | {v['per_core']} | |",
@@ -153,8 +155,9 @@ def section(local_text, slurm_text):
                   '| shards (array tasks) | wall time | runs/s | speed-up over 1 shard |', '|---:|---:|---:|---:|']
         for m in re.finditer(r'(\d+) shard\(s\): ([0-9.]+) s, ([0-9.]+) runs/s, speed-up ([0-9.]+)', slurm_text):
             lines.append(f'| {m.group(1)} | {m.group(2)} s | {m.group(3)} | x{m.group(4)} |')
-        lines += ['', 'Two CPUs run two tasks at a time: more shards than CPUs only queue; on a cluster the '
-                  'shards spread over its nodes.', '']
+        lines += ['', 'Two CPUs run two tasks at a time: more shards than CPUs only queue (on a cluster the shards '
+                  'spread over its nodes), so 4 shards cost what 2 do, within the speed drift of this VM (the same '
+                  '400 runs took from 29.6 to 36.7 s across the repetitions above).', '']
     return '\n'.join(lines) + '\n'
 
 
