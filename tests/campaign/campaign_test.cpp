@@ -10,7 +10,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -19,26 +18,15 @@
 #include <thread>
 #include <vector>
 
+#include "../support/run_program.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string output;
-};
+using Outcome = ff::test::ProgramOutcome;
 
-Outcome freefloat(const std::string& args) {
-  const std::string cmd = std::string(FF_FREEFLOAT_EXE) + " " + args + " 2>&1";
-  Outcome out;
-  std::FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) out.output += buf.data();
-  const int status = pclose(pipe);
-  out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
+Outcome freefloat(const std::string& args) { return ff::test::run_program(std::string(FF_FREEFLOAT_EXE) + " " + args); }
 
 std::string source(const std::string& rel) { return std::string(FF_SOURCE_DIR) + "/" + rel; }
 

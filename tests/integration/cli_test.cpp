@@ -4,7 +4,6 @@
 
 #include <sys/wait.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +12,8 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "../support/run_program.hpp"
 
 namespace {
 
@@ -40,22 +41,9 @@ std::string replaced(std::string text, const std::string& from, const std::strin
   return text;
 }
 
-struct Outcome {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using Outcome = ff::test::ProgramOutcome;
 
-Outcome run_freefloat(const std::string& args) {
-  const std::string cmd = std::string(FF_FREEFLOAT_EXE) + " " + args + " 2>&1";
-  Outcome out;
-  std::FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe)) out.output += buf.data();
-  const int status = pclose(pipe);
-  out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
+Outcome run_freefloat(const std::string& args) { return ff::test::run_program(std::string(FF_FREEFLOAT_EXE) + " " + args); }
 
 class BadInput : public ::testing::Test {
  protected:

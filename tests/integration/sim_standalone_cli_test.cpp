@@ -4,28 +4,16 @@
 
 #include <sys/wait.h>
 
-#include <array>
 #include <cstdio>
 #include <string>
 
+#include "../support/run_program.hpp"
+
 namespace {
 
-struct Outcome {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using Outcome = ff::test::ProgramOutcome;
 
-Outcome run_sim(const std::string& args) {
-  const std::string cmd = std::string(FF_SIM_EXE) + " " + args + " 2>&1";
-  Outcome out;
-  std::FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe)) out.output += buf.data();
-  const int status = pclose(pipe);
-  out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
+Outcome run_sim(const std::string& args) { return ff::test::run_program(std::string(FF_SIM_EXE) + " " + args); }
 
 const std::string kScenario = std::string(FF_SOURCE_DIR) + "/sim/scenarios/paper.yaml";
 

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include "../support/run_program.hpp"
+
 namespace ff::vcan_test {
 
 inline std::string slurp(const std::filesystem::path& p) {
@@ -20,13 +22,9 @@ inline std::string slurp(const std::filesystem::path& p) {
 
 // Runs `exe args` with stderr folded into `output`; the exit code, or -1 if it did not exit.
 inline int run_program(const std::string& exe, const std::string& args, std::string& output) {
-  const std::string cmd = exe + " " + args + " 2>&1";
-  std::FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const ff::test::ProgramOutcome o = ff::test::run_program(exe + " " + args);
+  output += o.output;
+  return o.exit_code;
 }
 
 }  // namespace ff::vcan_test

@@ -18,21 +18,6 @@ namespace {
 constexpr std::uint64_t kLhsStream = 0x4C4853;  // "LHS": the strata's shuffle of parameter k
 constexpr std::uint64_t kRunSeedStream = 1;     // the run's own noise seed
 
-std::string number_text(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::vector<std::string> split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, sep)) out.push_back(cell);
-  if (!line.empty() && line.back() == sep) out.emplace_back();
-  return out;
-}
-
 // Each parameter's shuffled strata (latin hypercube): perm[k][i] is run i's stratum of parameter k.
 std::vector<std::vector<std::uint64_t>> strata(const CampaignSpec& c, std::uint64_t runs, std::uint64_t seed) {
   std::vector<std::vector<std::uint64_t>> perm(c.parameters.size());
@@ -47,6 +32,21 @@ std::vector<std::vector<std::uint64_t>> strata(const CampaignSpec& c, std::uint6
 }
 
 }  // namespace
+
+std::string exact_number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::vector<std::string> csv_cells(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
 
 double normal_quantile(double p) {
   // Acklam's coefficients.
@@ -136,7 +136,7 @@ bool build_run(const CampaignSpec& c, const RunDraw& d, description::Scenario& o
     std::string problem;
     if (!edits.apply(c.parameters[k], d.values[k], problem)) {
       error = c.file + ": run " + std::to_string(d.index) + ": parameters." + c.parameters[k].name + " = " +
-              number_text(d.values[k]) + ": " + problem;
+              exact_number(d.values[k]) + ": " + problem;
       return false;
     }
   }
@@ -159,9 +159,9 @@ std::string runs_csv_row(const CampaignSpec& c, const RunDraw& d) {
   for (std::size_t k = 0; k < c.parameters.size(); ++k) {
     const Parameter& p = c.parameters[k];
     const double v = d.values[k];
-    if (p.dist != Distribution::kChoice) row += "," + number_text(v);
+    if (p.dist != Distribution::kChoice) row += "," + exact_number(v);
     else if (!p.labels.empty()) row += "," + p.labels[static_cast<std::size_t>(v)];
-    else row += "," + number_text(p.values[static_cast<std::size_t>(v)]);
+    else row += "," + exact_number(p.values[static_cast<std::size_t>(v)]);
   }
   return row;
 }
@@ -209,7 +209,7 @@ bool read_runs_csv(const std::string& path, const CampaignSpec& c, std::vector<R
   }
   out.clear();
   for (std::size_t row = 2; std::getline(f, line); ++row) {
-    const std::vector<std::string> cells = split(line, ',');
+    const std::vector<std::string> cells = csv_cells(line);
     RunDraw d;
     bool ok = cells.size() == c.parameters.size() + 2;
     if (ok) {

@@ -8,15 +8,6 @@
 namespace ff::campaign {
 namespace {
 
-std::vector<std::string> cells(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
 // The row results.csv holds for (index, mode), "" if none.
 std::string recorded_row(const std::string& path, std::uint64_t index, const std::string& mode) {
   std::ifstream f(path);
@@ -29,7 +20,7 @@ std::string recorded_row(const std::string& path, std::uint64_t index, const std
 
 // "column: recorded → now" for every column that differs.
 std::string differences_of(const std::string& recorded, const std::string& now) {
-  const std::vector<std::string> names = cells(results_header()), a = cells(recorded), b = cells(now);
+  const std::vector<std::string> names = csv_cells(results_header()), a = csv_cells(recorded), b = csv_cells(now);
   std::string out;
   for (std::size_t i = 0; i < names.size(); ++i) {
     const std::string x = i < a.size() ? a[i] : "", y = i < b.size() ? b[i] : "";

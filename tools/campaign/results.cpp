@@ -15,15 +15,9 @@
 namespace ff::campaign {
 namespace {
 
-std::string num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
 std::string joined(const std::vector<double>& v) {
   std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i == 0 ? "" : ";") + num(v[i]);
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i == 0 ? "" : ";") + exact_number(v[i]);
   return s;
 }
 
@@ -60,7 +54,7 @@ std::vector<double> velocity_limits(const description::Scenario& s) {
 std::string detections(const tools::RunSummary& s) {
   std::string out;
   for (const tools::RunSummary::Detection& d : s.detections)
-    out += (out.empty() ? "" : ";") + d.fault + "@" + num(d.latency_ms >= 0.0 ? d.latency_ms : 1e3 * d.time);
+    out += (out.empty() ? "" : ";") + d.fault + "@" + exact_number(d.latency_ms >= 0.0 ? d.latency_ms : 1e3 * d.time);
   return out;
 }
 
@@ -86,14 +80,14 @@ std::string result_row(const CampaignSpec& c, const RunDraw& d, description::Mod
   std::string row = std::to_string(d.index) + "," + description::to_string(mode) + "," + (r.ok ? "ok" : "failed") + ",";
   row += m.drive + ",";
   row += std::to_string(r.ok ? tools::outcome_exit_code(m) : 1) + "," + (r.ok ? m.final_mode : "") + ",";
-  row += num(m.max_position_error) + "," + num(m.position_error_at_tf) + "," + num(m.position_error_at_end) + ",";
-  row += num(m.max_orientation_error) + "," + num(m.base_rotation) + ",";
-  row += num(max_ratio(m.max_abs_torque, torque_limits(s))) + "," + num(max_ratio(m.max_abs_velocity, velocity_limits(s))) + ",";
+  row += exact_number(m.max_position_error) + "," + exact_number(m.position_error_at_tf) + "," + exact_number(m.position_error_at_end) + ",";
+  row += exact_number(m.max_orientation_error) + "," + exact_number(m.base_rotation) + ",";
+  row += exact_number(max_ratio(m.max_abs_torque, torque_limits(s))) + "," + exact_number(max_ratio(m.max_abs_velocity, velocity_limits(s))) + ",";
   row += joined(m.max_abs_torque) + "," + joined(m.max_abs_velocity) + ",";
-  row += num(m.linear_momentum_drift) + "," + num(m.angular_momentum_drift) + ",";
+  row += exact_number(m.linear_momentum_drift) + "," + exact_number(m.angular_momentum_drift) + ",";
   row += (kind != nullptr ? kind->name : "") + "," + (kind != nullptr ? kind->detect : "") + ",";
-  row += (kind != nullptr && !kind->detect.empty() ? num(latency) : "") + "," +
-         (kind != nullptr && kind->within_ms >= 0.0 ? num(kind->within_ms) : "") + "," + expected_mode + ",";
+  row += (kind != nullptr && !kind->detect.empty() ? exact_number(latency) : "") + "," +
+         (kind != nullptr && kind->within_ms >= 0.0 ? exact_number(kind->within_ms) : "") + "," + expected_mode + ",";
   row += detections(m) + "," + std::to_string(m.tpdo_missing) + "," + std::to_string(m.commands_clamped) + ",";
   row += std::to_string(m.frames) + "," + cell_text(r.error);
   return row;

@@ -89,7 +89,7 @@ bool RunEdits::apply(const Parameter& p, double v, std::string& problem) {
     case Target::kBaseRotZDeg:
       base_rotation_deg_(static_cast<int>(p.target) - static_cast<int>(Target::kBaseRotXDeg)) = v;
       return true;
-    case Target::kFaultKind: fault_ = &c_.fault_kinds.front(); return true;  // resolved in finish()
+    case Target::kFaultKind: fault_ = fault_kind_of(c_, d_); return true;
     case Target::kFaultAt: fault_at_ = v; return true;
     case Target::kBusJitterUs:
       s_.bus_jitter_s = v * 1e-6;
@@ -127,7 +127,6 @@ bool RunEdits::finish(std::string& problem) {
     s_.initial.base_attitude_wxyz = {turned.w(), turned.x(), turned.y(), turned.z()};
   }
   if (fault_ != nullptr) {
-    fault_ = fault_kind_of(c_, d_);
     sim::FaultSpec f = fault_->fault;
     if (fault_at_ >= 0.0) f.at_s = fault_at_;
     f.seed = mix64(d_.seed ^ 3) >> 1;  // the loader's range: 0 .. 2^63 - 1

@@ -172,10 +172,7 @@ TEST(Plant, IdealVelocityDriveTorqueRealisesTheStep) {
   // The reported torque, applied by the torque drive from the same state over the same interval,
   // takes dq to (nearly) the command.
   const PlantModel m = paper_planar_robot();
-  PlantState s0;
-  s0.q = paper_q0();
-  s0.dq = Eigen::Vector3d(0.02, -0.01, 0.03);
-  FloatingBaseDynamics(m).set_base_twist_for_momentum(s0, Momentum{});
+  const PlantState s0 = paper_moving_start(m);
   PlantConfig ideal;
   ideal.drive.kind = DriveKind::kVelocityIdeal;
   Plant pi(m, ideal, s0);

@@ -16,10 +16,7 @@ namespace {
 // twist, q, dq) and the last applied torque, as one list of numbers.
 std::vector<double> drive_trace(DriveKind kind, const DriveConfig& base) {
   const PlantModel m = paper_planar_robot();
-  PlantState s0;
-  s0.q = paper_q0();
-  s0.dq = Eigen::Vector3d(0.02, -0.01, 0.03);
-  FloatingBaseDynamics(m).set_base_twist_for_momentum(s0, Momentum{});
+  const PlantState s0 = paper_moving_start(m);
   PlantConfig cfg;
   cfg.drive = base;
   cfg.drive.kind = kind;
@@ -150,10 +147,7 @@ TEST(PlantFriction, PiDriveOvercomesTheFrictionAtSteadyState) {
 
 TEST(PlantFriction, IdealVelocityDriveMovesAsWithoutAndReportsTheFrictionItOvercomes) {
   const PlantModel m = paper_planar_robot();
-  PlantState s0;
-  s0.q = paper_q0();
-  s0.dq = Eigen::Vector3d(0.02, -0.01, 0.03);
-  FloatingBaseDynamics(m).set_base_twist_for_momentum(s0, Momentum{});
+  const PlantState s0 = paper_moving_start(m);
   PlantConfig plain;
   plain.drive.kind = DriveKind::kVelocityIdeal;
   PlantConfig rough = plain;

@@ -73,6 +73,14 @@ Eigen::VectorXd paper_q0() {
   return Eigen::Vector3d(45.0 * d, -90.0 * d, 45.0 * d);
 }
 
+PlantState paper_moving_start(const PlantModel& m) {
+  PlantState s0;
+  s0.q = paper_q0();
+  s0.dq = Eigen::Vector3d(0.02, -0.01, 0.03);
+  FloatingBaseDynamics(m).set_base_twist_for_momentum(s0, Momentum{});
+  return s0;
+}
+
 PlantModel seven_joint_arm() {
   const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
   const Eigen::Vector3d y = Eigen::Vector3d::UnitY();

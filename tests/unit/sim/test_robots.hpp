@@ -15,6 +15,8 @@ namespace ff::sim::test {
 PlantModel paper_planar_robot();
 // q0 = (45°, -90°, 45°).
 Eigen::VectorXd paper_q0();
+// The paper robot at q0, moving: dq = (0.02, -0.01, 0.03) rad/s, the base twist of zero momentum.
+PlantState paper_moving_start(const PlantModel& m);
 // A non-planar 7-joint arm with offsets, tilted joint frames and full inertia tensors.
 PlantModel seven_joint_arm();
 // A base with two 3-joint arms (a tree): parents -1, 0, 1, -1, 3, 4.

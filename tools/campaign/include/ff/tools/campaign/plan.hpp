@@ -35,6 +35,11 @@ bool build_run(const CampaignSpec& c, const RunDraw& d, description::Scenario& o
 // The fault kind run `d` injects (nullptr: none).
 const FaultKind* fault_kind_of(const CampaignSpec& c, const RunDraw& d);
 
+// The campaign's CSV files (runs.csv, results.csv): a number as %.17g, which reads back to the same
+// double; a line's cells between its commas (a trailing comma ends in an empty cell).
+std::string exact_number(double v);
+std::vector<std::string> csv_cells(const std::string& line);
+
 // runs.csv: index, seed, then a column per parameter (numbers as %.17g, which reads back exactly;
 // a fault kind by its name). read_runs_csv checks the header against the campaign's parameters.
 std::string runs_csv_header(const CampaignSpec& c);
