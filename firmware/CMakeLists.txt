@@ -15,6 +15,7 @@ add_library(ff_firmware STATIC
   model/free_floating_model.cpp
   control/trajectory.cpp
   control/tracking_law.cpp
+  control/null_space.cpp
   control/velocity_inner_loop.cpp
   control/rmrc.cpp
   executive/executive.cpp

@@ -103,6 +103,18 @@ void read_master(Reader& in, canopen::MasterConfig& m, std::uint8_t& navigation_
   read_buses<N>(in, m.buses);
 }
 
+template <int N>
+void read_null_space(Reader& in, control::TrackingGains& g) {
+  g.task_rows = in.u8();
+  g.null_space.form = static_cast<control::NullSpaceForm>(in.u8());
+  for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) g.null_space.damping[i] = in.f64();
+  g.null_space.singular_eigenvalue = in.f64();
+  g.null_space.reaction = in.u8() != 0;
+  g.null_space.attitude_gain = in.f64();
+  g.null_space.reaction_damping = in.f64();
+}
+
+template <int N>
 void read_executive(Reader& in, executive::ExecutiveConfig& e) {
   e.inner_period = in.f64();
   e.minor_frames_per_outer = in.i32();
@@ -118,6 +130,7 @@ void read_executive(Reader& in, executive::ExecutiveConfig& e) {
   e.path.duration = in.f64();
   read_vector3(in, e.path.rotation_axis);
   e.path.rotation_angle = in.f64();
+  read_null_space<N>(in, e.gains);
 }
 
 template <int N>
@@ -187,6 +200,26 @@ bool check_master(const canopen::MasterConfig& m, std::uint8_t navigation_node, 
   return true;
 }
 
+template <int N>
+bool check_null_space(const control::TrackingGains& g, const char*& error) {
+  if (g.task_rows == 0 || (g.task_rows & ~control::TrackingGains::kAllTaskRows) != 0)
+    return fail(error, "executive.gains.task_rows: must name at least one of the six rows, bits 0..5 only");
+  const control::NullSpaceGains& ns = g.null_space;
+  if (static_cast<std::uint8_t>(ns.form) > static_cast<std::uint8_t>(control::NullSpaceForm::kProjected))
+    return fail(error, "executive.gains.null_space.form: must be 0 (none), 1 (joint damping) or 2 (projected)");
+  for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i)
+    if (!finite(ns.damping[i]) || ns.damping[i] < 0.0)
+      return fail(error, "executive.gains.null_space.damping: must be finite, >= 0");
+  if (!positive(ns.singular_eigenvalue)) return fail(error, "executive.gains.null_space.singular_eigenvalue: must be finite, > 0");
+  if (!finite(ns.attitude_gain) || ns.attitude_gain < 0.0)
+    return fail(error, "executive.gains.null_space.attitude_gain: must be finite, >= 0");
+  if (!positive(ns.reaction_damping)) return fail(error, "executive.gains.null_space.reaction_damping: must be finite, > 0");
+  if (ns.reaction && ns.form != control::NullSpaceForm::kProjected)
+    return fail(error, "executive.gains.null_space.reaction: needs the projected form");
+  return true;
+}
+
+template <int N>
 bool check_executive(const executive::ExecutiveConfig& e, const canopen::MasterConfig& m, const char*& error) {
   if (!positive(e.inner_period) || e.inner_period > kLargestPeriod)
     return fail(error, "executive.inner_period: must be finite, in (0, 1] s");
@@ -209,7 +242,7 @@ bool check_executive(const executive::ExecutiveConfig& e, const canopen::MasterC
   if (!finite(e.path.rotation_angle)) return fail(error, "executive.path.rotation_angle: must be finite");
   if (!finite3(e.path.rotation_axis) || (e.path.rotation_angle != 0.0 && !unit(e.path.rotation_axis)))
     return fail(error, "executive.path.rotation_axis: must be finite, and a unit vector when rotation_angle != 0");
-  return true;
+  return check_null_space<N>(g, error);
 }
 
 template <int N>
@@ -330,7 +363,7 @@ bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& c
   config.executive.mode = velocity ? executive::InputMode::kVelocity : executive::InputMode::kTorque;
   std::uint8_t navigation_node = 0;
   read_master<N>(in, config.master, navigation_node);
-  read_executive(in, config.executive);
+  read_executive<N>(in, config.executive);
   config.warmup_cycle_limit = in.u32();
   read_commands(in, config.commands);
   read_node(in, config.node);
@@ -342,7 +375,7 @@ bool read_config(Reader& in, const StoredConfigHeader& h, ControllerConfig<N>& c
   if (std::memcmp(end, kConfigEndMagic, sizeof end) != 0)
     return fail(error, "stored configuration: no end marker where the layout puts it (written for another layout?)");
   if (!check_master(config.master, navigation_node, error) || !check_buses<N>(config.master.buses, error)) return false;
-  if (!check_executive(config.executive, config.master, error)) return false;
+  if (!check_executive<N>(config.executive, config.master, error)) return false;
   if (config.warmup_cycle_limit == 0) return fail(error, "warmup_cycle_limit: must be > 0");
   if (!check_commands(config.commands, error)) return false;
   if (!check_node<N>(config.node, config.master, error)) return false;

@@ -28,8 +28,13 @@ model::JointVector<N> TrackingLaw<N>::compute(const model::Data<N>& d, const mod
   const double ko_hat = gains_.ko * (1.0 + gains_.alpha_a * terms.nu_a);
   const double lv_scale = 1.0 - gains_.beta_l * terms.nu_l;
   const double av_scale = 1.0 - gains_.beta_a * terms.nu_a;
-  const Eigen::Vector3d force = kp_hat * terms.e_p - lv_scale * (gains_.k_lv * ee_twist.head<3>());
-  const Eigen::Vector3d moment = ko_hat * terms.e_o - av_scale * (gains_.k_av * ee_twist.tail<3>());
+  Eigen::Vector3d force = kp_hat * terms.e_p - lv_scale * (gains_.k_lv * ee_twist.head<3>());
+  Eigen::Vector3d moment = ko_hat * terms.e_o - av_scale * (gains_.k_av * ee_twist.tail<3>());
+  // Rows outside the task get no force: J*ᵀ then ignores them.
+  for (int r = 0; r < 3; ++r) {
+    if ((gains_.task_rows & (1U << static_cast<unsigned>(r))) == 0U) force(r) = 0.0;
+    if ((gains_.task_rows & (1U << static_cast<unsigned>(r + 3))) == 0U) moment(r) = 0.0;
+  }
   model::JointVector<N> tau;
   tau.noalias() = d.j_star.template topRows<3>().transpose() * force;
   tau.noalias() += d.j_star.template bottomRows<3>().transpose() * moment;

@@ -42,6 +42,7 @@ Executive<N>::Executive(const model::Model<N>& model, const ExecutiveConfig& con
       config_(config),
       ports_(ports),
       law_(config.gains),
+      null_space_(config.gains.null_space),
       monitor_(faults),
       safety_(faults.safety) {}
 
@@ -53,7 +54,9 @@ ExecutiveStatus Executive<N>::init() {
   const control::TrackingGains& g = config_.gains;
   const bool gains_ok = g.kp > 0.0 && g.ko > 0.0 && positive_definite(g.k_lv) && positive_definite(g.k_av) &&
                         g.alpha_l >= 0.0 && g.alpha_a >= 0.0 && g.beta_l >= 0.0 && g.beta_l <= 1.0 &&
-                        g.beta_a >= 0.0 && g.beta_a <= 1.0;
+                        g.beta_a >= 0.0 && g.beta_a <= 1.0 && g.task_rows != 0 &&
+                        (g.task_rows & ~control::TrackingGains::kAllTaskRows) == 0 &&
+                        control::null_space_gains_valid<N>(g.null_space);
   const bool timing_ok = config_.inner_period > 0.0 && config_.minor_frames_per_outer >= 1;
   const bool path_ok = config_.path.duration > 0.0 && std::isfinite(config_.path.displacement.norm()) &&
                        (config_.path.rotation_angle == 0.0 ||
@@ -64,6 +67,7 @@ ExecutiveStatus Executive<N>::init() {
                          f.encoder_tolerance_rad > 0.0 && f.slip_run_limit >= 1 && f.safety.rest_frames >= 1 &&
                          (f.command_max.array() > 0.0).all() && (f.position_min.array() < f.position_max.array()).all();
   if (!faults_ok) return ExecutiveStatus::kBadConfig;
+  null_space_on_ = control::null_space_active<N>(g.null_space);
   frame_ = 0;
   path_start_frame_ = 0;
   goal_ = PathGoal{};
@@ -83,14 +87,31 @@ void Executive<N>::read_measurements() {
   if (ports_.link != nullptr) ports_.link->link_health(link_health_);
 }
 
+// The null-space term of the gains (null_space.hpp), added to τ_d. The projected form needs H*
+// (computed here if the caller has not); without a positive definite H* the term is left out.
 template <int N>
-void Executive<N>::outer_step(const model::BaseState& base) {
+void Executive<N>::add_null_space_term(bool& have_reduced_inertia) {
+  if (config_.gains.null_space.form == control::NullSpaceForm::kProjected) {
+    if (!have_reduced_inertia) model_.update_reduced_inertia(data_);
+    have_reduced_inertia = true;
+    if (!null_space_.update_projection(data_, config_.gains.task_rows)) return;
+  }
+  model::Vector3 attitude_error = model::Vector3::Zero();
+  for (int axis = 0; axis < 3; ++axis)
+    attitude_error += data_.body_rotation[0].col(axis).cross(attitude_reference_.col(axis));
+  control::NullSpaceTerms<N> terms;
+  tau_d_ += null_space_.compute(data_, dq_, 0.5 * attitude_error, terms);
+}
+
+template <int N>
+void Executive<N>::outer_step(const model::BaseState& base, bool& have_reduced_inertia) {
   model_.update_generalized_jacobian(data_);
   const model::Vector6 twist = model_.end_effector_twist(data_, base.velocity, base.angular_velocity, dq_);
   const double t = static_cast<double>(frame_ - path_start_frame_) * config_.inner_period;
   const control::TrajectorySample target = trajectory_.sample(t);
   control::TrackingTerms terms;
   tau_d_ = law_.compute(data_, twist, target, trajectory_.max_speed(), trajectory_.max_angular_speed(), terms);
+  if (null_space_on_) add_null_space_term(have_reduced_inertia);
   ++counters_.outer_steps;
   record_.outer_step = true;
   record_.tau_d = tau_d_;
@@ -115,6 +136,7 @@ void Executive<N>::begin_path() {
                                              goal_.keep_orientation ? nullptr : &goal_.rotation, goal_.duration)
                      : goal_.relative;
   trajectory_.start(data_.ee_position, data_.ee_rotation, spec);
+  attitude_reference_ = data_.body_rotation[0];
   if (goal_clock_at_start_) path_start_frame_ = frame_;
   goal_pending_ = false;
 }
@@ -187,10 +209,11 @@ void Executive<N>::control_step(ExecutiveStatus& status, bool is_outer, bool vel
   }
   mark(Phase::kEstimate);
   if (is_outer) {
-    outer_step(base);
+    bool have_reduced_inertia = false;
+    outer_step(base, have_reduced_inertia);
     mark(Phase::kOuterLaw);
     if (velocity_mode) {
-      model_.update_reduced_inertia(data_);
+      if (!have_reduced_inertia) model_.update_reduced_inertia(data_);
       if (!inner_loop_.set_outer_step(data_.h_star, tau_d_)) {
         ++counters_.singular_inertia;
         status = ExecutiveStatus::kSingularInertia;

@@ -317,11 +317,63 @@ void parse_path(const Reader& rd, const YAML::Node& doc, Scenario& s) {
   }
 }
 
-// gains: all required
+// gains.task_rows: a list of distinct row names, optional (default all six).
+std::uint8_t parse_task_rows(const Reader& rd, const YAML::Node& n) {
+  static constexpr std::array<const char*, 6> kRows{"vx", "vy", "vz", "wx", "wy", "wz"};
+  if (!n.IsSequence() || n.size() == 0)
+    rd.fail("field 'gains.task_rows' must be a non-empty list of vx, vy, vz, wx, wy, wz" + Reader::line_of(n));
+  std::uint8_t rows = 0;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string name = rd.text(n[i], "gains.task_rows[" + std::to_string(i) + "]");
+    std::size_t r = 0;
+    while (r < kRows.size() && name != kRows[r]) ++r;
+    if (r == kRows.size())
+      rd.fail("field 'gains.task_rows[" + std::to_string(i) + "]' is '" + name +
+              "', must be one of vx, vy, vz, wx, wy, wz" + Reader::line_of(n[i]));
+    const auto bit = static_cast<std::uint8_t>(1U << r);
+    if ((rows & bit) != 0)
+      rd.fail("field 'gains.task_rows' names '" + name + "' twice" + Reader::line_of(n[i]));
+    rows = static_cast<std::uint8_t>(rows | bit);
+  }
+  return rows;
+}
+
+// gains.null_space: optional. form and damping required; reaction only with the projected form.
+void parse_null_space(const Reader& rd, const YAML::Node& n, Scenario& s) {
+  rd.expect_map(n, "gains.null_space", {"form", "damping", "singular_eigenvalue", "reaction"});
+  NullSpaceSpec& ns = s.gains.null_space;
+  ns.form = rd.text(rd.need(n, "gains.null_space", "form"), "gains.null_space.form");
+  if (ns.form != "joint_damping" && ns.form != "projected")
+    rd.fail("field 'gains.null_space.form' is '" + ns.form + "', must be 'joint_damping' or 'projected'" +
+            Reader::line_of(n["form"]));
+  ns.damping = rd.per_joint(rd.need(n, "gains.null_space", "damping"), "gains.null_space.damping", s.robot);
+  for (std::size_t i = 0; i < ns.damping.size(); ++i)
+    rd.non_negative(ns.damping[i], "gains.null_space.damping[" + std::to_string(i) + "]");
+  if (Reader::present(n["singular_eigenvalue"])) {
+    ns.singular_eigenvalue = rd.number(n["singular_eigenvalue"], "gains.null_space.singular_eigenvalue");
+    rd.positive(ns.singular_eigenvalue, "gains.null_space.singular_eigenvalue");
+  }
+  const YAML::Node r = n["reaction"];
+  if (!Reader::present(r)) return;
+  if (ns.form != "projected")
+    rd.fail("field 'gains.null_space.reaction' needs form 'projected', not '" + ns.form + "'" + Reader::line_of(r));
+  rd.expect_map(r, "gains.null_space.reaction", {"attitude_gain", "damping"});
+  ns.reaction = true;
+  if (Reader::present(r["attitude_gain"])) {
+    ns.attitude_gain = rd.number(r["attitude_gain"], "gains.null_space.reaction.attitude_gain");
+    rd.non_negative(ns.attitude_gain, "gains.null_space.reaction.attitude_gain");
+  }
+  if (Reader::present(r["damping"])) {
+    ns.reaction_damping = rd.number(r["damping"], "gains.null_space.reaction.damping");
+    rd.positive(ns.reaction_damping, "gains.null_space.reaction.damping");
+  }
+}
+
+// gains: all required but task_rows and null_space
 void parse_gains(const Reader& rd, const YAML::Node& doc, Scenario& s) {
   const YAML::Node n = rd.need(doc, "", "gains");
   rd.expect_map(n, "gains",
-                {"kp", "ko", "k_lv", "k_av", "alpha_l", "alpha_a", "beta_l", "beta_a"});
+                {"kp", "ko", "k_lv", "k_av", "alpha_l", "alpha_a", "beta_l", "beta_a", "task_rows", "null_space"});
   GainSpec& g = s.gains;
   g.kp = rd.number(rd.need(n, "gains", "kp"), "gains.kp");
   g.ko = rd.number(rd.need(n, "gains", "ko"), "gains.ko");
@@ -344,6 +396,8 @@ void parse_gains(const Reader& rd, const YAML::Node& doc, Scenario& s) {
     if (!(v >= 0.0 && v <= 1.0))
       rd.fail("field '" + std::string(f) + "' is " + fmt(v) + ", must be in [0, 1]");
   }
+  if (Reader::present(n["task_rows"])) g.task_rows = parse_task_rows(rd, n["task_rows"]);
+  if (Reader::present(n["null_space"])) parse_null_space(rd, n["null_space"], s);
 }
 
 // rates: optional, defaults T = 0.01, T1 = 0.001, physics_dt = 1e-4

@@ -15,6 +15,7 @@
 namespace ff::tools {
 
 using description::Mode;
+using description::NullSpaceSpec;
 using description::Scenario;
 using description::VelocityDrive;
 
@@ -31,6 +32,17 @@ executive::ExecutiveConfig executive_config(const Scenario& s, Mode mode) {
   c.gains.alpha_a = s.gains.alpha_a;
   c.gains.beta_l = s.gains.beta_l;
   c.gains.beta_a = s.gains.beta_a;
+  c.gains.task_rows = s.gains.task_rows;
+  const NullSpaceSpec& ns = s.gains.null_space;
+  c.gains.null_space.form = ns.form == "projected"       ? control::NullSpaceForm::kProjected
+                            : ns.form == "joint_damping" ? control::NullSpaceForm::kJointDamping
+                                                         : control::NullSpaceForm::kNone;
+  for (std::size_t i = 0; i < ns.damping.size() && i < c.gains.null_space.damping.size(); ++i)
+    c.gains.null_space.damping[i] = ns.damping[i];
+  c.gains.null_space.singular_eigenvalue = ns.singular_eigenvalue;
+  c.gains.null_space.reaction = ns.reaction;
+  c.gains.null_space.attitude_gain = ns.attitude_gain;
+  c.gains.null_space.reaction_damping = ns.reaction_damping;
   c.path.displacement = Eigen::Vector3d(s.path.displacement[0], s.path.displacement[1], s.path.displacement[2]);
   c.path.duration = s.path.duration;
   if (s.path.orientation == "slerp" && s.path.rotation_angle != 0.0) {

@@ -91,6 +91,7 @@ void encode_master(const canopen::MasterConfig& m, ByteWriter& w) {
 
 namespace {
 
+template <int N>
 void encode_executive(const executive::ExecutiveConfig& e, ByteWriter& w) {
   w.f64(e.inner_period);
   w.i32(e.minor_frames_per_outer);
@@ -106,6 +107,14 @@ void encode_executive(const executive::ExecutiveConfig& e, ByteWriter& w) {
   w.f64(e.path.duration);
   w.v3(e.path.rotation_axis);
   w.f64(e.path.rotation_angle);
+  const control::NullSpaceGains& ns = e.gains.null_space;
+  w.u8(e.gains.task_rows);
+  w.u8(static_cast<std::uint8_t>(ns.form));
+  for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) w.f64(ns.damping[i]);
+  w.f64(ns.singular_eigenvalue);
+  w.u8(ns.reaction ? 1 : 0);
+  w.f64(ns.attitude_gain);
+  w.f64(ns.reaction_damping);
 }
 
 void encode_commands(const app::CommandLimits& cl, ByteWriter& w) {
@@ -135,7 +144,7 @@ void encode_stored_config(const app::ControllerConfig<N>& config, const model::M
   w.u32(static_cast<std::uint32_t>(N));
   w.u8(config.executive.mode == executive::InputMode::kVelocity ? 1 : 0);
   encode_master<N>(config.master, w);
-  encode_executive(config.executive, w);
+  encode_executive<N>(config.executive, w);
   w.u32(config.warmup_cycle_limit);
   encode_commands(config.commands, w);
   encode_node(config.node, w);

@@ -53,6 +53,15 @@ void expect_same(const ff::executive::ExecutiveConfig& a, const ff::executive::E
   EXPECT_SAME(a.gains.alpha_a, b.gains.alpha_a);
   EXPECT_SAME(a.gains.beta_l, b.gains.beta_l);
   EXPECT_SAME(a.gains.beta_a, b.gains.beta_a);
+  EXPECT_EQ(a.gains.task_rows, b.gains.task_rows);
+  const ff::control::NullSpaceGains& na = a.gains.null_space;
+  const ff::control::NullSpaceGains& nb = b.gains.null_space;
+  EXPECT_EQ(na.form, nb.form);
+  for (std::size_t i = 0; i < na.damping.size(); ++i) EXPECT_SAME(na.damping[i], nb.damping[i]);
+  EXPECT_SAME(na.singular_eigenvalue, nb.singular_eigenvalue);
+  EXPECT_EQ(na.reaction, nb.reaction);
+  EXPECT_SAME(na.attitude_gain, nb.attitude_gain);
+  EXPECT_SAME(na.reaction_damping, nb.reaction_damping);
   expect_same_matrix(a.path.displacement, b.path.displacement, "path.displacement");
   EXPECT_SAME(a.path.duration, b.path.duration);
   expect_same_matrix(a.path.rotation_axis, b.path.rotation_axis, "path.rotation_axis");
@@ -103,18 +112,18 @@ void expect_same(const ff::model::ModelParams<N>& a, const ff::model::ModelParam
 // configuration (writer, reader, layout comment, version) and to the comparisons above; then update
 // these sizes (x86-64).
 static_assert(sizeof(ff::canopen::MasterConfig) == 80, "MasterConfig changed: store the new field");
-static_assert(sizeof(ff::executive::ExecutiveConfig) == 280, "ExecutiveConfig changed: store the new field");
+static_assert(sizeof(ff::executive::ExecutiveConfig) == 456, "ExecutiveConfig changed: store the new field");
 static_assert(sizeof(ff::fault::FaultConfig<3>) == 216, "FaultConfig changed: store the new field");
 static_assert(sizeof(ff::fault::FaultConfig<7>) == 376, "FaultConfig changed: store the new field");
 static_assert(sizeof(ff::app::CommandLimits) == 40, "CommandLimits changed: store the new field");
 static_assert(sizeof(ff::app::BusNodeConfig) == 12, "BusNodeConfig changed: store the new field");
-static_assert(sizeof(ff::app::ControllerConfig<3>) == 632, "ControllerConfig changed: store the new field");
+static_assert(sizeof(ff::app::ControllerConfig<3>) == 808, "ControllerConfig changed: store the new field");
 
 // The layout's size (stored_config.hpp): header, master, executive, warm-up, commands, node,
 // faults, model, end.
 constexpr std::size_t layout_size(int n) {
   const auto N = static_cast<std::size_t>(n);
-  return 17 + (29 + 6 + 2 * N) + 268 + 4 + 36 + 9 + (40 * N + 88) + (200 + 224 * N) + 4;
+  return 17 + (29 + 6 + 2 * N) + (268 + 27 + 8 * N) + 4 + 36 + 9 + (40 * N + 88) + (200 + 224 * N) + 4;
 }
 
 // A source over exactly `size` bytes that records every call: a read that would pass the end is
@@ -378,6 +387,20 @@ TEST(StoredConfig, OutOfRangeValuesRefusedNamingTheField) {
       {"executive.gains.k_av", [](auto& c, auto&, double, double) { c.executive.gains.k_av(0, 1) = 10.0; }},
       {"executive.gains.beta_l", [](auto& c, auto&, double, double) { c.executive.gains.beta_l = 1.5; }},
       {"executive.gains.alpha_a", [](auto& c, auto&, double n, double) { c.executive.gains.alpha_a = n; }},
+      {"executive.gains.task_rows", [](auto& c, auto&, double, double) { c.executive.gains.task_rows = 0x40; }},
+      {"executive.gains.null_space.form",
+       [](auto& c, auto&, double, double) { c.executive.gains.null_space.form = static_cast<ff::control::NullSpaceForm>(3); }},
+      {"executive.gains.null_space.damping", [](auto& c, auto&, double n, double) { c.executive.gains.null_space.damping[1] = n; }},
+      {"executive.gains.null_space.singular_eigenvalue",
+       [](auto& c, auto&, double, double) { c.executive.gains.null_space.singular_eigenvalue = 0.0; }},
+      {"executive.gains.null_space.attitude_gain",
+       [](auto& c, auto&, double, double i) { c.executive.gains.null_space.attitude_gain = -i; }},
+      {"executive.gains.null_space.reaction_damping",
+       [](auto& c, auto&, double n, double) { c.executive.gains.null_space.reaction_damping = n; }},
+      {"executive.gains.null_space.reaction", [](auto& c, auto&, double, double) {
+         c.executive.gains.null_space.form = ff::control::NullSpaceForm::kJointDamping;
+         c.executive.gains.null_space.reaction = true;
+       }},
       {"executive.path.duration", [](auto& c, auto&, double, double) { c.executive.path.duration = 0.0; }},
       {"executive.path.displacement", [](auto& c, auto&, double n, double) { c.executive.path.displacement(2) = n; }},
       {"executive.path.rotation_axis",

@@ -26,7 +26,7 @@ std::vector<std::uint8_t> golden() {
 
 TEST(StoredConfigReader, DecodesThePaperScenarioOnThisCpu) {
   const std::vector<std::uint8_t> bytes = golden();
-  ASSERT_EQ(bytes.size(), 1459u) << FF_STORED_CONFIG_GOLDEN;
+  ASSERT_EQ(bytes.size(), 1510u) << FF_STORED_CONFIG_GOLDEN;
   ff::app::MemorySource src(bytes.data(), bytes.size());
   ff::app::Reader in(src);
   ff::app::StoredConfigHeader h;
@@ -53,6 +53,10 @@ TEST(StoredConfigReader, DecodesThePaperScenarioOnThisCpu) {
   EXPECT_EQ(c.executive.gains.k_lv(0, 1), 0.0);
   EXPECT_EQ(c.executive.gains.alpha_l, 0.8);
   EXPECT_EQ(c.executive.gains.beta_a, 0.3);
+  EXPECT_EQ(c.executive.gains.task_rows, 0x3F);  // paper.yaml: every row, no null-space term
+  EXPECT_EQ(c.executive.gains.null_space.form, ff::control::NullSpaceForm::kNone);
+  EXPECT_EQ(c.executive.gains.null_space.damping[0], 0.0);
+  EXPECT_FALSE(c.executive.gains.null_space.reaction);
   EXPECT_EQ(c.executive.path.displacement(0), -1.5);
   EXPECT_EQ(c.executive.path.displacement(1), 1.5);
   EXPECT_EQ(c.executive.path.duration, 10.0);

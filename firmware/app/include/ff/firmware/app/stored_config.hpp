@@ -8,7 +8,7 @@
 //
 // All integers little-endian, doubles as their IEEE-754 bits in a little-endian u64
 // (byte_reader.hpp), matrices row by row, N = the number of joints:
-//   header:     magic "FFCONFIG", u32 version (4), u32 joints N, u8 mode (0 torque, 1 velocity)
+//   header:     magic "FFCONFIG", u32 version (5), u32 joints N, u8 mode (0 torque, 1 velocity)
 //   master:     u32 rated_torque_mnm, u8 navigation_node (0 or 1), u32 boot_timeout_ms,
 //               u32 sdo_timeout_ms, u32 enable_timeout_ms, u32 heartbeat_consumer_ms,
 //               f64 cycle_period_s, u16 heartbeat_period_ms,
@@ -16,7 +16,10 @@
 //               u8 fd_buses (bit b: bus b's PDOs on CAN FD)
 //   executive:  f64 inner_period, i32 minor_frames_per_outer,
 //               f64 kp, ko, k_lv[9], k_av[9], alpha_l, alpha_a, beta_l, beta_a,
-//               f64 displacement[3], duration, rotation_axis[3], rotation_angle
+//               f64 displacement[3], duration, rotation_axis[3], rotation_angle,
+//               u8 task_rows (bit r: row r of J*), u8 null_space form (0 none, 1 joint damping,
+//               2 projected), f64 damping[N], singular_eigenvalue, u8 reaction (0 or 1),
+//               f64 attitude_gain, reaction_damping
 //   controller: u32 warmup_cycle_limit
 //   commands:   f64 max_duration_s, quaternion_tolerance, reach_margin, dls_damping, i32 per_cycle
 //   node:       u8 node_id (0: the controller is no node of its own), u8 bus, u16 heartbeat_ms,
@@ -50,7 +53,7 @@ namespace ff::app {
 
 inline constexpr char kConfigMagic[8] = {'F', 'F', 'C', 'O', 'N', 'F', 'I', 'G'};
 inline constexpr char kConfigEndMagic[4] = {'C', 'E', 'N', 'D'};
-inline constexpr std::uint32_t kConfigVersion = 4;
+inline constexpr std::uint32_t kConfigVersion = 5;
 
 struct StoredConfigHeader {
   std::uint32_t version = 0;

@@ -3,9 +3,14 @@
 //   τ_d(k) = J_Lᵀ [k̂_p e_PI − K̂_LV v_E] + J_Aᵀ [k̂_o e_OI − K̂_AV ω_E]
 // with gains that follow the desired velocity: k̂_p = k_p (1 + α_L ν_L), K̂_LV = K_LV (1 − β_L ν_L),
 // and likewise for orientation with ν_A. Only Jᵀ is used, so the law is defined at singular
-// configurations where J* has no inverse.
+// configurations where J* has no inverse. The task rows select which of the six rows of J* (and of
+// the error) the law acts on: all six, or a position-only task (v_x, v_y, v_z) that leaves a
+// 7-joint arm four degrees of freedom for its null space.
+#include <cstdint>
+
 #include <Eigen/Core>
 
+#include "ff/firmware/control/null_space.hpp"
 #include "ff/firmware/control/trajectory.hpp"
 #include "ff/firmware/model/free_floating_model.hpp"
 
@@ -18,6 +23,11 @@ struct TrackingGains {
   Eigen::Matrix3d k_av = Eigen::Matrix3d::Zero();  // K_AV, symmetric positive definite
   double alpha_l = 0.0, alpha_a = 0.0;  // >= 0
   double beta_l = 0.0, beta_a = 0.0;    // in [0, 1]
+  std::uint8_t task_rows = kAllTaskRows;  // bit r: row r of J* (v_x, v_y, v_z, ω_x, ω_y, ω_z); not 0
+  NullSpaceGains null_space;            // the self-motion term added to τ_d (null_space.hpp)
+
+  static constexpr std::uint8_t kAllTaskRows = 0x3F;
+  static constexpr std::uint8_t kPositionRows = 0x07;
 };
 
 // What the law saw and computed at one step, for telemetry.

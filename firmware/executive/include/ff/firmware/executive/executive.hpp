@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 
+#include "ff/firmware/control/null_space.hpp"
 #include "ff/firmware/control/tracking_law.hpp"
 #include "ff/firmware/control/trajectory.hpp"
 #include "ff/firmware/control/velocity_inner_loop.hpp"
@@ -165,7 +166,8 @@ class Executive {
   void control_step(ExecutiveStatus& status, bool is_outer, bool velocity_mode, bool& send);
   void hold_command(bool velocity_mode);
   void drive_actions();
-  void outer_step(const model::BaseState& base);
+  void outer_step(const model::BaseState& base, bool& have_reduced_inertia);
+  void add_null_space_term(bool& have_reduced_inertia);
   void begin_path();
   void estimate_momentum();
   void mark(Phase p) {
@@ -178,6 +180,10 @@ class Executive {
 
   model::Data<N> data_;
   control::TrackingLaw<N> law_;
+  control::NullSpaceTerm<N> null_space_;
+  bool null_space_on_ = false;  // the gains put a null-space term into τ_d
+  // The base attitude the reaction null space keeps: the base's at the start of the current path.
+  model::Matrix3 attitude_reference_ = model::Matrix3::Identity();
   control::VelocityInnerLoop<N> inner_loop_;
   control::StraightLineTrajectory trajectory_;
   PathGoal goal_{};  // the path the next control step starts

@@ -47,12 +47,25 @@ struct TimedCommandSpec {
   double duration = 0.0;                            // t_f, s, > 0
 };
 
+// The self-motion term of a redundant arm (firmware/control/null_space.hpp), `gains.null_space`.
+struct NullSpaceSpec {
+  std::string form = "none";          // none | joint_damping | projected
+  std::vector<double> damping;        // N·m·s/rad per joint, >= 0 (empty: form none)
+  double singular_eigenvalue = 1e-3;  // λ_ε, > 0
+  bool reaction = false;              // `reaction:` given (projected form only)
+  double attitude_gain = 0.0;         // K_φ, 1/s, >= 0
+  double reaction_damping = 1e-3;     // δ, > 0
+};
+
 struct GainSpec {
   double kp = 0, ko = 0;
   std::array<double, 3> k_lv{0, 0, 0};  // diagonal of K_LV
   std::array<double, 3> k_av{0, 0, 0};  // diagonal of K_AV
   double alpha_l = 0, alpha_a = 0;      // >= 0
   double beta_l = 0, beta_a = 0;        // in [0, 1]
+  // The rows of J* the law acts on, bit r = row r (vx, vy, vz, wx, wy, wz); `gains.task_rows`.
+  std::uint8_t task_rows = 0x3F;
+  NullSpaceSpec null_space;
 };
 
 struct RateSpec {
