@@ -99,7 +99,8 @@ model::JointVector<N> NullSpaceTerm<N>::compute(const model::Data<N>& d, const m
                                                 const model::Vector3& attitude_error, NullSpaceTerms<N>& terms) const {
   terms.smallest_eigenvalue = smallest_eigenvalue_;
   if (gains_.form == NullSpaceForm::kJointDamping) {
-    terms.torque = -damping_.cwiseProduct(dq);
+    const model::JointVector<N> rate = damping_.cwiseProduct(dq);
+    terms.torque.noalias() = -d.h_star * rate;
     return terms.torque;
   }
   if (gains_.form != NullSpaceForm::kProjected) {
@@ -112,8 +113,11 @@ model::JointVector<N> NullSpaceTerm<N>::compute(const model::Data<N>& d, const m
   } else {
     terms.reaction_velocity.setZero();
   }
-  const model::JointVector<N> damped = damping_.cwiseProduct(terms.null_velocity - terms.reaction_velocity);
-  terms.torque.noalias() = -n_star_.transpose() * damped;
+  // N*ᵀ H* = H* N* (H* N* = H* − Jᵀ Λ J is symmetric), so the torque is −H* (N* K v).
+  const model::JointVector<N> rate = damping_.cwiseProduct(terms.null_velocity - terms.reaction_velocity);
+  model::JointVector<N> projected;
+  projected.noalias() = n_star_ * rate;
+  terms.torque.noalias() = -d.h_star * projected;
   return terms.torque;
 }
 

@@ -87,15 +87,15 @@ void Executive<N>::read_measurements() {
   if (ports_.link != nullptr) ports_.link->link_health(link_health_);
 }
 
-// The null-space term of the gains (null_space.hpp), added to τ_d. The projected form needs H*
-// (computed here if the caller has not); without a positive definite H* the term is left out.
+// The null-space term of the gains (null_space.hpp), added to τ_d. It needs H* (computed here if
+// the caller has not); without a positive definite H* the projected form is left out.
 template <int N>
 void Executive<N>::add_null_space_term(bool& have_reduced_inertia) {
-  if (config_.gains.null_space.form == control::NullSpaceForm::kProjected) {
-    if (!have_reduced_inertia) model_.update_reduced_inertia(data_);
-    have_reduced_inertia = true;
-    if (!null_space_.update_projection(data_, config_.gains.task_rows)) return;
-  }
+  if (!have_reduced_inertia) model_.update_reduced_inertia(data_);
+  have_reduced_inertia = true;
+  if (config_.gains.null_space.form == control::NullSpaceForm::kProjected &&
+      !null_space_.update_projection(data_, config_.gains.task_rows))
+    return;
   model::Vector3 attitude_error = model::Vector3::Zero();
   for (int axis = 0; axis < 3; ++axis)
     attitude_error += data_.body_rotation[0].col(axis).cross(attitude_reference_.col(axis));

@@ -1,7 +1,8 @@
 # The singularity scenario with the 7-joint arm: from arm7_reach's q0 the tool frame
 # moves, holding its orientation, 0.45 m along the line from joint 2 to joint 6 at q0 (the
 # shoulder-to-wrist direction), which stretches the arm to the edge of its workspace, where the
-# 6x7 GJM loses rank, and on ~30 mm past it. Gains, rates and drives as arm7_reach.
+# 6x7 GJM loses rank, and on ~30 mm past it. Gains, rates and drives as arm7_reach, with the
+# null-space term below.
 # `freefloat-singularity sim/scenarios/arm7_singular.yaml --out DIR`.
 name: arm7_singular
 robot: ../robots/arm7_satellite.urdf
@@ -30,6 +31,15 @@ gains:
   alpha_a: 0.8
   beta_l: 0.3
   beta_a: 0.3
+  # The null-space term (firmware/control/null_space.hpp): the damped dynamically consistent
+  # projection. Without it the arm's self-motion, and its motion along the direction Sigma_E loses
+  # near the stretched configuration, is undamped: the run ran into the drive velocity limits and
+  # ended in safe hold. k = 20 1/s (T k = 0.2); Lambda is damped where an eigenvalue of
+  # Lambda^-1 = J H*^-1 J^T falls below 0.01 (an effective mass above 100 kg; 98 kg at q0).
+  null_space:
+    form: projected
+    damping: [20, 20, 20, 20, 20, 20, 20]
+    singular_eigenvalue: 0.01
 
 rates:
   outer_period: 0.01

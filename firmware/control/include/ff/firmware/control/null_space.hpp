@@ -1,13 +1,19 @@
 #pragma once
 // Self-motion of a redundant arm under the transpose law. Eq. (2) acts on the task-space velocity
 // only, so joint motion that does not move Σ_E (the null space of the task rows J of J*) is
-// undamped. Two forms of a damping term added to τ_d:
+// undamped. Two forms of a damping term added to τ_d, both with gains K = diag(k_i) in 1/s:
 //
-//   joint damping   τ_n = −D q̇: plain, also damps (and lags) the task motion;
-//   projected       τ_n = −N*ᵀ D (N* q̇ − q̇_r) with the dynamically consistent projection
+//   joint damping   τ_n = −H* K q̇: damps every joint motion, the task's too (it lags the path);
+//   projected       τ_n = −N*ᵀ H* K (N* q̇ − q̇_r) = −H* N* K (N* q̇ − q̇_r) with the dynamically
+//                   consistent projection
 //                   N* = I − J̄ J,  J̄ = H*⁻¹ Jᵀ Λ,  Λ = (J H*⁻¹ Jᵀ)⁻¹,
 //                   which damps only the null-space velocity N* q̇ and, through N*ᵀ, never
-//                   accelerates Σ_E (J H*⁻¹ N*ᵀ = 0).
+//                   accelerates Σ_E (J H*⁻¹ N*ᵀ = J N* = 0).
+//
+// The gains are weighted by H* because the term is held for an outer period T: the joint
+// accelerations it causes are H*⁻¹ τ_n = −K q̇ (or −N* K N* q̇, whose eigenvalues are those of
+// K on the null space), so T·k_i < 2 keeps the sampled loop stable in every configuration. A
+// constant damping D in N·m·s/rad has T·eig(H*⁻¹ D) move with the configuration instead.
 //
 // Λ is never inverted exactly: with Λ⁻¹ = V diag(λ) Vᵀ, Λ = V diag(λ / max(λ, λ_ε)²) Vᵀ. Above λ_ε
 // this is the exact inverse (N* is then an exact projector); below it the weight of a direction
@@ -43,7 +49,7 @@ enum class NullSpaceForm : std::uint8_t { kNone = 0, kJointDamping = 1, kProject
 
 struct NullSpaceGains {
   NullSpaceForm form = NullSpaceForm::kNone;
-  std::array<double, kMaxGainJoints> damping{};  // D = diag(d_i), N·m·s/rad, >= 0
+  std::array<double, kMaxGainJoints> damping{};  // K = diag(k_i), 1/s, >= 0
   // λ_ε: eigenvalues of Λ⁻¹ = J H*⁻¹ Jᵀ (1/kg, or 1/(kg·m²) for rotation rows) below which Λ is
   // damped. > 0.
   double singular_eigenvalue = 1e-3;
@@ -87,8 +93,8 @@ class NullSpaceTerm {
   [[nodiscard]] const model::Matrix6N<N>& task_jacobian() const { return j_task_; }  // J
   [[nodiscard]] const Eigen::Matrix<double, N, 6>& inverse() const { return j_bar_; }  // J̄
 
-  // τ_n for the joint rates dq; attitude_error = e_φ (used by the reaction option). The projected
-  // form needs update_projection() first, the reaction option also d.h_b_inv_h_bm.
+  // τ_n for the joint rates dq; attitude_error = e_φ (used by the reaction option). Needs d.h_star;
+  // the projected form update_projection() first, the reaction option also d.h_b_inv_h_bm.
   [[nodiscard]] model::JointVector<N> compute(const model::Data<N>& d, const model::JointVector<N>& dq,
                                               const model::Vector3& attitude_error, NullSpaceTerms<N>& terms) const;
 

@@ -50,7 +50,7 @@ struct TimedCommandSpec {
 // The self-motion term of a redundant arm (firmware/control/null_space.hpp), `gains.null_space`.
 struct NullSpaceSpec {
   std::string form = "none";          // none | joint_damping | projected
-  std::vector<double> damping;        // N·m·s/rad per joint, >= 0 (empty: form none)
+  std::vector<double> damping;        // k_i, 1/s per joint, >= 0 (empty: form none)
   double singular_eigenvalue = 1e-3;  // λ_ε, > 0
   bool reaction = false;              // `reaction:` given (projected form only)
   double attitude_gain = 0.0;         // K_φ, 1/s, >= 0
