@@ -165,9 +165,9 @@ TEST_F(Singularity, TheSummaryJsonHoldsEveryLaw) {
   std::filesystem::remove_all(dir);
 }
 
-// The 7-joint arm stretched to the edge of its workspace (6×7 J*, minimum-norm RMRC). Here the
-// claim holds relatively: the transpose law's self-motion near the singularity exceeds the drive's
-// velocity limit (docs/notes/singularity.md), but the baseline is far worse in demand and in error.
+// The 7-joint arm stretched to the edge of its workspace (6×7 J*, minimum-norm RMRC). With the
+// projected null-space term (arm7_singular.yaml) the transpose law stays within every drive
+// velocity limit through the near-singular stretch; the baseline is far worse in demand and error.
 TEST(SingularityArm7, TheBaselineFailsFarWorseThanTheTransposeLaw) {
   description::Scenario s;
   std::string error;
@@ -182,7 +182,10 @@ TEST(SingularityArm7, TheBaselineFailsFarWorseThanTheTransposeLaw) {
   const LawSummary& rm = r.runs[1].summary;
   ASSERT_EQ(tr.name, "transpose-velocity");
   ASSERT_EQ(rm.name, "rmrc");
-  EXPECT_LT(tr.min_sigma, 1e-2 * r.runs[0].series.sigma_min.front());  // through the singularity
+  // Near the singularity: the damped term keeps σ_min above the baseline's, 40x below its start.
+  EXPECT_LT(tr.min_sigma, 0.05 * r.runs[0].series.sigma_min.front());
+  EXPECT_EQ(tr.over_limit_frames, 0);
+  EXPECT_EQ(tr.clipped_steps, 0);
   EXPECT_GT(rm.peak_demand_norm, 1000.0 * tr.peak_demand_norm);
   EXPECT_GT(rm.clipped_steps, 0);
   EXPECT_EQ(rm.over_limit_frames, 0);

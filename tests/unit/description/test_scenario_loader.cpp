@@ -128,6 +128,24 @@ TEST(Arm7Scenario, LoadsWithSlerpAndUrdfTorqueLimits) {
   EXPECT_DOUBLE_EQ(s.duration, 8.0);
 }
 
+TEST(Arm7Scenario, NullSpaceGainsAndTaskRowsLoad) {
+  const auto singular = load_ok(kScenarios + "/arm7_singular.yaml");
+  EXPECT_EQ(singular.gains.task_rows, 0x3F);
+  EXPECT_EQ(singular.gains.null_space.form, "projected");
+  EXPECT_EQ(singular.gains.null_space.damping, std::vector<double>(7, 20.0));
+  EXPECT_DOUBLE_EQ(singular.gains.null_space.singular_eigenvalue, 0.01);
+  EXPECT_FALSE(singular.gains.null_space.reaction);
+  const auto position = load_ok(kScenarios + "/arm7_reach_position.yaml");
+  EXPECT_EQ(position.gains.task_rows, 0x07);
+  EXPECT_TRUE(position.gains.null_space.reaction);
+  EXPECT_DOUBLE_EQ(position.gains.null_space.attitude_gain, 1.0);
+  EXPECT_DOUBLE_EQ(position.gains.null_space.reaction_damping, 1e-3);
+  const auto paper = load_ok(kScenarios + "/paper.yaml");  // no term: the paper's law as it was
+  EXPECT_EQ(paper.gains.task_rows, 0x3F);
+  EXPECT_EQ(paper.gains.null_space.form, "none");
+  EXPECT_TRUE(paper.gains.null_space.damping.empty());
+}
+
 TEST(ScenarioDefaults, OptionalSectionsTakeDefaults) {
   // No rates and no drives: T = 0.01, T1 = 0.001, dt = 1e-4; URDF effort limits; ideal drive.
   std::string path = paper_variant("defaults.yaml", "rates:", "unused_rates:");
@@ -238,6 +256,28 @@ TEST(ScenarioBadInput, ValidationNamesTheField) {
       {"ee.yaml", "end_effector: poi", "end_effector: hand", "end-effector link 'hand'"},
       {"robot.yaml", "robot: ", "robot_file: ", "unknown field 'robot_file'"},
       {"bad_yaml.yaml", "gains:", "gains: [", "is not valid YAML"},
+      {"rows.yaml", "beta_a: 0.3", "beta_a: 0.3\n  task_rows: [vx, vq]",
+       "'gains.task_rows[1]' is 'vq', must be one of vx, vy, vz, wx, wy, wz"},
+      {"rows_twice.yaml", "beta_a: 0.3", "beta_a: 0.3\n  task_rows: [vx, vx]", "'gains.task_rows' names 'vx' twice"},
+      {"rows_empty.yaml", "beta_a: 0.3", "beta_a: 0.3\n  task_rows: []", "'gains.task_rows' must be a non-empty list"},
+      {"ns_form.yaml", "beta_a: 0.3", "beta_a: 0.3\n  null_space:\n    form: magic\n    damping: 1",
+       "'gains.null_space.form' is 'magic', must be 'joint_damping' or 'projected'"},
+      {"ns_damping.yaml", "beta_a: 0.3", "beta_a: 0.3\n  null_space:\n    form: projected\n    damping: [1, -2, 3]",
+       "'gains.null_space.damping[1]' is -2, must be >= 0"},
+      {"ns_count.yaml", "beta_a: 0.3", "beta_a: 0.3\n  null_space:\n    form: projected\n    damping: [1, 2]",
+       "gains.null_space.damping has 2 values but robot 'paper_planar' has 3 joints"},
+      {"ns_missing.yaml", "beta_a: 0.3", "beta_a: 0.3\n  null_space:\n    form: projected",
+       "missing field 'gains.null_space.damping'"},
+      {"ns_eps.yaml", "beta_a: 0.3", "beta_a: 0.3\n  null_space:\n    form: projected\n    damping: 1\n    singular_eigenvalue: 0",
+       "'gains.null_space.singular_eigenvalue' is 0, must be > 0"},
+      {"ns_reaction.yaml", "beta_a: 0.3",
+       "beta_a: 0.3\n  null_space:\n    form: joint_damping\n    damping: 1\n    reaction:\n      attitude_gain: 1",
+       "'gains.null_space.reaction' needs form 'projected', not 'joint_damping'"},
+      {"ns_att.yaml", "beta_a: 0.3",
+       "beta_a: 0.3\n  null_space:\n    form: projected\n    damping: 1\n    reaction:\n      attitude_gain: -1",
+       "'gains.null_space.reaction.attitude_gain' is -1, must be >= 0"},
+      {"ns_unknown.yaml", "beta_a: 0.3", "beta_a: 0.3\n  null_space:\n    form: projected\n    damping: 1\n    gain: 3",
+       "unknown field 'gains.null_space.gain'"},
   };
   for (const Variant& v : variants) {
     const std::string path = paper_variant(v.file, v.from, v.to);

@@ -21,3 +21,9 @@ ff_add_test(NAME stored_config_reader_tests LABELS unit
   LIBS ff_firmware)
 target_compile_definitions(stored_config_reader_tests PRIVATE
   FF_STORED_CONFIG_GOLDEN="${PROJECT_SOURCE_DIR}/tests/data/stored_config/paper-velocity.cfg")
+
+# The null-space term of redundant arms. Its own binary: it replaces the allocator.
+ff_add_test(NAME null_space_tests LABELS unit
+  SOURCES null_space_test.cpp
+  LIBS ff_firmware)
+target_include_directories(null_space_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -47,6 +47,47 @@ TEST(Executive, RejectsBadGains) {
   c.gains.k_lv(0, 0) = -1;
   Executive<3> exec2(model, c, executive::Ports{&port, &port, &port});
   EXPECT_EQ(exec2.init(), ExecutiveStatus::kBadConfig);
+  const auto refused = [&](void (*change)(ExecutiveConfig&)) {
+    ExecutiveConfig bad = paper_config(InputMode::kTorque);
+    change(bad);
+    Executive<3> e(model, bad, executive::Ports{&port, &port, &port});
+    return e.init() == ExecutiveStatus::kBadConfig;
+  };
+  EXPECT_TRUE(refused([](ExecutiveConfig& b) { b.gains.task_rows = 0; }));
+  EXPECT_TRUE(refused([](ExecutiveConfig& b) { b.gains.task_rows = 0x47; }));
+  EXPECT_TRUE(refused([](ExecutiveConfig& b) {
+    b.gains.null_space.form = control::NullSpaceForm::kJointDamping;
+    b.gains.null_space.damping[1] = -2.0;
+  }));
+  EXPECT_TRUE(refused([](ExecutiveConfig& b) {
+    b.gains.null_space.form = control::NullSpaceForm::kJointDamping;
+    b.gains.null_space.reaction = true;
+  }));
+}
+
+// A null-space form with zero gains is no term at all: the same commands, bit for bit, as none.
+TEST(Executive, NullSpaceFormWithZeroGainsChangesNoCommand) {
+  const model::Model<3> model(test::paper_robot());
+  const double q[3] = {0.78, -1.57, 0.78};
+  for (const InputMode mode : {InputMode::kTorque, InputMode::kVelocity}) {
+    hal::sim::LockstepPort plain_port(3), zero_port(3);
+    ExecutiveConfig zero = paper_config(mode);
+    zero.gains.null_space.form = control::NullSpaceForm::kProjected;
+    zero.gains.null_space.reaction = true;
+    zero.gains.null_space.attitude_gain = 2.0;
+    Executive<3> plain(model, paper_config(mode), executive::Ports{&plain_port, &plain_port, &plain_port});
+    Executive<3> with_zero(model, zero, executive::Ports{&zero_port, &zero_port, &zero_port});
+    ASSERT_EQ(plain.init(), ExecutiveStatus::kOk);
+    ASSERT_EQ(with_zero.init(), ExecutiveStatus::kOk);
+    for (int k = 0; k < 30; ++k) {
+      publish_rest_state(plain_port, q, 3, static_cast<std::uint64_t>(k) * 1'000'000u);
+      publish_rest_state(zero_port, q, 3, static_cast<std::uint64_t>(k) * 1'000'000u);
+      ASSERT_EQ(plain.step(), ExecutiveStatus::kOk);
+      ASSERT_EQ(with_zero.step(), ExecutiveStatus::kOk);
+      EXPECT_EQ(plain.last_record().command, with_zero.last_record().command) << "frame " << k;
+    }
+    EXPECT_GT(plain.last_record().command.norm(), 0.0);  // the path has started: a real command
+  }
 }
 
 TEST(Executive, NoMeasurementMeansNoCommand) {

@@ -22,7 +22,9 @@ namespace ff::executive {
 namespace {
 
 template <int N>
-long allocations_in_cycles(const model::ModelParams<N>& params, InputMode mode, int cycles) {
+long allocations_in_cycles(const model::ModelParams<N>& params, InputMode mode, int cycles,
+                           const control::NullSpaceGains& null_space = control::NullSpaceGains{},
+                           std::uint8_t task_rows = control::TrackingGains::kAllTaskRows) {
   const model::Model<N> model(params);
   hal::sim::LockstepPort port(N);
   ExecutiveConfig c;
@@ -35,6 +37,8 @@ long allocations_in_cycles(const model::ModelParams<N>& params, InputMode mode, 
   c.path.rotation_axis = Eigen::Vector3d::UnitZ();
   c.path.rotation_angle = 0.1;
   c.path.duration = 5.0;
+  c.gains.null_space = null_space;
+  c.gains.task_rows = task_rows;
   Executive<N> exec(model, c, executive::Ports{&port, &port, &port});
   if (exec.init() != ExecutiveStatus::kOk) return -1;
 
@@ -74,6 +78,30 @@ TEST(NoHeap, TenThousandCyclesPaperRobotTorque) { EXPECT_EQ(allocations_in_cycle
 TEST(NoHeap, TenThousandCyclesPaperRobotVelocity) { EXPECT_EQ(allocations_in_cycles<3>(test::paper_robot(), InputMode::kVelocity, 10000), 0); }
 TEST(NoHeap, TenThousandCyclesArm7Torque) { EXPECT_EQ(allocations_in_cycles<7>(test::random_arm7(3), InputMode::kTorque, 10000), 0); }
 TEST(NoHeap, TenThousandCyclesArm7Velocity) { EXPECT_EQ(allocations_in_cycles<7>(test::random_arm7(3), InputMode::kVelocity, 10000), 0); }
+
+// With the null-space terms: joint damping, and the projection with the reaction null space on a
+// position-only task.
+control::NullSpaceGains null_space_gains(control::NullSpaceForm form, bool reaction) {
+  control::NullSpaceGains g;
+  g.form = form;
+  g.damping.fill(0.0);
+  for (std::size_t i = 0; i < 7; ++i) g.damping[i] = 20.0;
+  g.singular_eigenvalue = 0.01;
+  g.reaction = reaction;
+  g.attitude_gain = 1.0;
+  return g;
+}
+TEST(NoHeap, TenThousandCyclesArm7JointDampingTorque) {
+  EXPECT_EQ(allocations_in_cycles<7>(test::random_arm7(3), InputMode::kTorque, 10000,
+                                     null_space_gains(control::NullSpaceForm::kJointDamping, false)),
+            0);
+}
+TEST(NoHeap, TenThousandCyclesArm7ReactionNullSpaceVelocity) {
+  EXPECT_EQ(allocations_in_cycles<7>(test::random_arm7(3), InputMode::kVelocity, 10000,
+                                     null_space_gains(control::NullSpaceForm::kProjected, true),
+                                     control::TrackingGains::kPositionRows),
+            0);
+}
 
 // Commands through the controller: gotos queued and run, a refusal, hold, abort and stop, while
 // the controller cycles.
