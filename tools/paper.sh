@@ -4,7 +4,8 @@
 # then both inputs again through the CANopen master and the drive emulators on the in-process
 # virtual CAN bus, compared with the runs without a bus; then draws the paper's figures into
 # docs/figures. Runs go to out/paper/{torque,velocity,pi,can-torque,can-velocity}. Last, the
-# singularity comparison (transpose law vs. the RMRC baseline) into out/singularity.
+# singularity comparison (transpose law vs. the RMRC baseline) into out/singularity, and the
+# null-space terms of the 7-joint arm into out/redundancy.
 # Prints how long each stage took.
 source "$(dirname "$0")/ci/common.sh"
 ff_stage install
@@ -39,4 +40,9 @@ sing_out=${FF_OUT_SINGULARITY:-$FF_ROOT/out/singularity}
 /usr/bin/python3 "$FF_ROOT/tools/plot/singularity.py" "$sing_out" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}/singularity.png"
 "$FF_BUILD/tools/studies/freefloat-singularity" "$FF_ROOT/sim/scenarios/arm7_singular.yaml" --out "$sing_out-arm7"
 /usr/bin/python3 "$FF_ROOT/tools/plot/singularity.py" "$sing_out-arm7" --out "${FF_FIGURES:-$FF_ROOT/docs/figures}/singularity_arm7.png"
+# The null-space terms of the 7-joint arm, with and without each: out/redundancy and
+# docs/figures/redundancy_{base,rates,tracking}.png.
+ff_stage redundancy
+/usr/bin/python3 "$FF_ROOT/tools/studies/redundancy.py" "$FF_BUILD" --out "${FF_OUT_REDUNDANCY:-$FF_ROOT/out/redundancy}" \
+  --figures "${FF_FIGURES:-$FF_ROOT/docs/figures}"
 ff_stage

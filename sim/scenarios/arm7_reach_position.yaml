@@ -39,7 +39,7 @@ gains:
     damping: [20, 20, 20, 20, 20, 20, 20]
     singular_eigenvalue: 0.01
     reaction:
-      attitude_gain: 1.0    # 1/s: turns the base back to its attitude at the path's start
+      attitude_gain: 5.0    # 1/s: turns the base back to its attitude at the path's start
 
 rates:
   outer_period: 0.01

@@ -15,6 +15,12 @@ ff_add_test(NAME summary_only_tests LABELS integration
   LIBS ff_description ff_runner)
 target_compile_definitions(summary_only_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The null-space terms on the 7-joint arm: the singular path within its limits, the reaction null space.
+ff_add_test(NAME redundancy_tests LABELS integration
+  SOURCES redundancy_test.cpp
+  LIBS ff_description ff_runner)
+target_compile_definitions(redundancy_tests PRIVATE FF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 ff_add_test(NAME cli_tests LABELS integration
   SOURCES cli_test.cpp
   LIBS ff_description ff_json)

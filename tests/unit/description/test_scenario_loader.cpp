@@ -138,7 +138,7 @@ TEST(Arm7Scenario, NullSpaceGainsAndTaskRowsLoad) {
   const auto position = load_ok(kScenarios + "/arm7_reach_position.yaml");
   EXPECT_EQ(position.gains.task_rows, 0x07);
   EXPECT_TRUE(position.gains.null_space.reaction);
-  EXPECT_DOUBLE_EQ(position.gains.null_space.attitude_gain, 1.0);
+  EXPECT_DOUBLE_EQ(position.gains.null_space.attitude_gain, 5.0);
   EXPECT_DOUBLE_EQ(position.gains.null_space.reaction_damping, 1e-3);
   const auto paper = load_ok(kScenarios + "/paper.yaml");  // no term: the paper's law as it was
   EXPECT_EQ(paper.gains.task_rows, 0x3F);
