@@ -53,8 +53,11 @@ bool NullSpaceTerm<N>::update_projection(const model::Data<N>& d, std::uint8_t r
     }
   }
   // With H* = L Lᵀ and W = L⁻¹ Jᵀ: Λ⁻¹ = J H*⁻¹ Jᵀ = Wᵀ W and H*⁻¹ Jᵀ = L⁻ᵀ W.
+  // The triangular solves go column by column: Eigen's solve with a matrix right-hand side takes
+  // the blocked path, whose workspace comes from the heap where alloca is not available (the
+  // bare-metal images); a vector right-hand side is solved in place.
   Eigen::Matrix<double, N, 6> w = j_task_.transpose();
-  h_factor_.matrixL().solveInPlace(w);
+  for (int c = 0; c < 6; ++c) h_factor_.matrixL().solveInPlace(w.col(c));
   const model::Matrix6 lambda_inv = w.transpose() * w;
   const Eigen::SelfAdjointEigenSolver<model::Matrix6> eig(lambda_inv);
   model::Vector6 weight;
@@ -66,7 +69,7 @@ bool NullSpaceTerm<N>::update_projection(const model::Data<N>& d, std::uint8_t r
   // Eigenvalues come in increasing order; the task's are the largest task_rows of them.
   smallest_eigenvalue_ = task_rows > 0 ? eig.eigenvalues()(6 - task_rows) : 0.0;
   const model::Matrix6 lambda = eig.eigenvectors() * weight.asDiagonal() * eig.eigenvectors().transpose();
-  h_factor_.matrixU().solveInPlace(w);  // w = H*⁻¹ Jᵀ
+  for (int c = 0; c < 6; ++c) h_factor_.matrixU().solveInPlace(w.col(c));  // w = H*⁻¹ Jᵀ
   j_bar_.noalias() = w * lambda;
   n_star_.setIdentity();
   n_star_.noalias() -= j_bar_ * j_task_;
