@@ -4,7 +4,9 @@
 //                  of the first two (the joints' sin/cos, the world-frame inertias, the CRBA pass, the
 //                  base elimination) so that the profile can say what each one costs;
 //   executive/...  one whole 100 Hz outer frame and one whole 1 kHz inner frame of Executive<N>::step()
-//                  on a lockstep port holding a fixed measurement, in both input modes;
+//                  on a lockstep port holding a fixed measurement, in both input modes; for N = 7
+//                  also the outer frame with each null-space term (null_space_variants.hpp:
+//                  outer_frame_MODE_{none,joint_damping,projected,projected_reaction});
 //   canopen/...    the master's encode and decode of one cycle (can_bench.cpp);
 //   vs_kdl/...     Orocos KDL side by side on the 7-joint chain (kdl_bench.cpp).
 // Run with --benchmark_repetitions=N --benchmark_report_aggregates_only=true: it then prints, after
@@ -24,6 +26,7 @@
 
 #include "bench_common.hpp"
 #include "bench_registry.hpp"
+#include "null_space_variants.hpp"
 #include "ff/firmware/executive/executive.hpp"
 #include "ff/firmware/model/sin_cos.hpp"
 #include "ff/tools/run/direct_transport.hpp"
@@ -123,12 +126,16 @@ void register_model() {
 // a whole outer period at the scenario's own n (one outer frame and n − 1 inner ones).
 enum class FrameKind { kOuter, kInner, kPeriod };
 
+// `variant`: the null-space term set on the configuration in place of the scenario's (none: the
+// scenario's own gains, as loaded).
 template <int N>
-void frame_benchmark(benchmark::State& st, executive::InputMode mode, FrameKind kind) {
+void frame_benchmark(benchmark::State& st, executive::InputMode mode, FrameKind kind,
+                     const NullSpaceVariant* variant = nullptr) {
   const description::Scenario s = load_scenario_or_die(source_path(scenario_file(N)));
   const auto model = std::make_unique<model::Model<N>>(model_params_or_die<N>(s.robot));
   executive::ExecutiveConfig config = tools::executive_config(
       s, mode == executive::InputMode::kVelocity ? description::Mode::kVelocity : description::Mode::kTorque);
+  if (variant != nullptr) apply_null_space_variant<N>(config, *variant);
   const int n = config.minor_frames_per_outer;
   if (kind == FrameKind::kOuter) config.minor_frames_per_outer = 1;
   if (kind == FrameKind::kInner) config.minor_frames_per_outer = 1 << 30;
@@ -189,6 +196,23 @@ void register_executive() {
     const FrameKind kind = c.kind;
     configure(benchmark::RegisterBenchmark(name("executive", c.what, N).c_str(),
                                            [mode, kind](benchmark::State& st) { frame_benchmark<N>(st, mode, kind); }));
+  }
+}
+
+// The outer frame of a redundant arm with each null-space term, in both input modes:
+// executive/outer_frame_velocity_projected/N=7 and so on (the _none case equals outer_frame_velocity
+// when the scenario has no term of its own).
+template <int N>
+void register_null_space_frames() {
+  using executive::InputMode;
+  for (const InputMode mode : {InputMode::kVelocity, InputMode::kTorque}) {
+    for (const NullSpaceVariant v : kNullSpaceVariants) {
+      const std::string what = std::string(mode == InputMode::kVelocity ? "outer_frame_velocity_" : "outer_frame_torque_") +
+                               variant_name(v);
+      configure(benchmark::RegisterBenchmark(name("executive", what.c_str(), N).c_str(), [mode, v](benchmark::State& st) {
+        frame_benchmark<N>(st, mode, FrameKind::kOuter, &v);
+      }));
+    }
   }
 }
 
@@ -280,6 +304,7 @@ int main(int argc, char** argv) {
   ff::bench::register_model<7>();
   ff::bench::register_executive<3>();
   ff::bench::register_executive<7>();
+  ff::bench::register_null_space_frames<7>();
   ff::bench::register_can_benchmarks();
   ff::bench::register_kdl_benchmarks();  // checks KDL against the model first; exits if they differ
   if (callgrind_calls > 0) return ff::bench::callgrind_pieces(callgrind_calls);
