@@ -76,7 +76,7 @@ for target in $targets; do
     elf=$images/freefloat-replay.elf
 
     stage "cortex-m7: heap, size, stack"
-    for image in freefloat-replay:3 freefloat-fw:3 freefloat-fw-n7:7; do
+    for image in freefloat-replay:3 freefloat-fw:3 freefloat-fw-n7:7 freefloat-frame-bench:7; do
       name=${image%%:*} n=${image##*:}
       python3 tools/targets/check_heap.py "$images/$name.elf" || fail "heap check ($name)"
       python3 tools/targets/stack_usage.py "$root/build/cortex-m7" "$images/$name.elf" --joints "$n" --budget 16384 \
@@ -109,6 +109,13 @@ for target in $targets; do
       python3 tools/targets/run_replay.py "$elf" "$out/replay-$mode.bin" --label "$mode" \
         --json "$out/replay-$mode.json" | tee "$out/replay-$mode.txt" || fail "replay ($mode)"
     done
+
+    # The N = 7 outer frame with each null-space term, in both input modes, from arm7_singular's
+    # stored configurations (docs/benchmarks.md section 9).
+    stage "cortex-m7: frame bench, N = 7 (qemu)"
+    python3 tools/targets/frame_bench.py "$images/freefloat-frame-bench.elf" --scenario sim/scenarios/arm7_singular.yaml \
+      --freefloat "$freefloat" --out-dir "$out" --json "$out/frame-bench.json" | tee "$out/frame-bench.txt" ||
+      fail "frame bench"
 
     # The PIL runs are shortened in CI (FF_PIL_DURATION s of the 15 s paper run, default 4: the
     # qemu UART hands the image one character per main-loop pass, and the full runs take 4-5 min

@@ -7,6 +7,8 @@
 #   freefloat-fw.elf      (N = 3) the controller application (ff::app::Controller) on the UART,
 #                         speaking slcan to freefloat-sim: processor in the loop; tools/targets/pil.sh
 #   freefloat-fw-n7.elf   (N = 7) the same application for the 7-joint arm: linked and size-checked
+#   freefloat-frame-bench.elf (N = 7) the executive's outer frame with each null-space term, timed on
+#                         a fixed measurement from stored configurations; tools/targets/frame_bench.py
 set(_ld ${PROJECT_SOURCE_DIR}/hal/baremetal/mps2_an500.ld)
 
 function(ff_add_image name)
@@ -31,4 +33,10 @@ if(7 IN_LIST FF_JOINT_COUNTS)
   ff_add_image(freefloat-fw-n7 fw_main.cpp)
   target_compile_definitions(freefloat-fw-n7 PRIVATE FF_IMAGE_JOINTS=7)
   target_link_libraries(freefloat-fw-n7 PRIVATE ff_firmware ff_canopen_protocol ff_hal_baremetal_slcan)
+
+  # The host microbench's null-space variants and fixed measurement (tools/bench, header-only), on
+  # the in-process lockstep port (ff_hal_sim: no operating system needed).
+  ff_add_image(freefloat-frame-bench frame_bench_main.cpp)
+  target_include_directories(freefloat-frame-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tools/bench)
+  target_link_libraries(freefloat-frame-bench PRIVATE ff_firmware ff_hal_sim)
 endif()
