@@ -39,18 +39,67 @@ bool null_space_active(const NullSpaceGains& g) {
   return false;
 }
 
+// Λ = (Λ⁻¹)⁻¹ exactly when every eigenvalue of the task's Λ⁻¹ is above λ_ε: then Λ⁻¹ − λ_ε E is
+// positive definite, which one Cholesky factorisation tells without the eigenvalues, and a second
+// one gives the inverse. The rows of J that are zero (`free`: not in the task, or absent from J*,
+// as a planar arm's out-of-plane rows) have zero rows and columns in Λ⁻¹: they are set aside,
+// with a unit diagonal for the factorisations and zero in Λ.
+template <int N>
+bool NullSpaceTerm<N>::exact_inverse(const model::Matrix6& lambda_inv, const std::array<bool, 6>& free,
+                                     model::Matrix6& lambda) const {
+  model::Matrix6 a = lambda_inv;
+  model::Matrix6 shifted = lambda_inv;
+  for (int r = 0; r < 6; ++r) {
+    if (free[static_cast<std::size_t>(r)]) {
+      a(r, r) = 1.0;
+      shifted(r, r) = 1.0;
+    } else {
+      shifted(r, r) -= gains_.singular_eigenvalue;
+    }
+  }
+  const Eigen::LLT<model::Matrix6> above(shifted);
+  if (above.info() != Eigen::Success) return false;
+  const Eigen::LLT<model::Matrix6> factor(a);
+  if (factor.info() != Eigen::Success) return false;
+  for (int c = 0; c < 6; ++c) {  // one column at a time (see update_projection)
+    model::Vector6 e = model::Vector6::Unit(c);
+    factor.solveInPlace(e);
+    lambda.col(c) = e;
+  }
+  for (int r = 0; r < 6; ++r) {
+    if (!free[static_cast<std::size_t>(r)]) continue;
+    lambda.row(r).setZero();
+    lambda.col(r).setZero();
+  }
+  return true;
+}
+
+// Near a singularity: Λ = V diag(λ / max(λ, λ_ε)²) Vᵀ from the eigenvalues of Λ⁻¹ (a free row's
+// eigenvalue is 0, so it gets no weight).
+template <int N>
+void NullSpaceTerm<N>::damped_inverse(const model::Matrix6& lambda_inv, model::Matrix6& lambda) const {
+  const Eigen::SelfAdjointEigenSolver<model::Matrix6> eig(lambda_inv);
+  model::Vector6 weight;
+  for (int i = 0; i < 6; ++i) {
+    const double l = eig.eigenvalues()(i) > 0.0 ? eig.eigenvalues()(i) : 0.0;
+    const double floor = l > gains_.singular_eigenvalue ? l : gains_.singular_eigenvalue;
+    weight(i) = l / (floor * floor);
+  }
+  lambda.noalias() = eig.eigenvectors() * weight.asDiagonal() * eig.eigenvectors().transpose();
+}
+
 template <int N>
 bool NullSpaceTerm<N>::update_projection(const model::Data<N>& d, std::uint8_t rows) {
   h_factor_.compute(d.h_star);
   if (h_factor_.info() != Eigen::Success) return false;
   j_task_ = d.j_star;
-  int task_rows = 0;
+  // A row is free if it is not in the task or J* has (numerically) nothing in it.
+  const double scale = d.j_star.cwiseAbs().maxCoeff();
+  std::array<bool, 6> free{};
   for (int r = 0; r < 6; ++r) {
-    if ((rows & (1U << static_cast<unsigned>(r))) != 0U) {
-      ++task_rows;
-    } else {
-      j_task_.row(r).setZero();
-    }
+    const bool in_task = (rows & (1U << static_cast<unsigned>(r))) != 0U;
+    free[static_cast<std::size_t>(r)] = !in_task || d.j_star.row(r).cwiseAbs().maxCoeff() <= 1e-12 * scale;
+    if (free[static_cast<std::size_t>(r)]) j_task_.row(r).setZero();
   }
   // With H* = L Lᵀ and W = L⁻¹ Jᵀ: Λ⁻¹ = J H*⁻¹ Jᵀ = Wᵀ W and H*⁻¹ Jᵀ = L⁻ᵀ W.
   // The triangular solves go column by column: Eigen's solve with a matrix right-hand side takes
@@ -59,16 +108,9 @@ bool NullSpaceTerm<N>::update_projection(const model::Data<N>& d, std::uint8_t r
   Eigen::Matrix<double, N, 6> w = j_task_.transpose();
   for (int c = 0; c < 6; ++c) h_factor_.matrixL().solveInPlace(w.col(c));
   const model::Matrix6 lambda_inv = w.transpose() * w;
-  const Eigen::SelfAdjointEigenSolver<model::Matrix6> eig(lambda_inv);
-  model::Vector6 weight;
-  for (int i = 0; i < 6; ++i) {
-    const double l = eig.eigenvalues()(i) > 0.0 ? eig.eigenvalues()(i) : 0.0;
-    const double floor = l > gains_.singular_eigenvalue ? l : gains_.singular_eigenvalue;
-    weight(i) = l / (floor * floor);
-  }
-  // Eigenvalues come in increasing order; the task's are the largest task_rows of them.
-  smallest_eigenvalue_ = task_rows > 0 ? eig.eigenvalues()(6 - task_rows) : 0.0;
-  const model::Matrix6 lambda = eig.eigenvectors() * weight.asDiagonal() * eig.eigenvectors().transpose();
+  model::Matrix6 lambda;
+  damped_ = !exact_inverse(lambda_inv, free, lambda);
+  if (damped_) damped_inverse(lambda_inv, lambda);
   for (int c = 0; c < 6; ++c) h_factor_.matrixU().solveInPlace(w.col(c));  // w = H*⁻¹ Jᵀ
   j_bar_.noalias() = w * lambda;
   n_star_.setIdentity();
@@ -100,7 +142,7 @@ model::JointVector<N> NullSpaceTerm<N>::reaction_velocity(const model::Data<N>& 
 template <int N>
 model::JointVector<N> NullSpaceTerm<N>::compute(const model::Data<N>& d, const model::JointVector<N>& dq,
                                                 const model::Vector3& attitude_error, NullSpaceTerms<N>& terms) const {
-  terms.smallest_eigenvalue = smallest_eigenvalue_;
+  terms.damped = damped_;
   if (gains_.form == NullSpaceForm::kJointDamping) {
     const model::JointVector<N> rate = damping_.cwiseProduct(dq);
     terms.torque.noalias() = -d.h_star * rate;

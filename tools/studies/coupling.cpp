@@ -4,7 +4,8 @@
 // At zero momentum the base turns at ω_0 = J_ω q̇, J_ω = −[H_b⁻¹ H_bm]_(rows 3..5). The null-space
 // motion of the scenario's task rows can change ω_0 only within the range of A = J_ω N*
 // (null_space.hpp). Per row: the singular values of J_ω and of A, the rank of A, ω_0 from the
-// logged joint rates, and the part of it outside the range of A (norm and Σ_I components). That
+// logged joint rates, the part of it outside the range of A (norm and Σ_I components), and whether
+// Λ was damped there (an eigenvalue of the task's Λ⁻¹ below the scenario's λ_ε). The outside
 // part depends only on the task's share of the joint rates, (E − N*) q̇, which the path fixes:
 // adding any null-space motion N* ζ changes ω_0 by A ζ, inside the range. So its integral over the
 // run is the base rotation no null-space motion can remove (to first order): the reason a 6-D task
@@ -113,7 +114,7 @@ int run(const std::string& scenario_path, const std::string& log_path, const std
   g.form = ff::control::NullSpaceForm::kProjected;
   g.singular_eigenvalue = s.gains.null_space.singular_eigenvalue;
   ff::control::NullSpaceTerm<kN> term(g);
-  out << "t,sigma_jw_1,sigma_jw_2,sigma_jw_3,sigma_a_1,sigma_a_2,sigma_a_3,rank_a,omega_norm,omega_outside_range,outside_x,outside_y,outside_z\n";
+  out << "t,sigma_jw_1,sigma_jw_2,sigma_jw_3,sigma_a_1,sigma_a_2,sigma_a_3,rank_a,omega_norm,omega_outside_range,outside_x,outside_y,outside_z,damped,below_threshold,lambda_min\n";
   double next = 0.0;
   long rows = 0;
   while (std::getline(in, line)) {
@@ -137,11 +138,24 @@ int run(const std::string& scenario_path, const std::string& log_path, const std
     const Eigen::Matrix3d u = sa.matrixU();
     Eigen::Vector3d outside = omega;
     for (int i = 0; i < rank; ++i) outside -= u.col(i) * u.col(i).dot(omega);
+    // The eigenvalues of the task's Λ⁻¹ (dense, for the study): how many are below λ_ε.
+    Eigen::MatrixXd jt = term.task_jacobian();
+    const Eigen::MatrixXd li = jt * Eigen::MatrixXd(d.h_star).inverse() * jt.transpose();
+    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(li).eigenvalues();
+    int below = 0;
+    double lambda_min = 0.0;
+    bool first = true;
+    for (Eigen::Index i = 0; i < ev.size(); ++i) {
+      if (ev(i) <= 1e-12 * ev.maxCoeff()) continue;  // a free row
+      if (ev(i) < g.singular_eigenvalue) ++below;
+      if (first) lambda_min = ev(i);
+      first = false;
+    }
     char buf[400];
-    std::snprintf(buf, sizeof buf, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.9g,%.9g,%.9g,%.9g\n", r.t,
+    std::snprintf(buf, sizeof buf, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%.9g\n", r.t,
                   sj.singularValues()(0), sj.singularValues()(1), sj.singularValues()(2), sa.singularValues()(0),
                   sa.singularValues()(1), sa.singularValues()(2), rank, omega.norm(), outside.norm(), outside.x(),
-                  outside.y(), outside.z());
+                  outside.y(), outside.z(), term.damped() ? 1 : 0, below, lambda_min);
     out << buf;
     ++rows;
   }

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Runs the bare-metal frame-bench image (N = 7) under qemu-system-arm -M mps2-an500 with
 semihosting and -icount shift=0 on stored configurations, and prints its instructions per outer
-frame with each null-space term as a table against the 300 000-cycle budget of a 1 ms frame of a
+frame with each null-space term at each pose (the image's kPoses: far from and near the
+singularity) as a table against the 300 000-cycle budget of a 1 ms frame of a
 300 MHz Cortex-M7 (one instruction taken as one cycle, as tools/targets/run_replay.py does).
 
 The configurations are either given (CFG ...) or written first from a scenario in both input
@@ -34,18 +35,19 @@ def write_configs(freefloat, scenario, out_dir):
 
 
 def print_table(rows):
-    print("\n| input | null-space term | instructions min | median | max | median / none | "
+    print("\n| input | null-space term | pose | instructions min | median | max | median / none | "
           "% of 300 000 cycles (median) | (max) |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        none = next((x for x in rows if x["mode"] == r["mode"] and x["variant"] == "none"), None)
+        none = next((x for x in rows if x["mode"] == r["mode"] and x["pose"] == r["pose"] and x["variant"] == "none"),
+                    None)
         ratio = f"{r['median'] / none['median']:.2f}" if none else "-"
-        print(f"| {r['mode']} | {r['variant']} | {r['min']} | {r['median']} | {r['max']} | {ratio} | "
+        print(f"| {r['mode']} | {r['variant']} | {r['pose']} | {r['min']} | {r['median']} | {r['max']} | {ratio} | "
               f"{100 * r['median'] / BUDGET:.2f} % | {100 * r['max'] / BUDGET:.2f} % |")
     for r in rows:
         if r["mode"] == "velocity":
             verdict = "within" if r["max"] <= GOAL * BUDGET else "OVER"
-            print(f"velocity {r['variant']}: max {r['max']} instructions, {verdict} the goal of "
+            print(f"velocity {r['variant']} at {r['pose']}: max {r['max']} instructions, {verdict} the goal of "
                   f"{int(GOAL * BUDGET)} ({100 * GOAL:.0f} %)")
 
 
@@ -65,6 +67,7 @@ def main():
         if not a.freefloat:
             ap.error("--scenario needs --freefloat (the host build's freefloat program)")
         out_dir = a.out_dir or tempfile.mkdtemp(prefix="frame_bench_")
+        os.makedirs(out_dir, exist_ok=True)
         configs += write_configs(a.freefloat, a.scenario, out_dir)
     if not configs:
         ap.error("give CFG files or --scenario")
@@ -78,9 +81,10 @@ def main():
         return 3
     sys.stdout.write(p.stdout)
     sys.stdout.write(p.stderr)
-    rows = [{"mode": m.group(1), "variant": m.group(2), "n": int(m.group(3)), "min": int(m.group(4)),
-             "median": int(m.group(5)), "max": int(m.group(6))}
-            for m in re.finditer(r"frame: (\w+) (\w+) n=(\d+) instructions min (\d+) median (\d+) max (\d+)", p.stdout)]
+    rows = [{"mode": m.group(1), "variant": m.group(2), "pose": m.group(3), "n": int(m.group(4)),
+             "min": int(m.group(5)), "median": int(m.group(6)), "max": int(m.group(7))}
+            for m in re.finditer(r"frame: (\w+) (\w+) (\w+) n=(\d+) instructions min (\d+) median (\d+) max (\d+)",
+                                 p.stdout)]
     if rows:
         print_table(rows)
     if a.json:

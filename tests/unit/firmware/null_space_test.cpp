@@ -174,7 +174,19 @@ TEST(NullSpace, BelowTheThresholdTheLostDirectionIsDampedToo) {
   EXPECT_GT((d->j_star * damped.projection()).norm(), 1e-3 * d->j_star.norm());
   NullSpaceTerms<7> t;
   (void)damped.compute(*d, model::JointVector<7>::Zero(), model::Vector3::Zero(), t);
-  EXPECT_NEAR(t.smallest_eigenvalue, smallest, 1e-9 * smallest);
+  EXPECT_TRUE(t.damped);
+  EXPECT_TRUE(damped.damped());
+  EXPECT_FALSE(exact.damped());
+  // Just above the smallest eigenvalue it is damped, just below it exact: the Cholesky test of
+  // Λ⁻¹ − λ_ε E sits exactly on the eigenvalue.
+  NullSpaceTerm<7> just_below(projected(10.0, 0.999 * smallest));
+  NullSpaceTerm<7> just_above(projected(10.0, 1.001 * smallest));
+  ASSERT_TRUE(just_below.update_projection(*d, TrackingGains::kAllTaskRows));
+  ASSERT_TRUE(just_above.update_projection(*d, TrackingGains::kAllTaskRows));
+  EXPECT_FALSE(just_below.damped());
+  EXPECT_TRUE(just_above.damped());
+  // Either side of it the projection is continuous: the damped weight is (λ/λ_ε)² ≈ 1 there.
+  EXPECT_LT((just_below.projection() - just_above.projection()).norm(), 1e-2 * exact.projection().norm());
 }
 
 TEST(NullSpace, ReactionVelocityCancelsTheBaseRotationOfThePositionTask) {

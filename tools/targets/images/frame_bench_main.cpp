@@ -3,8 +3,9 @@
 // executive's outer frame with each null-space term (tools/bench/null_space_variants.hpp): the
 // configuration's mode, minor_frames_per_outer = 1 (every frame runs the outer law), the
 // variant's gains in place of the stored ones. The executive runs on an in-image lockstep port
-// holding one fixed, healthy measurement (tools/bench/fixed_measurement.hpp) at the joint angles
-// of arm7_singular's (and arm7_reach's) start, as the host microbench's outer-frame cases do.
+// holding one fixed, healthy measurement (tools/bench/fixed_measurement.hpp) at each of two poses
+// (kPoses: arm7_singular's start and its stretched pose near the singularity), as the host
+// microbench's outer-frame cases do at the start.
 // Prints per variant the min / median / max instructions of one step() (CMSDK timer; exact under
 // qemu -icount shift=0 to within one tick) and exits 0 if every timed frame returned kOk as an
 // outer frame, 1 otherwise, 2 on bad input. tools/targets/frame_bench.py runs it.
@@ -47,9 +48,19 @@ constexpr int kFrames = 101;
 constexpr int kWarmupFrames = 2;
 constexpr std::uint32_t kBudgetCycles = 300'000;  // a 1 ms frame of a 300 MHz core
 
-// q0 of sim/scenarios/arm7_singular.yaml and arm7_reach.yaml, degrees (the stored configuration
-// carries no initial state).
-constexpr double kInitialQDeg[kJoints] = {10, 40, -15, -70, 20, 60, -30};
+// The poses each variant is timed at, degrees (the stored configuration carries no state):
+//   start      q0 of sim/scenarios/arm7_singular.yaml and arm7_reach.yaml, far from singular: the
+//              projection's exact path (Cholesky factorisations only);
+//   stretched  arm7_singular's pose at t = 5 s (projected term, velocity input), near the
+//              singularity: Λ⁻¹ has an eigenvalue below λ_ε, the damped path (eigenvalues).
+struct Pose {
+  const char* name;
+  double q_deg[kJoints];
+};
+constexpr Pose kPoses[] = {
+    {"start", {10, 40, -15, -70, 20, 60, -30}},
+    {"stretched", {69.1774, 17.0045, -130.1504, 2.0779, 133.1382, 16.2832, -96.7694}},
+};
 
 // Static storage without static constructors or destructors: constructed in place per variant.
 alignas(ff::model::Model<kJoints>) std::uint8_t model_storage[sizeof(ff::model::Model<kJoints>)];
@@ -102,14 +113,14 @@ bool load_config(const char* path) {
 
 // One variant: a fresh model, port and executive on the stored configuration with the variant's
 // gains, the outer frame timed kFrames times.
-Summary time_variant(bm::CmsdkTimer& timer, ff::bench::NullSpaceVariant v) {
+Summary time_variant(bm::CmsdkTimer& timer, ff::bench::NullSpaceVariant v, const Pose& pose) {
   ff::executive::ExecutiveConfig ec = config.executive;
   ec.minor_frames_per_outer = 1;
   ff::bench::apply_null_space_variant<kJoints>(ec, v);
   auto* model = new (model_storage) ff::model::Model<kJoints>(params);
   auto* port = new (port_storage) ff::hal::sim::LockstepPort(kJoints);
   ff::model::JointVector<kJoints> q;
-  for (int i = 0; i < kJoints; ++i) q(i) = kInitialQDeg[i] * (3.14159265358979323846 / 180.0);
+  for (int i = 0; i < kJoints; ++i) q(i) = pose.q_deg[i] * (3.14159265358979323846 / 180.0);
   ff::bench::publish_fixed_measurement<kJoints>(*port, q, 0);
   const ff::executive::Ports ports{port, port, port, nullptr, nullptr, nullptr};
   auto* exec = new (exec_storage) ff::executive::Executive<kJoints>(*model, ec, ports, config.faults);
@@ -145,17 +156,19 @@ bool bench_config(bm::CmsdkTimer& timer, const char* path) {
         kJoints, kFrames);
   bool all_ok = true;
   const std::uint32_t tick_ns = 1'000'000'000u / timer.pclk_hz();
-  for (const ff::bench::NullSpaceVariant v : ff::bench::kNullSpaceVariants) {
-    const Summary s = time_variant(timer, v);
-    if (!s.ok) {
-      print("frame: %s %s FAILED (%s)\n", velocity ? "velocity" : "torque", ff::bench::variant_name(v),
-            ff::executive::to_string(s.status));
-      all_ok = false;
-      continue;
+  for (const Pose& pose : kPoses) {
+    for (const ff::bench::NullSpaceVariant v : ff::bench::kNullSpaceVariants) {
+      const Summary s = time_variant(timer, v, pose);
+      if (!s.ok) {
+        print("frame: %s %s %s FAILED (%s)\n", velocity ? "velocity" : "torque", ff::bench::variant_name(v), pose.name,
+              ff::executive::to_string(s.status));
+        all_ok = false;
+        continue;
+      }
+      print("frame: %s %s %s n=%d instructions min %u median %u max %u (+-%u) budget %.2f %%\n",
+            velocity ? "velocity" : "torque", ff::bench::variant_name(v), pose.name, kFrames, s.min, s.median, s.max,
+            tick_ns, 100.0 * static_cast<double>(s.median) / kBudgetCycles);
     }
-    print("frame: %s %s n=%d instructions min %u median %u max %u (+-%u) budget %.2f %%\n",
-          velocity ? "velocity" : "torque", ff::bench::variant_name(v), kFrames, s.min, s.median, s.max, tick_ns,
-          100.0 * static_cast<double>(s.median) / kBudgetCycles);
   }
   return all_ok;
 }

@@ -15,11 +15,13 @@
 // K on the null space), so T·k_i < 2 keeps the sampled loop stable in every configuration. A
 // constant damping D in N·m·s/rad has T·eig(H*⁻¹ D) move with the configuration instead.
 //
-// Λ is never inverted exactly: with Λ⁻¹ = V diag(λ) Vᵀ, Λ = V diag(λ / max(λ, λ_ε)²) Vᵀ. Above λ_ε
-// this is the exact inverse (N* is then an exact projector); below it the weight of a direction
-// falls as λ/λ_ε², to 0 at a singular direction (and for rows that are not part of the task, or
-// that J* does not have, such as a planar arm's). So near a singularity the direction Σ_E can no
-// longer move along is counted as self-motion and damped; no inverse of J* is needed anywhere.
+// Λ is never inverted where it does not exist: with Λ⁻¹ = V diag(λ) Vᵀ,
+// Λ = V diag(λ / max(λ, λ_ε)²) Vᵀ. While every eigenvalue is above λ_ε this is the exact inverse
+// (N* is an exact projector), computed by Cholesky factorisations alone; below it the weight of a
+// direction falls as λ/λ_ε², to 0 at a singular direction, and only then are the eigenvalues
+// computed. Rows that are not part of the task, or that J* does not have (a planar arm's), get no
+// weight. So near a singularity the direction Σ_E can no longer move along is counted as
+// self-motion and damped; no inverse of J* is needed anywhere.
 //
 // Reaction null space (projected form only): q̇_r is the null-space velocity that keeps the base's
 // attitude still. At zero momentum the base turns at ω_0 = J_ω q̇ with the coupling
@@ -64,7 +66,7 @@ struct NullSpaceTerms {
   model::JointVector<N> torque = model::JointVector<N>::Zero();            // τ_n
   model::JointVector<N> null_velocity = model::JointVector<N>::Zero();     // N* q̇ (projected form)
   model::JointVector<N> reaction_velocity = model::JointVector<N>::Zero();  // q̇_r
-  double smallest_eigenvalue = 0.0;  // the smallest eigenvalue of Λ⁻¹ among the task rows
+  bool damped = false;  // an eigenvalue of the task's Λ⁻¹ was below λ_ε: Λ was damped
 };
 
 // True if every gain is in its range for N joints (a finite, non-negative damping; the reaction
@@ -92,6 +94,8 @@ class NullSpaceTerm {
   [[nodiscard]] const model::JointMatrix<N>& projection() const { return n_star_; }  // N*
   [[nodiscard]] const model::Matrix6N<N>& task_jacobian() const { return j_task_; }  // J
   [[nodiscard]] const Eigen::Matrix<double, N, 6>& inverse() const { return j_bar_; }  // J̄
+  // The last projection's Λ was damped: Λ⁻¹ had an eigenvalue below λ_ε among the task rows.
+  [[nodiscard]] bool damped() const { return damped_; }
 
   // τ_n for the joint rates dq; attitude_error = e_φ (used by the reaction option). Needs d.h_star;
   // the projected form update_projection() first, the reaction option also d.h_b_inv_h_bm.
@@ -101,6 +105,8 @@ class NullSpaceTerm {
  private:
   [[nodiscard]] model::JointVector<N> reaction_velocity(const model::Data<N>& d, const model::JointVector<N>& dq,
                                                         const model::Vector3& attitude_error) const;
+  bool exact_inverse(const model::Matrix6& lambda_inv, const std::array<bool, 6>& free, model::Matrix6& lambda) const;
+  void damped_inverse(const model::Matrix6& lambda_inv, model::Matrix6& lambda) const;
 
   NullSpaceGains gains_;
   model::JointVector<N> damping_ = model::JointVector<N>::Zero();
@@ -108,7 +114,7 @@ class NullSpaceTerm {
   model::Matrix6N<N> j_task_ = model::Matrix6N<N>::Zero();
   Eigen::Matrix<double, N, 6> j_bar_ = Eigen::Matrix<double, N, 6>::Zero();
   model::JointMatrix<N> n_star_ = model::JointMatrix<N>::Identity();
-  double smallest_eigenvalue_ = 0.0;
+  bool damped_ = false;
 };
 
 }  // namespace ff::control
