@@ -70,42 +70,77 @@ bool parse_row(const std::vector<std::string>& cells, const Columns& c, Row& r) 
   return true;
 }
 
+bool fail(const std::string& message) {
+  std::fprintf(stderr, "freefloat-coupling: %s\n", message.c_str());
+  return false;
+}
+
+// The scenario and the firmware's parameters of its robot; false (with the reason printed) if
+// either cannot be had or the robot has not 7 joints.
+bool load(const std::string& path, ff::description::Scenario& s, ff::model::ModelParams<kN>& params) {
+  std::string error;
+  if (!ff::description::load_scenario(path, s, error)) return fail(error);
+  if (s.robot.joints.size() != static_cast<std::size_t>(kN))
+    return fail(path + ": robot '" + s.robot.name + "' has " + std::to_string(s.robot.joints.size()) +
+                " joints; this study is for " + std::to_string(kN));
+  if (!ff::description::to_model_params<kN>(s.robot, params, error)) return fail(error);
+  return true;
+}
+
+// The log's header line into `cols`; false if it is not a 7-joint log of `freefloat run`.
+bool read_header(std::ifstream& in, const std::string& path, Columns& cols, std::size_t& width) {
+  std::string line;
+  if (!in || !std::getline(in, line)) return fail(path + ": cannot read the log");
+  const std::vector<std::string> header = split(line);
+  width = header.size();
+  for (std::size_t i = 0; i < header.size(); ++i) cols.index[header[i]] = i;
+  for (const char* need : {"t", "base_px", "base_qw", "q1", "dq7"})
+    if (!cols.has(need)) return fail(path + ": no column '" + need + "' (not a log of `freefloat run` for 7 joints)");
+  return true;
+}
+
+// One output row: the coupling at the logged state (the projection already updated).
+std::string coupling_row(const Row& r, const ff::model::Data<kN>& d, const ff::control::NullSpaceTerm<kN>& term,
+                         double singular_eigenvalue) {
+  const Eigen::Matrix<double, 3, kN> j_omega = -d.h_b_inv_h_bm.bottomRows<3>();
+  const Eigen::Matrix<double, 3, kN> a = j_omega * term.projection();
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 3, kN>> sa(a, Eigen::ComputeFullU);
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 3, kN>> sj(j_omega);
+  const int rank = rank_of(sa.singularValues());
+  const Eigen::Vector3d omega = j_omega * r.dq;
+  const Eigen::Matrix3d u = sa.matrixU();
+  Eigen::Vector3d outside = omega;
+  for (int i = 0; i < rank; ++i) outside -= u.col(i) * u.col(i).dot(omega);
+  // The eigenvalues of the task's Λ⁻¹ (dense, for the study): how many are below λ_ε.
+  const Eigen::MatrixXd jt = term.task_jacobian();
+  const Eigen::MatrixXd li = jt * Eigen::MatrixXd(d.h_star).inverse() * jt.transpose();
+  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(li).eigenvalues();
+  int below = 0;
+  double lambda_min = -1.0;
+  for (Eigen::Index i = 0; i < ev.size(); ++i) {
+    if (ev(i) <= 1e-12 * ev.maxCoeff()) continue;  // a free row
+    if (ev(i) < singular_eigenvalue) ++below;
+    if (lambda_min < 0.0) lambda_min = ev(i);
+  }
+  char buf[400];
+  std::snprintf(buf, sizeof buf, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%.9g\n", r.t,
+                sj.singularValues()(0), sj.singularValues()(1), sj.singularValues()(2), sa.singularValues()(0),
+                sa.singularValues()(1), sa.singularValues()(2), rank, omega.norm(), outside.norm(), outside.x(),
+                outside.y(), outside.z(), term.damped() ? 1 : 0, below, lambda_min);
+  return buf;
+}
+
 int run(const std::string& scenario_path, const std::string& log_path, const std::string& out_path, double period) {
   ff::description::Scenario s;
-  std::string error;
-  if (!ff::description::load_scenario(scenario_path, s, error)) {
-    std::fprintf(stderr, "freefloat-coupling: %s\n", error.c_str());
-    return ff::tools::kExitBadInput;
-  }
-  if (s.robot.joints.size() != static_cast<std::size_t>(kN)) {
-    std::fprintf(stderr, "freefloat-coupling: %s: robot '%s' has %zu joints; this study is for %d\n",
-                 scenario_path.c_str(), s.robot.name.c_str(), s.robot.joints.size(), kN);
-    return ff::tools::kExitBadInput;
-  }
   ff::model::ModelParams<kN> params;
-  if (!ff::description::to_model_params<kN>(s.robot, params, error)) {
-    std::fprintf(stderr, "freefloat-coupling: %s\n", error.c_str());
-    return ff::tools::kExitBadInput;
-  }
+  if (!load(scenario_path, s, params)) return ff::tools::kExitBadInput;
   std::ifstream in(log_path);
-  std::string line;
-  if (!in || !std::getline(in, line)) {
-    std::fprintf(stderr, "freefloat-coupling: %s: cannot read the log\n", log_path.c_str());
-    return ff::tools::kExitBadInput;
-  }
   Columns cols;
-  const std::vector<std::string> header = split(line);
-  for (std::size_t i = 0; i < header.size(); ++i) cols.index[header[i]] = i;
-  for (const char* need : {"t", "base_px", "base_qw", "q1", "dq7"}) {
-    if (!cols.has(need)) {
-      std::fprintf(stderr, "freefloat-coupling: %s: no column '%s' (not a log of `freefloat run` for 7 joints)\n",
-                   log_path.c_str(), need);
-      return ff::tools::kExitBadInput;
-    }
-  }
+  std::size_t width = 0;
+  if (!read_header(in, log_path, cols, width)) return ff::tools::kExitBadInput;
   std::ofstream out(out_path);
   if (!out) {
-    std::fprintf(stderr, "freefloat-coupling: %s: cannot write\n", out_path.c_str());
+    fail(out_path + ": cannot write");
     return ff::tools::kExitBadInput;
   }
   const ff::model::Model<kN> model(params);
@@ -114,12 +149,13 @@ int run(const std::string& scenario_path, const std::string& log_path, const std
   g.form = ff::control::NullSpaceForm::kProjected;
   g.singular_eigenvalue = s.gains.null_space.singular_eigenvalue;
   ff::control::NullSpaceTerm<kN> term(g);
-  out << "t,sigma_jw_1,sigma_jw_2,sigma_jw_3,sigma_a_1,sigma_a_2,sigma_a_3,rank_a,omega_norm,omega_outside_range,outside_x,outside_y,outside_z,damped,below_threshold,lambda_min\n";
+  out << "t,sigma_jw_1,sigma_jw_2,sigma_jw_3,sigma_a_1,sigma_a_2,sigma_a_3,rank_a,omega_norm,omega_outside_range,"
+         "outside_x,outside_y,outside_z,damped,below_threshold,lambda_min\n";
   double next = 0.0;
   long rows = 0;
-  while (std::getline(in, line)) {
+  for (std::string line; std::getline(in, line);) {
     const std::vector<std::string> cells = split(line);
-    if (cells.size() != header.size()) continue;
+    if (cells.size() != width) continue;
     Row r;
     parse_row(cells, cols, r);
     if (r.t + 1e-9 < next) continue;
@@ -129,38 +165,11 @@ int run(const std::string& scenario_path, const std::string& log_path, const std
     model.update_generalized_jacobian(d);
     model.update_reduced_inertia(d);
     if (!term.update_projection(d, s.gains.task_rows)) continue;
-    const Eigen::Matrix<double, 3, kN> j_omega = -d.h_b_inv_h_bm.bottomRows<3>();
-    const Eigen::Matrix<double, 3, kN> a = j_omega * term.projection();
-    const Eigen::JacobiSVD<Eigen::Matrix<double, 3, kN>> sa(a, Eigen::ComputeFullU);
-    const Eigen::JacobiSVD<Eigen::Matrix<double, 3, kN>> sj(j_omega);
-    const int rank = rank_of(sa.singularValues());
-    const Eigen::Vector3d omega = j_omega * r.dq;
-    const Eigen::Matrix3d u = sa.matrixU();
-    Eigen::Vector3d outside = omega;
-    for (int i = 0; i < rank; ++i) outside -= u.col(i) * u.col(i).dot(omega);
-    // The eigenvalues of the task's Λ⁻¹ (dense, for the study): how many are below λ_ε.
-    Eigen::MatrixXd jt = term.task_jacobian();
-    const Eigen::MatrixXd li = jt * Eigen::MatrixXd(d.h_star).inverse() * jt.transpose();
-    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(li).eigenvalues();
-    int below = 0;
-    double lambda_min = 0.0;
-    bool first = true;
-    for (Eigen::Index i = 0; i < ev.size(); ++i) {
-      if (ev(i) <= 1e-12 * ev.maxCoeff()) continue;  // a free row
-      if (ev(i) < g.singular_eigenvalue) ++below;
-      if (first) lambda_min = ev(i);
-      first = false;
-    }
-    char buf[400];
-    std::snprintf(buf, sizeof buf, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%.9g\n", r.t,
-                  sj.singularValues()(0), sj.singularValues()(1), sj.singularValues()(2), sa.singularValues()(0),
-                  sa.singularValues()(1), sa.singularValues()(2), rank, omega.norm(), outside.norm(), outside.x(),
-                  outside.y(), outside.z(), term.damped() ? 1 : 0, below, lambda_min);
-    out << buf;
+    out << coupling_row(r, d, term, g.singular_eigenvalue);
     ++rows;
   }
   std::printf("wrote %s: %ld rows\n", out_path.c_str(), rows);
-  return 0;
+  return ff::tools::kExitOk;
 }
 
 }  // namespace
