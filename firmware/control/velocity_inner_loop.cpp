@@ -15,6 +15,16 @@ bool VelocityInnerLoop<N>::set_outer_step(const model::JointMatrix<N>& h_star, c
 }
 
 template <int N>
+bool VelocityInnerLoop<N>::set_outer_step(const Eigen::LLT<model::JointMatrix<N>>& h_star_factor,
+                                          const model::JointVector<N>& tau_d) {
+  if (h_star_factor.info() != Eigen::Success) return false;
+  h_star_factor_ = h_star_factor;
+  tau_d_ = tau_d;
+  ready_ = true;
+  return true;
+}
+
+template <int N>
 model::JointVector<N> VelocityInnerLoop<N>::command(const model::JointVector<N>& dq_measured,
                                                     const model::JointVector<N>& c_star,
                                                     double inner_period) const {

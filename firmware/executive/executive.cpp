@@ -90,12 +90,13 @@ void Executive<N>::read_measurements() {
 // The null-space term of the gains (null_space.hpp), added to τ_d. It needs H* (computed here if
 // the caller has not); without a positive definite H* the projected form is left out.
 template <int N>
-void Executive<N>::add_null_space_term(bool& have_reduced_inertia) {
+void Executive<N>::add_null_space_term(bool& have_reduced_inertia, bool& have_factor) {
   if (!have_reduced_inertia) model_.update_reduced_inertia(data_);
   have_reduced_inertia = true;
-  if (config_.gains.null_space.form == control::NullSpaceForm::kProjected &&
-      !null_space_.update_projection(data_, config_.gains.task_rows))
-    return;
+  if (config_.gains.null_space.form == control::NullSpaceForm::kProjected) {
+    if (!null_space_.update_projection(data_, config_.gains.task_rows)) return;
+    have_factor = true;
+  }
   model::Vector3 attitude_error = model::Vector3::Zero();
   for (int axis = 0; axis < 3; ++axis)
     attitude_error += data_.body_rotation[0].col(axis).cross(attitude_reference_.col(axis));
@@ -104,14 +105,14 @@ void Executive<N>::add_null_space_term(bool& have_reduced_inertia) {
 }
 
 template <int N>
-void Executive<N>::outer_step(const model::BaseState& base, bool& have_reduced_inertia) {
+void Executive<N>::outer_step(const model::BaseState& base, bool& have_reduced_inertia, bool& have_factor) {
   model_.update_generalized_jacobian(data_);
   const model::Vector6 twist = model_.end_effector_twist(data_, base.velocity, base.angular_velocity, dq_);
   const double t = static_cast<double>(frame_ - path_start_frame_) * config_.inner_period;
   const control::TrajectorySample target = trajectory_.sample(t);
   control::TrackingTerms terms;
   tau_d_ = law_.compute(data_, twist, target, trajectory_.max_speed(), trajectory_.max_angular_speed(), terms);
-  if (null_space_on_) add_null_space_term(have_reduced_inertia);
+  if (null_space_on_) add_null_space_term(have_reduced_inertia, have_factor);
   ++counters_.outer_steps;
   record_.outer_step = true;
   record_.tau_d = tau_d_;
@@ -208,27 +209,35 @@ void Executive<N>::control_step(ExecutiveStatus& status, bool is_outer, bool vel
     }
   }
   mark(Phase::kEstimate);
-  if (is_outer) {
-    bool have_reduced_inertia = false;
-    outer_step(base, have_reduced_inertia);
-    mark(Phase::kOuterLaw);
-    if (velocity_mode) {
-      if (!have_reduced_inertia) model_.update_reduced_inertia(data_);
-      if (!inner_loop_.set_outer_step(data_.h_star, tau_d_)) {
-        ++counters_.singular_inertia;
-        status = ExecutiveStatus::kSingularInertia;
-      }
-    } else {
-      command_ = tau_d_;
-      send = true;
-    }
-  }
+  if (is_outer) outer_frame(base, velocity_mode, status, send);
   if (velocity_mode && inner_loop_.ready()) {
     model_.update_bias(data_, base.velocity, base.angular_velocity, dq_);
     command_ = inner_loop_.command(dq_, data_.c_star, config_.inner_period);
     send = true;
   }
   if (velocity_mode) mark(Phase::kInnerLoop);
+}
+
+// The outer law, then its hand-over: τ_d to the drives (torque input) or to the inner loop with
+// H*'s factor (velocity input; the null-space term's factor if it computed one).
+template <int N>
+void Executive<N>::outer_frame(const model::BaseState& base, bool velocity_mode, ExecutiveStatus& status, bool& send) {
+  bool have_reduced_inertia = false;
+  bool have_factor = false;
+  outer_step(base, have_reduced_inertia, have_factor);
+  mark(Phase::kOuterLaw);
+  if (!velocity_mode) {
+    command_ = tau_d_;
+    send = true;
+    return;
+  }
+  if (!have_reduced_inertia) model_.update_reduced_inertia(data_);
+  const bool factored = have_factor ? inner_loop_.set_outer_step(null_space_.h_factor(), tau_d_)
+                                    : inner_loop_.set_outer_step(data_.h_star, tau_d_);
+  if (!factored) {
+    ++counters_.singular_inertia;
+    status = ExecutiveStatus::kSingularInertia;
+  }
 }
 
 // Safe hold: zero joint velocity (velocity input), or the damping torque τ = −(c/T1)·H*(q)·q̇,

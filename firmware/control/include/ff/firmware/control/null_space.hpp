@@ -91,9 +91,14 @@ class NullSpaceTerm {
   // from d.j_star and d.h_star (update_generalized_jacobian, update_reduced_inertia). False if H*
   // is not positive definite (the previous projection is kept).
   bool update_projection(const model::Data<N>& d, std::uint8_t rows);
-  [[nodiscard]] const model::JointMatrix<N>& projection() const { return n_star_; }  // N*
+  // N* v, without forming N* (what the term itself uses).
+  [[nodiscard]] model::JointVector<N> project(const model::JointVector<N>& v) const;
+  // N* and J̄ as matrices, formed column by column (for tests and studies; the term never forms them).
+  [[nodiscard]] model::JointMatrix<N> projection() const;
+  [[nodiscard]] Eigen::Matrix<double, N, 6> inverse() const;
   [[nodiscard]] const model::Matrix6N<N>& task_jacobian() const { return j_task_; }  // J
-  [[nodiscard]] const Eigen::Matrix<double, N, 6>& inverse() const { return j_bar_; }  // J̄
+  // The Cholesky factor of the last H* (shared with the velocity inner loop).
+  [[nodiscard]] const Eigen::LLT<model::JointMatrix<N>>& h_factor() const { return h_factor_; }
   // The last projection's Λ was damped: Λ⁻¹ had an eigenvalue below λ_ε among the task rows.
   [[nodiscard]] bool damped() const { return damped_; }
 
@@ -104,16 +109,21 @@ class NullSpaceTerm {
 
  private:
   [[nodiscard]] model::JointVector<N> reaction_velocity(const model::Data<N>& d, const model::JointVector<N>& dq,
+                                                        const model::JointVector<N>& nv,
                                                         const model::Vector3& attitude_error) const;
-  bool exact_inverse(const model::Matrix6& lambda_inv, const std::array<bool, 6>& free, model::Matrix6& lambda) const;
-  void damped_inverse(const model::Matrix6& lambda_inv, model::Matrix6& lambda) const;
+  bool exact_inverse(const model::Matrix6& lambda_inv, const std::array<bool, 6>& free);
+  void damped_inverse(const model::Matrix6& lambda_inv);
+  [[nodiscard]] model::Vector6 apply_lambda(const model::Vector6& y) const;  // Λ y
 
   NullSpaceGains gains_;
   model::JointVector<N> damping_ = model::JointVector<N>::Zero();
   Eigen::LLT<model::JointMatrix<N>> h_factor_;
   model::Matrix6N<N> j_task_ = model::Matrix6N<N>::Zero();
-  Eigen::Matrix<double, N, 6> j_bar_ = Eigen::Matrix<double, N, 6>::Zero();
-  model::JointMatrix<N> n_star_ = model::JointMatrix<N>::Identity();
+  Eigen::Matrix<double, N, 6> w_ = Eigen::Matrix<double, N, 6>::Zero();  // H*⁻¹ Jᵀ
+  // Λ: the factor of Λ⁻¹ (exact path), or its eigenvectors and weights (damped path).
+  Eigen::LLT<model::Matrix6> lambda_factor_;
+  model::Matrix6 eigenvectors_ = model::Matrix6::Identity();
+  model::Vector6 weight_ = model::Vector6::Zero();
   bool damped_ = false;
 };
 

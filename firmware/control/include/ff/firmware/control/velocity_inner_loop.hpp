@@ -15,6 +15,8 @@ class VelocityInnerLoop {
  public:
   // At each outer step. Returns false (and keeps the previous factor) if H* is not positive definite.
   bool set_outer_step(const model::JointMatrix<N>& h_star, const model::JointVector<N>& tau_d);
+  // The same with H*'s factor already computed (by the null-space term at this outer step).
+  bool set_outer_step(const Eigen::LLT<model::JointMatrix<N>>& h_star_factor, const model::JointVector<N>& tau_d);
   [[nodiscard]] bool ready() const { return ready_; }
   // Forgets the outer step: command() is not ready until the next set_outer_step().
   void reset() { ready_ = false; }

@@ -164,10 +164,12 @@ class Executive {
   void recovery_step();
   void write_command(bool velocity_mode, ExecutiveStatus& status);
   void control_step(ExecutiveStatus& status, bool is_outer, bool velocity_mode, bool& send);
+  void outer_frame(const model::BaseState& base, bool velocity_mode, ExecutiveStatus& status, bool& send);
   void hold_command(bool velocity_mode);
   void drive_actions();
-  void outer_step(const model::BaseState& base, bool& have_reduced_inertia);
-  void add_null_space_term(bool& have_reduced_inertia);
+  // have_reduced_inertia: H* is computed; have_factor: and the null-space term factored it.
+  void outer_step(const model::BaseState& base, bool& have_reduced_inertia, bool& have_factor);
+  void add_null_space_term(bool& have_reduced_inertia, bool& have_factor);
   void begin_path();
   void estimate_momentum();
   void mark(Phase p) {
