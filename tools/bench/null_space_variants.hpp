@@ -23,7 +23,7 @@ inline constexpr NullSpaceVariant kNullSpaceVariants[] = {NullSpaceVariant::kNon
 
 inline constexpr double kVariantDamping = 20.0;             // k_i, 1/s, every joint
 inline constexpr double kVariantSingularEigenvalue = 0.01;  // λ_ε, 1/kg
-inline constexpr double kVariantAttitudeGain = 1.0;         // K_φ, 1/s
+inline constexpr double kVariantAttitudeGain = 5.0;         // K_φ, 1/s (arm7_reach_position.yaml's)
 
 // The name of a variant as the benchmarks print it (the suffix of the frame's benchmark name).
 inline const char* variant_name(NullSpaceVariant v) {
