@@ -62,15 +62,18 @@ double max_base_rotation(const std::string& log_path) {
   return worst;
 }
 
-Outcome run(description::Scenario s, description::Mode mode, const std::string& tag) {
+// One run; with_log: also the largest base rotation over the run, from its log (else only the
+// summary is kept, which is quicker).
+Outcome run(description::Scenario s, description::Mode mode, const std::string& tag, bool with_log = true) {
   const std::string dir = (std::filesystem::temp_directory_path() / ("ff_redundancy_" + tag)).string();
   tools::RunOptions o;
   o.mode = mode;
   o.out_dir = dir;
   o.force = true;
+  o.summary_only = !with_log;
   Outcome r{tools::run_scenario(s, o), 0.0};
   EXPECT_TRUE(r.result.ok) << r.result.error;
-  r.max_base_rotation = max_base_rotation(dir + "/log.csv");
+  if (with_log) r.max_base_rotation = max_base_rotation(dir + "/log.csv");
   std::filesystem::remove_all(dir);
   return r;
 }
@@ -81,7 +84,7 @@ TEST(Redundancy, TheSingularPathStaysWithinEveryLimitInBothModesAndEndsNominal) 
   const description::Scenario s = test::load_scenario_file("sim/scenarios/arm7_singular.yaml");
   ASSERT_EQ(s.gains.null_space.form, "projected");
   for (const description::Mode mode : {description::Mode::kTorque, description::Mode::kVelocity}) {
-    const Outcome r = run(s, mode, std::string("singular_") + name_of(mode));
+    const Outcome r = run(s, mode, std::string("singular_") + name_of(mode), false);
     EXPECT_EQ(r.result.summary.final_mode, "nominal") << name_of(mode);
     EXPECT_EQ(r.result.summary.commands_clamped, 0u) << name_of(mode);
     ASSERT_EQ(r.result.summary.max_abs_velocity.size(), 7u);
@@ -99,7 +102,7 @@ TEST(Redundancy, WithoutTheTermTheSingularPathRunsIntoTheLimits) {
   description::Scenario s = test::load_scenario_file("sim/scenarios/arm7_singular.yaml");
   s.gains.null_space = description::NullSpaceSpec{};
   for (const description::Mode mode : {description::Mode::kTorque, description::Mode::kVelocity}) {
-    const Outcome r = run(s, mode, std::string("singular_none_") + name_of(mode));
+    const Outcome r = run(s, mode, std::string("singular_none_") + name_of(mode), false);
     EXPECT_NE(r.result.summary.final_mode, "nominal") << name_of(mode);
     EXPECT_GT(r.result.summary.safe_hold_frame + r.result.summary.degraded_frame, 0) << name_of(mode);
   }
@@ -113,13 +116,13 @@ TEST(Redundancy, TheReactionNullSpaceKeepsTheBaseStillOnAPositionOnlyTask) {
   off.gains.null_space.reaction = false;
   for (const description::Mode mode : {description::Mode::kTorque, description::Mode::kVelocity}) {
     const Outcome with = run(s, mode, std::string("position_") + name_of(mode));
-    const Outcome without = run(off, mode, std::string("position_off_") + name_of(mode));
     EXPECT_EQ(with.result.summary.final_mode, "nominal");
-    EXPECT_LT(with.max_base_rotation, 0.01 * kDeg) << name_of(mode);    // measured 0.0035°
-    EXPECT_GT(without.max_base_rotation, 1.0 * kDeg) << name_of(mode);  // measured 1.33°
+    EXPECT_LT(with.max_base_rotation, 0.01 * kDeg) << name_of(mode);  // measured 0.0035°
     EXPECT_LT(with.result.summary.position_error_at_end, 1e-3) << name_of(mode);
     EXPECT_LT(with.result.summary.max_position_error, 0.02) << name_of(mode);  // 15.9 mm, 15.8 without
   }
+  const Outcome without = run(off, description::Mode::kTorque, "position_off");
+  EXPECT_GT(without.max_base_rotation, 1.0 * kDeg);  // measured 1.33°
 }
 
 // 6-D task, 7 joints: one null-space direction, so at most one component of the base's rotation

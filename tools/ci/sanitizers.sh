@@ -51,7 +51,7 @@ configure() {  # configure DIR SANITIZERS [cmake args...]
 # Every executable the `ctest -LE vcan` run needs: all but the benchmarks and the cross tools.
 asan_targets() {
   ninja -C "$asan_build" -t targets all | sed -n 's/^\([A-Za-z0-9_+.-]*\): phony$/\1/p' |
-    grep -E '(_tests|^freefloat|^fuzz_)' | grep -vE '^(freefloat-microbench|freefloat-steps|freefloat-jitter)$' |
+    grep -E '(_tests|^freefloat|^fuzz_)' | grep -vE '^(freefloat-microbench|freefloat-steps|freefloat-jitter|freefloat-coupling)$' |
     grep -vE '_vcan_tests$' | grep -v '^cmake_'
 }
 
@@ -62,8 +62,10 @@ run_asan() {
   cmake --build "$asan_build" -j "$jobs" --target $(asan_targets)
   ff_stage asan-test
   # arm7_buses (twelve 8-11 s runs of the 7-joint arm, the README's measurement) takes minutes
-  # under ASan; bus_runs_tests runs the same multi-bus and FD paths for 0.3 s each.
-  ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" -LE 'vcan|slurm' -E '^arm7_buses$'
+  # under ASan; bus_runs_tests runs the same multi-bus and FD paths for 0.3 s each. Likewise the
+  # Redundancy cases (nine 8 s runs of the 7-joint arm, 2.5 min under ASan): the null-space code
+  # they run is under ASan in null_space_tests and no_heap_tests (10^4 executive cycles a term).
+  ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" -LE 'vcan|slurm' -E '^(arm7_buses|Redundancy\..*)$'
 }
 
 run_tsan() {
