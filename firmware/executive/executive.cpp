@@ -97,11 +97,10 @@ void Executive<N>::add_null_space_term(bool& have_reduced_inertia, bool& have_fa
     if (!null_space_.update_projection(data_, config_.gains.task_rows)) return;
     have_factor = true;
   }
-  model::Vector3 attitude_error = model::Vector3::Zero();
-  for (int axis = 0; axis < 3; ++axis)
-    attitude_error += data_.body_rotation[0].col(axis).cross(attitude_reference_.col(axis));
+  // e_φ has the form of e_OI: from the base's attitude toward its reference.
+  const model::Vector3 attitude_error = control::orientation_error(data_.body_rotation[0], attitude_reference_);
   control::NullSpaceTerms<N> terms;
-  tau_d_ += null_space_.compute(data_, dq_, 0.5 * attitude_error, terms);
+  tau_d_ += null_space_.compute(data_, dq_, attitude_error, terms);
 }
 
 template <int N>
